@@ -1,0 +1,31 @@
+"""cpm3prc: analytical design and optimisation of the 3-PRC compliant parallel
+micromanipulator of Li & Xu, J Intell Robot Syst 55:377-402 (2009).
+
+SI units everywhere inside; see :class:`CPMParameters`.
+"""
+
+from .errors import (
+    ConvergenceError,
+    CPMValueError,
+    FormulaDomainError,
+    FormulaValidityWarning,
+    ParameterError,
+    UnreachablePositionError,
+)
+from .params import CPMParameters
+from .presets import TABLE1, TABLE2
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CPMParameters",
+    "TABLE1",
+    "TABLE2",
+    "CPMValueError",
+    "ParameterError",
+    "FormulaDomainError",
+    "UnreachablePositionError",
+    "ConvergenceError",
+    "FormulaValidityWarning",
+    "__version__",
+]

@@ -1,0 +1,51 @@
+"""Exceptions and warnings raised by cpm3prc.
+
+Every error about user input subclasses :class:`ValueError` through
+:class:`CPMValueError`, and its message names the quantity, the value received,
+its unit and the allowed range, so that ``except ValueError`` keeps working for
+callers that do not know this package.
+
+Warning policy (see ``docs/errors.md``):
+
+* :class:`FormulaValidityWarning` -- a formula is used outside the range in
+  which its source guarantees its accuracy, but the value is still finite and
+  meaningful (Eq. 20: the simplified Paros--Weisbord compliances behind
+  Eqs. 18--19 are within 10 % only for ``0 < t/(2r) <= 0.2``).  Computation goes on.
+* :class:`FormulaDomainError` -- a formula is used where it has no meaning at
+  all (Eq. 22: ``beta = t/(2r)`` must satisfy ``0 < beta < 2.3``).  Computation stops.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CPMValueError",
+    "ParameterError",
+    "FormulaDomainError",
+    "UnreachablePositionError",
+    "ConvergenceError",
+    "FormulaValidityWarning",
+]
+
+
+class CPMValueError(ValueError):
+    """Base class of every cpm3prc error about a bad input value."""
+
+
+class ParameterError(CPMValueError):
+    """A design parameter is missing, unknown, non-finite or outside its range."""
+
+
+class FormulaDomainError(CPMValueError):
+    """A formula is evaluated outside the domain in which it is defined."""
+
+
+class UnreachablePositionError(CPMValueError):
+    """A platform position or joint displacement lies outside the reachable set."""
+
+
+class ConvergenceError(RuntimeError):
+    """An iterative solver did not converge (a numerical failure, not bad input)."""
+
+
+class FormulaValidityWarning(UserWarning):
+    """A formula is evaluated outside its documented accuracy range (e.g. Eq. 20)."""

@@ -1,0 +1,56 @@
+"""The paper's two designs, typed in the units of its tables.
+
+* :data:`TABLE1` -- the prototype of Table 1 (Ti alloy), used in Sections 3--6.
+* :data:`TABLE2` -- the optimised design of Table 2 (Al 7075, Section 7).
+
+Values the paper does not give for a design are stated here with their source:
+
+* Table 1 names no actuator; the P-178.50 PZT of Section 7 (80 um stroke,
+  1.6 nm resolution, 17.6 N/um) is assumed, so that the workspace and
+  resolution formulas have an input.
+* Table 2 gives only the optimised variables a, l1, t, r, w.  The paper says
+  l "can be determined with an offset from a" and that "other parameters have
+  little effects"; the non-optimised lengths b, l, l2 and l3 are held at their
+  Table 1 values (docs/theory/parameters.md explains why this reading, and not
+  l2 = l1/A_p, is the one that reproduces the paper's optimum).  The kinematic
+  amplification stays A_p = 2 as stated in Section 4.2.
+"""
+
+from __future__ import annotations
+
+from .params import CPMParameters
+
+__all__ = ["TABLE1", "TABLE2", "P178_50"]
+
+#: Physik Instrumente P-178.50 piezo stack (Section 7), display units.
+P178_50 = {"stroke": 80.0, "pzt_resolution": 1.6, "k_pzt": 17.6}
+
+_TABLE1_GEOMETRY = {"a": 129.0, "b": 66.0, "l": 103.0, "l1": 48.0, "l2": 24.0, "l3": 92.0}
+
+#: Table 1: prototype CPM (Ti alloy).  Lengths in the table are in mm.
+TABLE1 = CPMParameters.from_display_units(
+    **_TABLE1_GEOMETRY,
+    amplification=2.0,
+    r=5.0,
+    t=0.5,
+    w=16.0,
+    E=113.8,
+    sigma_y=880.0,
+    nu=0.342,
+    rho=4.43,
+    **P178_50,
+)
+
+#: Table 2 and Section 7: optimised CPM (Al 7075); non-optimised lengths from Table 1.
+TABLE2 = CPMParameters.from_display_units(
+    **{**_TABLE1_GEOMETRY, "a": 120.00, "l1": 120.00},
+    amplification=2.0,
+    t=1.19,
+    r=2.97,
+    w=10.00,
+    E=71.7,
+    sigma_y=503.0,
+    nu=0.33,
+    rho=2.81,
+    **P178_50,
+)
