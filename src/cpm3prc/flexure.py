@@ -1,0 +1,309 @@
+r"""Right-circular notch flexure hinge: stiffness, compliance ratios, stress, buckling.
+
+Two layers:
+
+* formula functions named after the paper's symbols (:func:`k_rot`, :func:`eps1`,
+  :func:`eps2`, :func:`f_beta`, :func:`sigma_max`, :func:`alpha_max`, :func:`p_cr`)
+  take plain numbers or numpy arrays in SI units and broadcast over leading axes;
+* design-level functions (:func:`rotational_stiffness`, :func:`stiffness_ratios`,
+  :func:`allowable_rotation`, :func:`buckling_load`, :func:`buckling_stroke`) take
+  one :class:`~cpm3prc.params.CPMParameters`.
+
+Notation: ``t`` thinnest thickness, ``r`` notch radius, ``w`` width, all [m];
+``beta = t/(2r)`` [-].
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from . import _validate as v
+from .errors import FormulaValidityWarning
+from .params import CPMParameters
+
+__all__ = [
+    "k_rot",
+    "eps1",
+    "eps2",
+    "validity_ratio",
+    "check_validity",
+    "f_beta",
+    "sigma_max",
+    "alpha_max",
+    "p_cr",
+    "rotational_stiffness",
+    "stiffness_ratios",
+    "allowable_rotation",
+    "buckling_load",
+    "buckling_stroke",
+    "VALIDITY_LIMIT",
+    "BETA_MAX",
+]
+
+#: Upper limit of t/(2r) for the simplified compliances of Eqs. 18-19 (Eq. 20).
+VALIDITY_LIMIT = 0.2
+#: Upper limit of beta for Smith's stress formula, Eqs. 22-23.
+BETA_MAX = 2.3
+#: Coefficient (2 + pi)/pi of the simplified Paros-Weisbord compliances (Eqs. 18-19).
+_PW = (2.0 + np.pi) / np.pi
+
+
+def k_rot(E, w, t, r):
+    r"""Rotational stiffness of a right-circular notch hinge about its working axis, Eq. 27.
+
+    .. math:: k = \frac{2 E w t^{5/2}}{9 \pi r^{1/2}}
+
+    Parameters
+    ----------
+    E : Young's modulus [Pa]
+    w : hinge width [m]
+    t : thinnest thickness [m]
+    r : notch radius [m]
+
+    Returns
+    -------
+    k : rotational stiffness [N m/rad], broadcast shape of the inputs.
+
+    Notes
+    -----
+    The simplified Paros--Weisbord formula (ref. [19] of the paper), accurate for
+    thin hinges (t << r).
+
+    Examples
+    --------
+    Table 1 hinge (Ti alloy, t = 0.5 mm, r = 5 mm, w = 16 mm):
+
+    >>> round(float(k_rot(113.8e9, 16e-3, 0.5e-3, 5e-3)), 3)
+    10.182
+    """
+    E = v.positive("E (Young's modulus)", E, "Pa")
+    w = v.positive("w (hinge width)", w, "m")
+    t = v.positive("t (hinge thickness)", t, "m")
+    r = v.positive("r (notch radius)", r, "m")
+    return 2.0 * E * w * t**2.5 / (9.0 * np.pi * np.sqrt(r))
+
+
+def eps1(t, r):
+    r"""Stiffness ratio :math:`\varepsilon_1 = K_{\theta x-Mx}/K_{uz-Fz}`, Eqs. 16 and 18.
+
+    .. math:: \varepsilon_1 = \frac{t^2}{9}\left(2 - \frac{2+\pi}{\pi}\sqrt{t/r}\right)
+
+    Parameters
+    ----------
+    t : thinnest thickness [m]
+    r : notch radius [m]
+
+    Returns
+    -------
+    eps1 : [m^2] (rotational over axial stiffness, N m/rad over N/m).
+
+    Notes
+    -----
+    The square root is lost in the PDF's text; it follows from the simplified
+    Paros--Weisbord compliances and reproduces the cost of Fig. 15
+    (docs/theory/flexure.md).  Valid for 0 < t/(2r) <= 0.2 (Eq. 20); this
+    function does not warn, :func:`stiffness_ratios` does.
+
+    Examples
+    --------
+    >>> float(eps1(1.0, 4.0))  # t = 1, r = 4: (1/9)(2 - (2+pi)/pi * 0.5)
+    0.1312...
+    """
+    t = v.positive("t (hinge thickness)", t, "m")
+    r = v.positive("r (notch radius)", r, "m")
+    return t**2 / 9.0 * (2.0 - _PW * np.sqrt(t / r))
+
+
+def eps2(t, r, w):
+    r"""Stiffness ratio :math:`\varepsilon_2 = K_{\theta x-Mx}/K_{\theta y-My}`, Eqs. 17 and 19.
+
+    .. math:: \varepsilon_2 = \frac{12 t^2}{9 w^2}\left(2 - \frac{2+\pi}{\pi}\sqrt{t/r}\right)
+
+    Parameters
+    ----------
+    t : thinnest thickness [m]
+    r : notch radius [m]
+    w : hinge width [m]
+
+    Returns
+    -------
+    eps2 : [-] (ratio of two rotational stiffnesses).
+
+    Examples
+    --------
+    >>> float(eps2(1.0, 4.0, 2.0) / eps1(1.0, 4.0))  # = 12 / w^2
+    3.0
+    """
+    w = v.positive("w (hinge width)", w, "m")
+    return 12.0 / w**2 * eps1(t, r)
+
+
+def validity_ratio(t, r):
+    """t/(2r) [-], the quantity bounded by Eq. 20 (0 < t/(2r) <= 0.2)."""
+    return v.positive("t (hinge thickness)", t, "m") / (2.0 * v.positive("r (notch radius)", r, "m"))
+
+
+def check_validity(t, r, *, stacklevel: int = 2) -> bool:
+    """Warn with :class:`FormulaValidityWarning` where t/(2r) > 0.2 (Eq. 20).
+
+    Eqs. 18-19 and 27 are within 10 % of the exact compliances only for
+    0 < t/(2r) <= 0.2.  Returns True when every value is inside that range.
+    """
+    ratio = validity_ratio(t, r)
+    ok = bool(np.all(ratio <= VALIDITY_LIMIT))
+    if not ok:
+        worst = float(np.max(ratio))
+        warnings.warn(
+            f"t/(2r) = {worst:.5g} exceeds {VALIDITY_LIMIT} (Eq. 20): the simplified "
+            "Paros-Weisbord hinge formulas (Eqs. 18, 19, 27) may deviate by more than 10 %",
+            FormulaValidityWarning,
+            stacklevel=stacklevel,
+        )
+    return ok
+
+
+def f_beta(beta):
+    r"""Dimensionless compliance factor :math:`f(\beta)` of Smith, Eq. 23.
+
+    .. math::
+        f(\beta) = \frac{1}{2\beta+\beta^2}\left[\frac{3+4\beta+2\beta^2}{(1+\beta)(2\beta+\beta^2)}
+        + \frac{6(1+\beta)}{(2\beta+\beta^2)^{3/2}}\tan^{-1}\sqrt{\frac{2+\beta}{\beta}}\right]
+
+    Parameters
+    ----------
+    beta : t/(2r) [-], 0 < beta < 2.3.
+
+    Raises
+    ------
+    FormulaDomainError
+        Outside 0 < beta < 2.3 (the range stated with Eq. 22).
+    """
+    b = v.in_open_interval("beta", beta, 0.0, BETA_MAX, "", "Eqs. 22-23 (Smith's f(beta))")
+    s = 2.0 * b + b**2
+    return (
+        (3.0 + 4.0 * b + 2.0 * b**2) / ((1.0 + b) * s)
+        + 6.0 * (1.0 + b) / s**1.5 * np.arctan(np.sqrt((2.0 + b) / b))
+    ) / s
+
+
+def _stress_per_rad(E, t, r):
+    """E (1+beta)^(9/20) / (beta^2 f(beta)) [Pa/rad], the factor of Eq. 22."""
+    E = v.positive("E (Young's modulus)", E, "Pa")
+    beta = validity_ratio(t, r)
+    return E * (1.0 + beta) ** 0.45 / (beta**2 * f_beta(beta))
+
+
+def sigma_max(E, t, r, alpha):
+    r"""Maximum bending stress of a notch hinge rotated by ``alpha``, Eq. 22.
+
+    .. math:: \sigma_{max} = \frac{E (1+\beta)^{9/20}}{\beta^2 f(\beta)}\,\alpha_{max}
+
+    Parameters
+    ----------
+    E : Young's modulus [Pa]
+    t : thinnest thickness [m]
+    r : notch radius [m]
+    alpha : rotation of the hinge [rad] (its magnitude is used)
+
+    Returns
+    -------
+    sigma : stress at the outer surface of the thinnest section [Pa].
+
+    Raises
+    ------
+    FormulaDomainError
+        If beta = t/(2r) is outside 0 < beta < 2.3.
+    """
+    alpha = v.finite("alpha (hinge rotation)", alpha, "rad")
+    return _stress_per_rad(E, t, r) * np.abs(alpha)
+
+
+def alpha_max(E, sigma_y, t, r, n_a):
+    r"""Allowable hinge rotation, Eqs. 21-22: :math:`\sigma_{max} = \sigma_y/n_a`.
+
+    Parameters
+    ----------
+    E : Young's modulus [Pa]
+    sigma_y : yield strength [Pa]
+    t, r : thinnest thickness and notch radius [m]
+    n_a : safety factor [-], n_a > 1 in the paper (any n_a > 0 is accepted)
+
+    Returns
+    -------
+    alpha : largest rotation keeping the peak stress at sigma_y / n_a [rad].
+    """
+    sigma_y = v.positive("sigma_y (yield strength)", sigma_y, "Pa")
+    n_a = v.positive("n_a (safety factor)", n_a, "")
+    return sigma_y / n_a / _stress_per_rad(E, t, r)
+
+
+def p_cr(E, w, t, r):
+    r"""Euler buckling load of a notch hinge taken as a fixed-free column, Eq. 1.
+
+    .. math:: P_{cr} = \frac{\pi^2 E I_{min}}{l_{cr}^2},\quad I_{min} = \frac{w t^3}{12},\quad l_{cr} = 2 \cdot 2r
+
+    Parameters
+    ----------
+    E : Young's modulus [Pa]
+    w, t, r : width, thinnest thickness, notch radius [m]
+
+    Returns
+    -------
+    P_cr : critical axial load [N].  A lower bound: the notch's mean second
+        moment of area exceeds I_min.
+
+    Examples
+    --------
+    Table 1 (the paper prints 468 N):
+
+    >>> round(float(p_cr(113.8e9, 16e-3, 0.5e-3, 5e-3)), 1)
+    468.0
+    """
+    E = v.positive("E (Young's modulus)", E, "Pa")
+    w = v.positive("w (hinge width)", w, "m")
+    t = v.positive("t (hinge thickness)", t, "m")
+    r = v.positive("r (notch radius)", r, "m")
+    i_min = w * t**3 / 12.0
+    l_cr = 2.0 * (2.0 * r)  # fixed-free column: twice the hinge length 2r
+    return np.pi**2 * E * i_min / l_cr**2
+
+
+# --- design-level functions --------------------------------------------------------
+
+
+def rotational_stiffness(params: CPMParameters) -> float:
+    """Rotational stiffness k of the design's notch hinges, Eq. 27 [N m/rad]."""
+    return float(k_rot(params.E, params.w, params.t, params.r))
+
+
+def stiffness_ratios(params: CPMParameters) -> tuple[float, float]:
+    """(eps1 [m^2], eps2 [-]) of Eqs. 18-19; warns if t/(2r) > 0.2 (Eq. 20)."""
+    check_validity(params.t, params.r, stacklevel=3)
+    return float(eps1(params.t, params.r)), float(eps2(params.t, params.r, params.w))
+
+
+def allowable_rotation(params: CPMParameters, n_a: float = 1.25) -> float:
+    """Largest hinge rotation with peak stress sigma_y / n_a, Eqs. 21-23 [rad].
+
+    ``n_a`` [-] is the safety factor (1.25 in Section 7).
+    """
+    return float(alpha_max(params.E, params.sigma_y, params.t, params.r, n_a))
+
+
+def buckling_load(params: CPMParameters) -> float:
+    """Critical buckling load of one notch hinge, Eq. 1 [N] (Table 1: 468 N)."""
+    return float(p_cr(params.E, params.w, params.t, params.r))
+
+
+def buckling_stroke(params: CPMParameters, stiffness: float) -> float:
+    """Actuation displacement at which the buckling load is reached [m].
+
+    ``stiffness`` [N/m] is the actuation stiffness used to convert force to
+    displacement.  Section 3.2 divides 468 N by the FEA stiffness 136 N/mm and
+    gets 3.44 mm; pass :func:`cpm3prc.statics.actuation_stiffness` for the
+    analytic counterpart.
+    """
+    k = float(v.positive("stiffness (actuation stiffness)", stiffness, "N/m"))
+    return buckling_load(params) / k

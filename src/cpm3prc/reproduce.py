@@ -1,0 +1,175 @@
+"""The paper's numbers side by side with the library's: the table behind ``cpm3prc reproduce``.
+
+Each :class:`Row` pairs a number printed in Li & Xu (2009) with the value this
+library computes from the paper's inputs.  ``kind`` says what the paper's number is:
+
+* ``"analytic"`` -- the paper computed it from its own formulas; the library must
+  reproduce it to the printed digits (the regression tests check this);
+* ``"fea"`` -- the paper's ANSYS result; the library's analytic value is shown
+  beside it as a comparison, and the gap is the model's error, not a bug.
+
+Rows whose paper value is ``None`` are library values the paper does not print
+(shown for context).  Values are in the display unit of the row (mm, um, N/mm ...).
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from dataclasses import asdict, dataclass
+from typing import Callable, Iterable, Literal
+
+from . import flexure, parasitic, statics, workspace
+from .presets import TABLE1, TABLE2
+
+__all__ = ["Row", "rows", "to_json", "format_table"]
+
+Kind = Literal["analytic", "fea"]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One paper-vs-library comparison."""
+
+    id: str
+    quantity: str
+    where: str
+    paper: float | None
+    model: float
+    unit: str
+    kind: Kind
+    note: str = ""
+    #: the paper's value exactly as printed (its digits set the regression tolerance)
+    printed: str | None = None
+
+    @property
+    def rel_error(self) -> float | None:
+        """(model - paper) / paper, or None if the paper gives no value."""
+        if self.paper is None or self.paper == 0:
+            return None
+        return (self.model - self.paper) / self.paper
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out.pop("printed")
+        out["rel_error"] = self.rel_error
+        return out
+
+
+def _row(id, quantity, where, printed, model, unit, kind, note="") -> Row:
+    return Row(
+        id=id,
+        quantity=quantity,
+        where=where,
+        paper=None if printed is None else float(printed),
+        model=float(model),
+        unit=unit,
+        kind=kind,
+        note=note,
+        printed=printed,
+    )
+
+
+# --- row builders, one concern each ---------------------------------------------------
+
+MM, UM, NM = 1e3, 1e6, 1e9  # SI -> display factors
+N_PER_MM = 1e-3
+
+
+def _buckling() -> list[Row]:
+    k_fea = 136.0 / N_PER_MM  # the paper's FEA actuation stiffness [N/m], used as in Sec. 3.2
+    k_prb = statics.actuation_stiffness(TABLE1)
+    return [
+        _row("eq1_buckling_load", "Buckling load of a notch hinge (Table 1)", "Eq. 1, Sec. 3.2",
+             "468", flexure.buckling_load(TABLE1), "N", "analytic"),
+        _row("eq1_buckling_stroke", "Actuation stroke at buckling, P_cr / 136.0 N/mm", "Sec. 3.2",
+             "3.44", flexure.buckling_stroke(TABLE1, k_fea) * MM, "mm", "analytic",
+             "divides by the paper's FEA stiffness, as the paper does"),
+        _row("eq1_buckling_stroke_prb", "Actuation stroke at buckling, P_cr / K (Eq. 39)", "Eq. 1, 39",
+             None, flexure.buckling_stroke(TABLE1, k_prb) * MM, "mm", "analytic",
+             "library value: the analytic stiffness instead of the FEA one"),
+    ]
+
+
+def _statics() -> list[Row]:
+    F, q = [0.0, 8.1, 0.0], [0.0, 0.2e-3, 0.0]
+    f33 = statics.actuation_force(TABLE1, F, q, stiffness="eq33")[1]
+    f39 = statics.actuation_force(TABLE1, F, q, stiffness="eq39")[1]
+    return [
+        _row("eq35_actuation_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm (Table 1)",
+             "Eq. 35, Sec. 5.2", "27.55", f33, "N", "analytic", "K_q of Eq. 33 as printed"),
+        _row("fea_eq35_actuation_force", "Actuation force f_y vs FEA (Eq. 33 stiffness)",
+             "Sec. 5.2", "30.74", f33, "N", "fea", "PRB model as printed"),
+        _row("fea_eq35_actuation_force_eq39", "Actuation force f_y vs FEA (Eq. 39 stiffness)",
+             "Sec. 5.2", "30.74", f39, "N", "fea", "energy-consistent stiffness A_p^2 sum K_iy"),
+        _row("fea_table1_actuation_stiffness", "Actuation stiffness, Table 1 (Eq. 39)",
+             "Sec. 3.2, Fig. 8", "136.0", statics.actuation_stiffness(TABLE1) * N_PER_MM,
+             "N/mm", "fea"),
+        _row("fea_table2_actuation_stiffness", "Actuation stiffness, Table 2 (Eq. 39)",
+             "Sec. 7.3", "128.6", statics.actuation_stiffness(TABLE2) * N_PER_MM, "N/mm", "fea",
+             "l2 = 24 mm held from Table 1 (l2 = l1/2 gives "
+             f"{statics.actuation_stiffness(TABLE2.replace(l2=TABLE2.l1 / 2)) * N_PER_MM:.1f})"),
+    ]
+
+
+def _workspace() -> list[Row]:
+    e = parasitic.translations(TABLE2, workspace.workspace_edge(TABLE2))
+    return [
+        _row("workspace_edge", "Workspace cube edge 2Q, Q = 80 um", "Sec. 4.4",
+             "160", workspace.workspace_edge(TABLE2) * UM, "um", "analytic"),
+        _row("fea_table1_output_ratio", "Output/input displacement ratio (Table 1)", "Fig. 7",
+             "1.99", TABLE1.amplification, "-", "fea", "PRB: the lever ratio A_p"),
+        _row("fea_table2_workspace_edge", "Workspace edge, Table 2", "Sec. 7.3",
+             "141", workspace.workspace_edge(TABLE2) * UM, "um", "fea"),
+        _row("fea_table2_resolution", "Platform resolution, Table 2 (A_p x 1.6 nm)", "Sec. 7.3",
+             "2.8", workspace.output_resolution(TABLE2) * NM, "nm", "fea"),
+        _row("fea_table2_parasitic_ux", "Max parasitic u_x at full stroke, Table 2 (e1)",
+             "Fig. 17", "10.9", abs(float(e.u_x)) * UM, "um", "fea", "PRB e1 of Eq. 9 at d2 = 2Q"),
+        _row("fea_table2_parasitic_uz", "Max parasitic u_z at full stroke, Table 2 (e2 - e3)",
+             "Fig. 17", "0.6", abs(float(e.u_z)) * UM, "um", "fea", "PRB: zero since l1 = a (Eq. 15)"),
+    ]
+
+
+#: The row groups, in display order.  Later modules (dynamics, optimisation) add theirs.
+BUILDERS: tuple[Callable[[], list[Row]], ...] = (_buckling, _statics, _workspace)
+
+
+def rows(builders: Iterable[Callable[[], list[Row]]] = BUILDERS) -> list[Row]:
+    """Compute every comparison row.
+
+    Formula-validity warnings raised while computing (e.g. Table 2's
+    t/(2r) = 0.2003 just above Eq. 20's 0.2) are kept in the row notes, not printed.
+    """
+    out: list[Row] = []
+    for build in builders:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            built = build()
+        if caught:
+            extra = "; ".join(sorted({str(w.message) for w in caught}))
+            built = [Row(**{**asdict(r), "note": (r.note + "; " if r.note else "") + extra}) for r in built]
+        out.extend(built)
+    return out
+
+
+def to_json(table: list[Row]) -> str:
+    """The table as ``{"rows": [...]}`` JSON (NaN-free)."""
+    return json.dumps({"rows": [r.as_dict() for r in table]}, indent=2, allow_nan=False)
+
+
+def format_table(table: list[Row]) -> str:
+    """A plain-text table: id, quantity, where, paper, model, unit, rel. error, kind."""
+    head = ("id", "quantity", "where", "paper", "model", "unit", "rel.err", "kind")
+    body = []
+    for r in table:
+        rel = "-" if r.rel_error is None else f"{100 * r.rel_error:+.2f}%"
+        model = f"{r.model:.4g}" if abs(r.model) < 1e-3 or abs(r.model) >= 1e5 else f"{r.model:.4f}"
+        body.append((r.id, r.quantity, r.where, r.printed or "-", model, r.unit, rel, r.kind))
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
+    line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()
+    out = [line(head), line(["-" * w for w in widths])] + [line(b) for b in body]
+    notes = [f"  {r.id}: {r.note}" for r in table if r.note]
+    out += ["", "kind: analytic = the paper's own formula result (must match its digits);",
+            "      fea = the paper's ANSYS result, shown against the analytic model (a gap, not a bug).",
+            "", "Notes:"] + notes
+    return "\n".join(out)
