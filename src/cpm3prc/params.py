@@ -85,6 +85,13 @@ class CPMParameters(BaseModel):
     stroke: float = _field("PZT stroke Q", "m", display="m_stroke", gt=0)
     pzt_resolution: float = _field("PZT resolution", "m", display="m_resolution", gt=0)
     k_pzt: float = _field("PZT stiffness K_PZT", "N/m", gt=0)
+    # --- mass model (identified constants, see cpm3prc.identify and docs/mass_model.md) ---
+    leg_depth: float = _field(
+        "in-plane depth of an R-R leg, a plate a x w x leg_depth (identified)", "m", gt=0
+    )
+    platform_ratio: float = _field(
+        "platform cube side over hinge width w (identified)", "1", gt=0
+    )
 
     _LENGTHS: ClassVar[tuple[str, ...]] = ("a", "b", "l", "l1", "l2", "l3", "t", "r", "w")
 

@@ -14,6 +14,8 @@ Values the paper does not give for a design are stated here with their source:
   Table 1 values (docs/theory/parameters.md explains why this reading, and not
   l2 = l1/A_p, is the one that reproduces the paper's optimum).  The kinematic
   amplification stays A_p = 2 as stated in Section 4.2.
+* The mass model's ``leg_depth`` and ``platform_ratio`` are identified from the
+  paper's published results (:mod:`cpm3prc.identify`, docs/mass_model.md).
 """
 
 from __future__ import annotations
@@ -24,6 +26,14 @@ __all__ = ["TABLE1", "TABLE2", "P178_50"]
 
 #: Physik Instrumente P-178.50 piezo stack (Section 7), display units.
 P178_50 = {"stroke": 80.0, "pzt_resolution": 1.6, "k_pzt": 17.6}
+
+#: Mass-model constants identified by :func:`cpm3prc.identify.identify_mass_model`
+#: (tests/test_identify.py reruns it and checks these values).
+MASS_MODEL = {
+    "leg_depth_mm": 123.18770407684998,
+    "platform_ratio_table1": 3.2563951702588274,
+    "platform_ratio_table2": 5.121041508438432,
+}
 
 _TABLE1_GEOMETRY = {"a": 129.0, "b": 66.0, "l": 103.0, "l1": 48.0, "l2": 24.0, "l3": 92.0}
 
@@ -39,6 +49,8 @@ TABLE1 = CPMParameters.from_display_units(
     nu=0.342,
     rho=4.43,
     **P178_50,
+    leg_depth=MASS_MODEL["leg_depth_mm"],
+    platform_ratio=MASS_MODEL["platform_ratio_table1"],
 )
 
 #: Table 2 and Section 7: optimised CPM (Al 7075); non-optimised lengths from Table 1.
@@ -53,4 +65,6 @@ TABLE2 = CPMParameters.from_display_units(
     nu=0.33,
     rho=2.81,
     **P178_50,
+    leg_depth=MASS_MODEL["leg_depth_mm"],
+    platform_ratio=MASS_MODEL["platform_ratio_table2"],
 )

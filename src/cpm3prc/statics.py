@@ -34,6 +34,8 @@ from .errors import ParameterError
 from .params import CPMParameters
 
 __all__ = [
+    "stiffness_eq33",
+    "stiffness_eq39",
     "LimbStiffness",
     "limb_stiffness",
     "actuation_stiffness",
@@ -43,6 +45,27 @@ __all__ = [
 
 StiffnessModel = Literal["eq33", "eq39"]
 STIFFNESS_MODELS: tuple[str, ...] = ("eq33", "eq39")
+
+
+def stiffness_eq33(E, w, t, r, l, l1, a, amplification):
+    """K_q of Eq. 33 as printed, A_p k (4/l^2 + 5/l1^2 + 4/a^2) [N/m], broadcasting.
+
+    E [Pa]; w, t, r, l, l1, a [m]; amplification A_p [-].
+    """
+    ap = v.positive("amplification", amplification, "")
+    l, l1, a = (v.positive(n, x, "m") for n, x in zip(("l", "l1", "a"), (l, l1, a)))
+    return ap * flexure.k_rot(E, w, t, r) * (4.0 / l**2 + 5.0 / l1**2 + 4.0 / a**2)
+
+
+def stiffness_eq39(E, w, t, r, l, l2, a, amplification):
+    """K of Eq. 39, k (4 A_p^2/l^2 + 5/l2^2 + 4 A_p^2/a^2) [N/m], broadcasting.
+
+    The paper's 16/l^2 + 5/l2^2 + 16/a^2 for A_p = 2.  E [Pa]; w, t, r, l, l2,
+    a [m]; amplification A_p [-].
+    """
+    ap2 = v.positive("amplification", amplification, "") ** 2
+    l, l2, a = (v.positive(n, x, "m") for n, x in zip(("l", "l2", "a"), (l, l2, a)))
+    return flexure.k_rot(E, w, t, r) * (4.0 * ap2 / l**2 + 5.0 / l2**2 + 4.0 * ap2 / a**2)
 
 
 class LimbStiffness(NamedTuple):
@@ -93,11 +116,10 @@ def actuation_stiffness(params: CPMParameters, model: StiffnessModel = "eq39") -
     (113.5, 56.77)
     """
     _check_model(model)
+    p = params
     if model == "eq33":
-        return params.amplification * limb_stiffness(params).total
-    k = flexure.rotational_stiffness(params)
-    ap2 = params.amplification**2
-    return k * (4.0 * ap2 / params.l**2 + 5.0 / params.l2**2 + 4.0 * ap2 / params.a**2)
+        return float(stiffness_eq33(p.E, p.w, p.t, p.r, p.l, p.l1, p.a, p.amplification))
+    return float(stiffness_eq39(p.E, p.w, p.t, p.r, p.l, p.l2, p.a, p.amplification))
 
 
 def actuation_force(

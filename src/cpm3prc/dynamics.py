@@ -1,0 +1,183 @@
+r"""Lagrange dynamics and modal analysis of the 3-PRC CPM, Eqs. 36-44.
+
+Generalised coordinates: the PZT displacements q [m].  The equation of motion
+(Eq. 37) is :math:`M\ddot q + K q + G = F` with diagonal
+
+.. math::
+    M = 4m_0 + 4m_1 + \tfrac{8}{3}m_2 + m_3 + \tfrac{40}{3}m_4 \quad\text{(Eq. 38)},\qquad
+    K = k\left(\frac{4A_p^2}{l^2} + \frac{5}{l_2^2} + \frac{4A_p^2}{a^2}\right) \quad\text{(Eq. 39)},
+
+:math:`G = [0, G, 0]`, :math:`G = 2(m_0 + 3m_1 + 6m_2 + 3m_3 + 6m_4)g` (Eq. 40).
+The coefficients of Eq. 38 are kinetic-energy factors for A_p = 2 (derived in
+``docs/theory/dynamics.md``): a part translating with the output d = 2q counts
+4 times its mass, a bar of mass m pivoting at one end whose tip moves with d
+counts (1/3)·4 m.
+
+The paper gives no masses.  Each is computed here as density x volume of a
+part whose dimensions follow Fig. 6 (see :func:`part_masses`); two dimensions
+are identified constants (``leg_depth`` and ``platform_ratio``), fitted by
+:mod:`cpm3prc.identify` to the paper's published results.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+from . import _validate as v
+from . import statics
+from .params import CPMParameters
+
+__all__ = [
+    "PartMasses",
+    "part_masses_from_dimensions",
+    "part_masses",
+    "effective_mass",
+    "mass_matrix",
+    "stiffness_matrix",
+    "gravity_vector",
+    "ModalResult",
+    "modal_analysis",
+    "natural_frequencies",
+    "frequency",
+    "MASS_COEFFICIENTS",
+    "GRAVITY_COEFFICIENTS",
+    "STANDARD_GRAVITY",
+]
+
+#: Factors of m0..m4 in the effective mass of Eq. 38 (for A_p = 2).
+MASS_COEFFICIENTS = (4.0, 4.0, 8.0 / 3.0, 1.0, 40.0 / 3.0)
+#: Factors of m0..m4 inside G = 2 (m0 + 3 m1 + 6 m2 + 3 m3 + 6 m4) g, Eq. 40.
+GRAVITY_COEFFICIENTS = (2.0, 6.0, 12.0, 6.0, 12.0)
+#: Standard gravity [m/s^2].
+STANDARD_GRAVITY = 9.80665
+
+
+class PartMasses(NamedTuple):
+    """Masses of the parts of Eq. 38 [kg] (arrays broadcast like the inputs)."""
+
+    m0: np.ndarray  #: mobile platform
+    m1: np.ndarray  #: amplifier output block (moves with d)
+    m2: np.ndarray  #: one lever arm of the amplifier (pivots, tip moves with d)
+    m3: np.ndarray  #: amplifier input block (moves with q)
+    m4: np.ndarray  #: one R-R leg
+
+    @property
+    def effective(self) -> np.ndarray:
+        """Effective mass M of Eq. 38 [kg]."""
+        return effective_mass(self)
+
+
+def part_masses_from_dimensions(rho, a, l1, l2, l3, w, leg_depth, platform_ratio) -> PartMasses:
+    r"""Part masses from the geometry, broadcasting over designs.
+
+    Every part is a rectangular solid of density ``rho`` (Fig. 6; the stage is a
+    monolithic plate of thickness w):
+
+    ======  =====================================  ===================================
+    part    solid                                   dimensions
+    ======  =====================================  ===================================
+    m0      platform, a cube                        side ``platform_ratio * w``
+    m1      amplifier output block, a bar           l3 x w x w
+    m2      one lever arm, a bar                    l1 x w x w
+    m3      amplifier input block, a bar            l2 x w x w
+    m4      one R-R leg, a plate                    a x w x ``leg_depth``
+    ======  =====================================  ===================================
+
+    Parameters
+    ----------
+    rho : density [kg/m^3]
+    a, l1, l2, l3, w : lengths of Table 1 / Fig. 6 [m]
+    leg_depth : in-plane depth of an R-R leg [m] (identified)
+    platform_ratio : platform side over w [-] (identified)
+
+    Returns
+    -------
+    PartMasses [kg]
+    """
+    rho = v.positive("rho (density)", rho, "kg/m^3")
+    a, l1, l2, l3, w = (
+        v.positive(n, x, "m") for n, x in zip(("a", "l1", "l2", "l3", "w"), (a, l1, l2, l3, w))
+    )
+    leg_depth = v.positive("leg_depth", leg_depth, "m")
+    platform_ratio = v.positive("platform_ratio", platform_ratio, "")
+    bar = rho * w * w
+    return PartMasses(
+        m0=rho * (platform_ratio * w) ** 3,
+        m1=bar * l3,
+        m2=bar * l1,
+        m3=bar * l2,
+        m4=rho * a * w * leg_depth,
+    )
+
+
+def effective_mass(m: PartMasses) -> np.ndarray:
+    """Effective mass M = 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4, Eq. 38 [kg]."""
+    return sum(c * mi for c, mi in zip(MASS_COEFFICIENTS, m))
+
+
+def frequency(K, M):
+    """Natural frequency sqrt(K/M) / (2 pi) [Hz] of Eq. 44; K [N/m], M [kg]."""
+    return np.sqrt(v.positive("K (stiffness)", K, "N/m") / v.positive("M (mass)", M, "kg")) / (2.0 * np.pi)
+
+
+# --- design-level functions ---------------------------------------------------------
+
+
+def part_masses(params: CPMParameters) -> PartMasses:
+    """Part masses m0..m4 of a design [kg] (see :func:`part_masses_from_dimensions`)."""
+    m = part_masses_from_dimensions(
+        params.rho, params.a, params.l1, params.l2, params.l3, params.w,
+        params.leg_depth, params.platform_ratio,
+    )
+    return PartMasses(*(float(x) for x in m))
+
+
+def mass_matrix(params: CPMParameters) -> np.ndarray:
+    """Mass matrix M = diag(M, M, M) of Eqs. 37-38 [kg], shape (3, 3)."""
+    return float(part_masses(params).effective) * np.eye(3)
+
+
+def stiffness_matrix(params: CPMParameters) -> np.ndarray:
+    """Stiffness matrix K = diag(K, K, K) of Eqs. 37 and 39 [N/m], shape (3, 3)."""
+    return statics.actuation_stiffness(params, "eq39") * np.eye(3)
+
+
+def gravity_vector(params: CPMParameters, g: float = STANDARD_GRAVITY) -> np.ndarray:
+    """Gravity term G = [0, G, 0] of Eqs. 37 and 40 [N]; ``g`` [m/s^2], y vertical."""
+    g = float(v.positive("g (gravitational acceleration)", g, "m/s^2"))
+    m = part_masses(params)
+    return np.array([0.0, g * sum(c * mi for c, mi in zip(GRAVITY_COEFFICIENTS, m)), 0.0])
+
+
+class ModalResult(NamedTuple):
+    """Natural frequencies [Hz] (ascending, shape (3,)) and mass-normalised mode shapes (columns)."""
+
+    frequencies: np.ndarray
+    shapes: np.ndarray
+
+
+def modal_analysis(params: CPMParameters) -> ModalResult:
+    """Solve (K - lambda M) phi = 0, Eqs. 41-43, with :func:`scipy.linalg.eigh` on (K, M).
+
+    Returns frequencies f_i = sqrt(lambda_i) / (2 pi) [Hz] (Eq. 44) and mode
+    shapes normalised so that phi^T M phi = I.
+    """
+    lam, phi = scipy.linalg.eigh(stiffness_matrix(params), mass_matrix(params))
+    return ModalResult(frequencies=np.sqrt(lam) / (2.0 * np.pi), shapes=phi)
+
+
+def natural_frequencies(params: CPMParameters) -> np.ndarray:
+    """The three natural frequencies of the design [Hz], shape (3,), ascending (Eq. 44).
+
+    Examples
+    --------
+    Table 1 (the paper: 12.6 Hz; ANSYS: 12.4 Hz):
+
+    >>> from cpm3prc import TABLE1
+    >>> natural_frequencies(TABLE1).round(2)
+    array([12.6, 12.6, 12.6])
+    """
+    return modal_analysis(params).frequencies

@@ -1,0 +1,395 @@
+r"""The paper's particle-swarm optimisation (Section 7.2) on the pyswarms backend.
+
+Settings (:class:`PSOSettings`, defaults are the paper's): 40 particles; inertia
+weight 0.9 -> 0.4 linearly over the first 1000 epochs, then held; c1 = c2 = 2.0;
+velocity and position updates of Eqs. 46-47; stop at 3000 iterations, or when
+the global best has improved by less than 1e-6 over the last 500 iterations
+(the paper's "minimum global error gradient 1e-6" and "500 iterations without
+error change" are the ``ergrd``/``ergrdep`` pair of the PSOt toolbox it used:
+the gradient is measured over that window).  The stop reason distinguishes an
+unchanged best (``"stall"``) from a small change (``"tolerance"``).
+
+pyswarms' own ``GlobalBestPSO.optimize`` cannot hold the inertia after 1000
+epochs and handles bounds its own way, so this module drives the pyswarms
+backend (``create_swarm``, ``Star.compute_gbest``, ``compute_velocity``,
+``compute_position``, ``compute_pbest``) in its documented custom-loop pattern.
+
+Choices the paper does not state (documented in docs/optimisation.md):
+
+* **Search space scaled to the unit cube**: particle coordinates are
+  u = (x - lower) / (upper - lower).  Eqs. 46-47 are invariant under this
+  affine map; only the velocity clamp depends on it.
+* **Velocity clamp** +-0.5 of each variable's range, **bounds** by clipping to
+  the nearest bound (pyswarms' ``"nearest"`` strategy) with the velocity left as is.
+* **Equality l1 = a** (constraint 3) by repair: each particle's l1 coordinate is
+  set to its a coordinate before evaluation, so it holds exactly.
+* **Constraints by Deb's feasibility rules**, encoded in one scalar fitness
+  that pyswarms can compare: a feasible design scores its cost; an infeasible
+  one scores ``INFEASIBLE_OFFSET + total violation``.  Any feasible design beats
+  any infeasible one, and among infeasible ones the smaller violation wins.  No
+  penalty weight has to be tuned.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Callable, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .params import CPMParameters
+from .problem import CONSTRAINTS, VARIABLES, Problem
+
+__all__ = [
+    "PSOSettings",
+    "OptimizationResult",
+    "optimize",
+    "fitness",
+    "solve_slsqp",
+    "INFEASIBLE_OFFSET",
+    "ACTIVE_TOL",
+    "FEASIBILITY_TOL",
+]
+
+#: Fitness offset of infeasible designs.  Eq. 45 is below 2 everywhere inside the
+#: bounds (each term is at most ~0.2 there: tests/test_optimize.py samples it), so
+#: 1e3 puts every infeasible design behind every feasible one.
+INFEASIBLE_OFFSET = 1e3
+#: Normalised constraint values up to this count as satisfied in a result: SLSQP
+#: ends on active constraints with round-off of order 1e-15.
+FEASIBILITY_TOL = 1e-9
+#: A constraint counts as active where -ACTIVE_TOL <= g <= 0 (relative, as g is normalised).
+ACTIVE_TOL = 1e-3
+
+StopReason = Literal["max_iter", "tolerance", "stall", "interrupted"]
+
+
+class PSOSettings(BaseModel):
+    """PSO settings; the defaults are the paper's (Section 7.2)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    n_particles: int = Field(40, ge=2, description="swarm size")
+    w_start: float = Field(0.9, ge=0, description="initial inertia weight")
+    w_end: float = Field(0.4, ge=0, description="final inertia weight")
+    w_epochs: int = Field(1000, ge=1, description="epochs over which the inertia falls linearly")
+    c1: float = Field(2.0, ge=0, description="cognitive (local) acceleration constant")
+    c2: float = Field(2.0, ge=0, description="social (global) acceleration constant")
+    max_iter: int = Field(3000, ge=1, description="iteration limit")
+    tol: float = Field(1e-6, ge=0, description="minimum improvement of the global best over the window")
+    window: int = Field(500, ge=1, description="iterations over which the improvement is measured")
+    velocity_clamp: float = Field(0.5, gt=0, description="velocity limit as a fraction of each range")
+
+    def inertia(self, iteration: int) -> float:
+        """Inertia weight at 0-based ``iteration``: linear over ``w_epochs``, then held."""
+        frac = min(iteration / self.w_epochs, 1.0)
+        return self.w_start + (self.w_end - self.w_start) * frac
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """Outcome of one optimisation run (frozen).  Lengths of ``x`` in mm."""
+
+    x: tuple[float, ...]  #: best design [a, l1, t, r, w] [mm]
+    cost: float  #: Eq. 45 at x
+    g: tuple[float, ...]  #: constraint values at x (columns of :data:`~cpm3prc.problem.CONSTRAINTS`)
+    feasible: bool
+    max_violation: float  #: largest max(g, 0) at x (<= FEASIBILITY_TOL when feasible)
+    active: tuple[str, ...]  #: names of active constraints and variables at a bound
+    stop_reason: StopReason
+    n_iter: int
+    seed: int | None
+    history: tuple[float, ...] = field(repr=False)  #: global-best fitness after each iteration
+    problem: Problem = field(repr=False, compare=False)
+    method: str = "pso"
+
+    @property
+    def design(self) -> CPMParameters:
+        """The best design as a full :class:`CPMParameters`."""
+        return self.problem.design(np.array(self.x))
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary (lengths in mm)."""
+        out = {k: v for k, v in asdict(self).items() if k not in ("problem", "history", "x", "g")}
+        out.update(dict(zip(VARIABLES, self.x)))
+        out["g"] = dict(zip(CONSTRAINTS, self.g))
+        out["active"] = list(self.active)
+        out["history"] = list(self.history)
+        out["problem"] = self.problem.model_dump(mode="json")
+        return out
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the result as JSON, atomically (a temporary file renamed into place)."""
+        write_json_atomic(path, self.as_dict())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "OptimizationResult":
+        """Read a result written by :meth:`save`."""
+        data = json.loads(Path(path).read_text())
+        problem = Problem(**{**data["problem"], "base": CPMParameters(**data["problem"]["base"])})
+        return cls(
+            x=tuple(data[n] for n in VARIABLES),
+            cost=data["cost"],
+            g=tuple(data["g"][n] for n in CONSTRAINTS),
+            feasible=data["feasible"],
+            max_violation=data["max_violation"],
+            active=tuple(data["active"]),
+            stop_reason=data["stop_reason"],
+            n_iter=data["n_iter"],
+            seed=data["seed"],
+            history=tuple(data["history"]),
+            problem=problem,
+            method=data.get("method", "pso"),
+        )
+
+
+def write_json_atomic(path: str | os.PathLike, data) -> None:
+    """Write ``data`` as JSON to ``path`` so that no partial file is ever visible."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(data, fh, indent=2, allow_nan=False)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _repair(problem: Problem, X: np.ndarray) -> np.ndarray:
+    """Enforce l1 = a (constraint 3) exactly, keeping l1 inside its own bounds."""
+    X = X.copy()
+    X[:, 1] = np.clip(X[:, 0], problem.l1_min * 1e3, problem.l1_max * 1e3)
+    X[:, 0] = X[:, 1]
+    return X
+
+
+def fitness(problem: Problem, X) -> np.ndarray:
+    """Deb-rule fitness of designs X (n, 5) [mm]: cost if feasible, else offset + violation."""
+    f, g = problem.evaluate(X)
+    viol = problem.violation(g)
+    return np.where(viol > 0, INFEASIBLE_OFFSET + viol, f)
+
+
+def _active(problem: Problem, x: np.ndarray, g: np.ndarray) -> tuple[str, ...]:
+    names = [n for n, gi in zip(CONSTRAINTS, g) if n not in ("bounds", "l1_equals_a") and -ACTIVE_TOL <= gi <= FEASIBILITY_TOL]
+    if g[CONSTRAINTS.index("l1_equals_a")] == 0:
+        names.append("l1_equals_a")
+    lo, hi = problem.bounds_mm
+    span = hi - lo
+    for name, xi, a, b, s in zip(VARIABLES, x, lo, hi, span):
+        if abs(xi - a) <= ACTIVE_TOL * s:
+            names.append(f"{name}_min")
+        elif abs(xi - b) <= ACTIVE_TOL * s:
+            names.append(f"{name}_max")
+    return tuple(names)
+
+
+def _result(problem, x, stop_reason, n_iter, seed, history, method) -> OptimizationResult:
+    f, g = problem.evaluate(x[None, :])
+    g = g[0]
+    viol = np.maximum(g, 0.0)
+    return OptimizationResult(
+        x=tuple(float(v) for v in x),
+        cost=float(f[0]),
+        g=tuple(float(v) for v in g),
+        feasible=bool(np.all(viol <= FEASIBILITY_TOL)),
+        max_violation=float(viol.max()),
+        active=_active(problem, x, g),
+        stop_reason=stop_reason,
+        n_iter=n_iter,
+        seed=seed,
+        history=tuple(float(h) for h in history),
+        problem=problem,
+        method=method,
+    )
+
+
+def _progress_bar(enabled: bool | None, total: int):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm  # a dependency of pyswarms
+
+    return tqdm(total=total, desc="PSO", unit="it", leave=False)
+
+
+def optimize(
+    problem: Problem | None = None,
+    *,
+    seed: int | None = 0,
+    settings: PSOSettings | None = None,
+    progress: bool | None = None,
+    callback: Callable[[int, float], None] | None = None,
+    polish: bool = False,
+) -> OptimizationResult:
+    """Run the paper's PSO on ``problem`` and return the best design found.
+
+    Parameters
+    ----------
+    problem : the design problem (default: the paper's Section 7 problem).
+    seed : seed of the random numbers (pyswarms draws from numpy's global RNG;
+        its state is saved, seeded and restored).  Same seed, same result on the
+        same machine.  ``None`` draws fresh entropy.
+    settings : PSO settings (default: the paper's).
+    progress : show a progress bar on stderr (default: only on a terminal).
+    callback : called as ``callback(iteration, best_fitness)`` after each iteration.
+    polish : after the PSO, run SLSQP from its best design (:func:`solve_slsqp`
+        with that single start) and return the polished design when it is
+        feasible and no worse (``method="pso+slsqp"``).  Not part of the paper's
+        protocol: the cost valley along a = l1 is so flat (0.2 % in cost from
+        a = 116 to 120 mm) that the PSO's stop rule ends runs anywhere in it.
+
+    Returns
+    -------
+    OptimizationResult
+        Never raises for an infeasible problem: ``feasible`` is False and
+        ``max_violation`` gives the smallest violation found.  Ctrl-C stops the
+        run and returns the best design so far (``stop_reason="interrupted"``).
+    """
+    import pyswarms.backend as P
+    from pyswarms.backend.handlers import BoundaryHandler, VelocityHandler
+    from pyswarms.backend.topology import Star
+
+    problem = Problem() if problem is None else problem
+    settings = PSOSettings() if settings is None else settings
+    lo, hi = problem.bounds_mm
+    span = hi - lo
+    ndim = len(VARIABLES)
+    unit_bounds = (np.zeros(ndim), np.ones(ndim))
+    clamp = (-settings.velocity_clamp, settings.velocity_clamp)
+
+    def to_x(u):
+        return _repair(problem, lo + u * span)
+
+    saved_state = np.random.get_state()
+    np.random.seed(np.random.SeedSequence(seed).generate_state(1)[0] if seed is not None else None)
+    bar = _progress_bar(progress, settings.max_iter)
+    try:
+        swarm = P.create_swarm(
+            n_particles=settings.n_particles,
+            dimensions=ndim,
+            options={"c1": settings.c1, "c2": settings.c2, "w": settings.w_start},
+            bounds=unit_bounds,
+            clamp=clamp,
+        )
+        topology = Star()
+        bh = BoundaryHandler(strategy="nearest")
+        vh = VelocityHandler(strategy="unmodified")
+        history: list[float] = []
+        stop: StopReason = "max_iter"
+        swarm.pbest_cost = np.full(settings.n_particles, np.inf)
+        try:
+            for it in range(settings.max_iter):
+                swarm.options["w"] = settings.inertia(it)
+                swarm.current_cost = fitness(problem, to_x(swarm.position))
+                swarm.pbest_pos, swarm.pbest_cost = P.compute_pbest(swarm)
+                swarm.best_pos, swarm.best_cost = topology.compute_gbest(swarm)
+                history.append(float(swarm.best_cost))
+                if callback is not None:
+                    callback(it, history[-1])
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
+                if it >= settings.window:
+                    gain = history[-1 - settings.window] - history[-1]
+                    if gain == 0.0:
+                        stop = "stall"
+                        break
+                    if gain < settings.tol:
+                        stop = "tolerance"
+                        break
+                swarm.velocity = topology.compute_velocity(swarm, clamp, vh, unit_bounds)
+                swarm.position = topology.compute_position(swarm, unit_bounds, bh)
+        except KeyboardInterrupt:
+            stop = "interrupted"
+        if not history:  # interrupted before the first evaluation
+            swarm.best_pos = swarm.position[0]
+        best_x = to_x(np.asarray(swarm.best_pos)[None, :])[0]
+    finally:
+        np.random.set_state(saved_state)
+        if bar is not None:
+            bar.close()
+    result = _result(problem, best_x, stop, len(history), seed, history, "pso")
+    if polish and stop != "interrupted":
+        local = solve_slsqp(problem, best_x[None, :])
+        if local.feasible and local.cost <= result.cost:
+            result = replace(local, stop_reason=result.stop_reason, n_iter=result.n_iter, seed=seed,
+                             history=result.history, method="pso+slsqp")
+    return result
+
+
+def solve_slsqp(
+    problem: Problem | None = None,
+    starts: int | np.ndarray = 20,
+    *,
+    seed: int = 0,
+) -> OptimizationResult:
+    """Deterministic constrained solve of the same :class:`Problem` with SciPy's SLSQP.
+
+    Used to check the PSO: multi-start SLSQP on the cost of Eq. 45 with the
+    inequality constraints g <= 0 (except ``bounds``, passed as bounds, and
+    ``l1_equals_a``, passed as the equality l1 - a = 0).
+
+    Parameters
+    ----------
+    starts : number of random starts (uniform in the bounds, from ``seed``), or
+        an array (n, 5) of starting points [mm].
+
+    Returns
+    -------
+    The best feasible local solution (or the least infeasible one), as an
+    :class:`OptimizationResult` with ``method="slsqp"``.
+    """
+    from scipy.optimize import minimize
+
+    problem = Problem() if problem is None else problem
+    lo, hi = problem.bounds_mm
+    span = hi - lo
+    if np.isscalar(starts):
+        rng = np.random.default_rng(seed)
+        X0 = lo + rng.random((int(starts), len(VARIABLES))) * span
+    else:
+        X0 = np.atleast_2d(np.asarray(starts, dtype=float))
+    ineq = [i for i, n in enumerate(CONSTRAINTS) if n not in ("bounds", "l1_equals_a")]
+
+    # Work in unit-cube coordinates for good scaling.
+    def x_of(u):
+        return lo + u * span
+
+    def cost(u):
+        return float(problem.evaluate(x_of(u)[None, :])[0][0])
+
+    def cons(u):
+        return -problem.evaluate(x_of(u)[None, :])[1][0, ineq]
+
+    best = None
+    for x0 in X0:
+        x0 = _repair(problem, x0[None, :])[0]
+        sol = minimize(
+            cost,
+            (x0 - lo) / span,
+            method="SLSQP",
+            bounds=[(0.0, 1.0)] * len(VARIABLES),
+            constraints=[
+                {"type": "ineq", "fun": cons},
+                {"type": "eq", "fun": lambda u: np.array([x_of(u)[1] - x_of(u)[0]]) / span[0]},
+            ],
+            options={"maxiter": 500, "ftol": 1e-12},
+        )
+        x = _repair(problem, np.clip(x_of(sol.x), lo, hi)[None, :])[0]
+        f, g = problem.evaluate(x[None, :])
+        viol = float(problem.violation(g)[0])
+        key = (viol > FEASIBILITY_TOL, viol, float(f[0]))
+        if best is None or key < best[0]:
+            best = (key, x)
+    return _result(problem, best[1], "tolerance", 0, seed, (), "slsqp")
