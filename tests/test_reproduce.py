@@ -10,7 +10,8 @@ from conftest import printed_tolerance
 REQUIRED_IDS = {"eq1_buckling_load", "eq1_buckling_stroke", "eq35_actuation_force", "workspace_edge"}
 
 
-def test_json_schema_and_required_ids(capsys):
+def test_json_schema_and_required_ids(capsys, monkeypatch, table):
+    monkeypatch.setattr("cpm3prc.reproduce.rows", lambda: table)  # reuse the module's PSO runs
     assert main(["reproduce", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     got = {r["id"]: r for r in data["rows"]}
@@ -18,7 +19,9 @@ def test_json_schema_and_required_ids(capsys):
     for r in data["rows"]:
         assert set(r) >= {"id", "quantity", "where", "paper", "model", "unit", "rel_error", "kind"}
         assert r["kind"] in ("analytic", "fea")
+    assert {"eq44_natural_frequency", "table2_a", "table2_w", "fig15_cost"} <= set(got)
     assert got["eq1_buckling_load"]["unit"] == "N"
+    assert got["eq44_natural_frequency"]["unit"] == "Hz" and got["table2_a"]["unit"] == "mm"
     assert got["eq1_buckling_stroke"]["unit"] == "mm"
     assert got["workspace_edge"]["unit"] == "um"
     assert got["eq1_buckling_load"]["model"] == pytest.approx(flexure.buckling_load(TABLE1))
@@ -26,25 +29,52 @@ def test_json_schema_and_required_ids(capsys):
     assert got["eq35_actuation_force"]["model"] == pytest.approx(f)
 
 
-@pytest.mark.parametrize("row", [r for r in rows() if r.kind == "analytic" and r.printed], ids=lambda r: r.id)
-def test_every_analytic_row_matches_its_printed_digits(row):
-    assert abs(row.model - row.paper) <= printed_tolerance(row.printed), (
-        f"{row.id}: model {row.model} {row.unit} vs paper {row.printed}"
-    )
+@pytest.fixture(scope="module")
+def table():
+    return rows()
 
 
-def test_fea_rows_are_reported_with_their_gap():
-    fea = [r for r in rows() if r.kind == "fea"]
+ANALYTIC_IDS = [
+    "eq1_buckling_load", "eq1_buckling_stroke", "eq35_actuation_force", "workspace_edge",
+    "eq44_natural_frequency", "table2_a", "table2_l1", "table2_t", "table2_r", "table2_w", "fig15_cost",
+]
+
+
+@pytest.mark.parametrize("row_id", ANALYTIC_IDS)
+def test_every_analytic_row_matches(table, row_id):
+    row = {r.id: r for r in table}[row_id]
+    assert row.kind == "analytic" and row.paper is not None
+    tol = row.tolerance if row.tolerance is not None else printed_tolerance(row.printed)
+    assert abs(row.model - row.paper) <= tol, f"{row.id}: model {row.model} {row.unit} vs paper {row.printed}"
+
+
+def test_the_table_lists_every_analytic_row_tested(table):
+    analytic = {r.id for r in table if r.kind == "analytic" and r.paper is not None}
+    assert analytic == set(ANALYTIC_IDS)
+
+
+FEA_IDS = {
+    "fea_table1_actuation_stiffness", "fea_table2_actuation_stiffness", "fea_eq35_actuation_force",
+    "fea_table1_natural_frequency", "fea_table2_natural_frequency", "fea_table2_workspace_edge",
+    "fea_table2_resolution", "fea_table2_parasitic_ux",
+}
+
+
+def test_fea_rows_are_reported_with_their_gap(table):
+    fea = [r for r in table if r.kind == "fea"]
+    assert FEA_IDS <= {r.id for r in fea}
     assert fea, "the FEA comparisons must be in the table"
     for r in fea:
         assert r.paper is not None and r.rel_error == pytest.approx((r.model - r.paper) / r.paper)
 
 
-def test_text_table_lists_every_row(capsys):
+def test_text_table_lists_every_row(capsys, monkeypatch, table):
+    monkeypatch.setattr("cpm3prc.reproduce.rows", lambda: table)
     assert main(["reproduce"]) == 0
     out = capsys.readouterr().out
-    for r in rows():
+    for r in table:
         assert r.id in out
+    assert " NO" not in out  # every analytic row matches
 
 
 def test_unknown_command_exits_2(capsys):

@@ -10,7 +10,7 @@ from .errors import FormulaDomainError, ParameterError
 def _first_bad(arr: np.ndarray, bad: np.ndarray) -> str:
     idx = np.argwhere(bad)[0]
     where = f" at index {tuple(int(i) for i in idx)}" if arr.ndim else ""
-    return f"{arr[tuple(idx)]!r}{where}"
+    return f"{float(arr[tuple(idx)])!r}{where}"
 
 
 def positive(name: str, value, unit: str) -> np.ndarray:

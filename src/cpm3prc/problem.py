@@ -161,7 +161,7 @@ class Problem(BaseModel):
         if bad.any():
             i, j = (int(k) for k in np.argwhere(bad)[0])
             raise ParameterError(
-                f"X[{i}, {j}] ({VARIABLES[j]}) = {X[i, j]!r} mm is invalid: every variable must be > 0 mm"
+                f"X[{i}, {j}] ({VARIABLES[j]}) = {float(X[i, j])!r} mm is invalid: every variable must be > 0 mm"
             )
         a, l1, t, r, w = (X[..., j] * _MM for j in range(5))
         b = self.base

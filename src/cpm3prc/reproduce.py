@@ -19,8 +19,11 @@ import warnings
 from dataclasses import asdict, dataclass
 from typing import Callable, Iterable, Literal
 
-from . import flexure, parasitic, statics, workspace
+import numpy as np
+
+from . import dynamics, flexure, parasitic, statics, workspace
 from .presets import TABLE1, TABLE2
+from .problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 __all__ = ["Row", "rows", "to_json", "format_table"]
 
@@ -41,6 +44,8 @@ class Row:
     note: str = ""
     #: the paper's value exactly as printed (its digits set the regression tolerance)
     printed: str | None = None
+    #: absolute acceptance tolerance [row unit] where the printed digits do not set it
+    tolerance: float | None = None
 
     @property
     def rel_error(self) -> float | None:
@@ -49,14 +54,25 @@ class Row:
             return None
         return (self.model - self.paper) / self.paper
 
+    @property
+    def acceptance(self) -> float | None:
+        """Absolute tolerance [row unit]: ``tolerance`` if set, else half a unit of the last printed digit."""
+        if self.tolerance is not None:
+            return self.tolerance
+        if self.printed is None:
+            return None
+        decimals = len(self.printed.split(".")[1]) if "." in self.printed else 0
+        return 0.5 * 10.0**-decimals
+
     def as_dict(self) -> dict:
         out = asdict(self)
         out.pop("printed")
         out["rel_error"] = self.rel_error
+        out["tolerance"] = self.acceptance
         return out
 
 
-def _row(id, quantity, where, printed, model, unit, kind, note="") -> Row:
+def _row(id, quantity, where, printed, model, unit, kind, note="", tolerance=None) -> Row:
     return Row(
         id=id,
         quantity=quantity,
@@ -67,6 +83,7 @@ def _row(id, quantity, where, printed, model, unit, kind, note="") -> Row:
         kind=kind,
         note=note,
         printed=printed,
+        tolerance=tolerance,
     )
 
 
@@ -130,8 +147,60 @@ def _workspace() -> list[Row]:
     ]
 
 
-#: The row groups, in display order.  Later modules (dynamics, optimisation) add theirs.
-BUILDERS: tuple[Callable[[], list[Row]], ...] = (_buckling, _statics, _workspace)
+def _dynamics() -> list[Row]:
+    f1 = dynamics.natural_frequencies(TABLE1)
+    f2 = dynamics.natural_frequencies(TABLE2)
+    return [
+        _row("eq44_natural_frequency", "First natural frequency, Table 1", "Eq. 44", "12.6", f1[0], "Hz",
+             "analytic", "identification target of platform_ratio (Table 1): matches by construction"),
+        _row("fea_table1_natural_frequency", "First natural frequency vs FEA, Table 1", "Sec. 6.2",
+             "12.4", f1[0], "Hz", "fea"),
+        _row("fea_table2_natural_frequency", "First natural frequency vs FEA, Table 2", "Sec. 7.3",
+             "35.0", f2[0], "Hz", "fea", "identified so that eta f = 2 f_ctrl = 36 Hz at Table 2"),
+    ]
+
+
+#: The paper's protocol (Section 7.2): ten independent runs.
+PROTOCOL_RUNS = 10
+#: Acceptance of the optimisation rows (relative for a, l1, t, r and the cost; mm for w).
+OPTIMUM_RTOL = {"a": 0.01, "l1": 0.01, "t": 0.01, "r": 0.01}
+OPTIMUM_W_ATOL = 0.05
+COST_RTOL = 0.03
+
+
+def protocol_runs(runs: int = PROTOCOL_RUNS, *, polish: bool = False):
+    """The paper's protocol: ``runs`` independent PSO runs, seeds 0 .. runs-1, on :class:`Problem` ()."""
+    from .optimize import optimize
+
+    problem = Problem()
+    return [optimize(problem, seed=seed, progress=False, polish=polish) for seed in range(runs)]
+
+
+def _optimisation() -> list[Row]:
+    results = protocol_runs()
+    best = min(results, key=lambda r: r.cost)
+    X = np.array([r.x for r in results])
+    out = []
+    for j, name in enumerate(VARIABLES):
+        printed = f"{PUBLISHED_OPTIMUM[name]:.2f}"
+        tol = OPTIMUM_W_ATOL if name == "w" else OPTIMUM_RTOL[name] * PUBLISHED_OPTIMUM[name]
+        out.append(_row(
+            f"table2_{name}", f"Optimised {name} (best of {len(results)} PSO runs)", "Table 2",
+            printed, best.x[j], "mm", "analytic",
+            f"seed {best.seed}; all {len(results)} runs: {X[:, j].min():.4g} to {X[:, j].max():.4g} mm",
+            tolerance=tol,
+        ))
+    costs = [r.cost for r in results]
+    out.append(_row(
+        "fig15_cost", "Final global-best cost (Eq. 45)", "Fig. 15", f"{PUBLISHED_COST}", best.cost, "-",
+        "analytic", f"all {len(results)} runs: {min(costs):.6f} to {max(costs):.6f}; active at the best: "
+        + ", ".join(best.active), tolerance=COST_RTOL * PUBLISHED_COST,
+    ))
+    return out
+
+
+#: The row groups, in display order.
+BUILDERS: tuple[Callable[[], list[Row]], ...] = (_buckling, _statics, _workspace, _dynamics, _optimisation)
 
 
 def rows(builders: Iterable[Callable[[], list[Row]]] = BUILDERS) -> list[Row]:
@@ -159,17 +228,20 @@ def to_json(table: list[Row]) -> str:
 
 def format_table(table: list[Row]) -> str:
     """A plain-text table: id, quantity, where, paper, model, unit, rel. error, kind."""
-    head = ("id", "quantity", "where", "paper", "model", "unit", "rel.err", "kind")
+    head = ("id", "quantity", "where", "paper", "model", "unit", "rel.err", "kind", "match")
     body = []
     for r in table:
         rel = "-" if r.rel_error is None else f"{100 * r.rel_error:+.2f}%"
-        model = f"{r.model:.4g}" if abs(r.model) < 1e-3 or abs(r.model) >= 1e5 else f"{r.model:.4f}"
-        body.append((r.id, r.quantity, r.where, r.printed or "-", model, r.unit, rel, r.kind))
+        match = "-"
+        if r.kind == "analytic" and r.paper is not None:
+            match = "yes" if abs(r.model - r.paper) <= r.acceptance else "NO"
+        body.append((r.id, r.quantity, r.where, r.printed or "-", f"{r.model:.6g}", r.unit, rel, r.kind, match))
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
     line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()
     out = [line(head), line(["-" * w for w in widths])] + [line(b) for b in body]
     notes = [f"  {r.id}: {r.note}" for r in table if r.note]
-    out += ["", "kind: analytic = the paper's own formula result (must match its digits);",
+    out += ["", "kind: analytic = the paper's own formula result; match = within half a unit of its last",
+            "      printed digit (optimisation rows: 1 % on a, l1, t, r; 0.05 mm on w; 3 % on the cost);",
             "      fea = the paper's ANSYS result, shown against the analytic model (a gap, not a bug).",
             "", "Notes:"] + notes
     return "\n".join(out)

@@ -1,0 +1,115 @@
+import numpy as np
+import pytest
+
+from cpm3prc import TABLE1, TABLE2, ParameterError, dynamics, statics
+from cpm3prc.identify import identify_mass_model, table2_on_active_set
+from cpm3prc.presets import MASS_MODEL
+from cpm3prc.problem import Problem
+
+
+def test_table1_frequency_eq44():
+    """Eq. 44: 12.6 Hz for Table 1, within 1 % (an identification target; see test_identify)."""
+    f = dynamics.natural_frequencies(TABLE1)
+    assert f.shape == (3,)
+    assert f[0] == pytest.approx(12.6, rel=0.01)
+
+
+def test_three_equal_frequencies_and_translation_modes(design):
+    """Section 6.2: the first three modes are translations along x, y, z with the same frequency."""
+    modal = dynamics.modal_analysis(design)
+    assert np.allclose(modal.frequencies, modal.frequencies[0], rtol=1e-12)
+    M = dynamics.mass_matrix(design)
+    assert np.allclose(modal.shapes.T @ M @ modal.shapes, np.eye(3), atol=1e-12)
+
+
+def test_mass_and_stiffness_positive_definite(design):
+    for mat in (dynamics.mass_matrix(design), dynamics.stiffness_matrix(design)):
+        assert np.allclose(mat, mat.T)
+        assert np.all(np.linalg.eigvalsh(mat) > 0)
+
+
+def test_eq38_coefficients_from_kinetic_energy():
+    """T = 1/2 M qdot^2 with A_p = 2: translating with d counts A_p^2 = 4; a bar pivoting at one end
+    with tip speed d' counts A_p^2 / 3; moving with q counts 1 (docs/theory/dynamics.md)."""
+    ap2 = TABLE1.amplification**2
+    translate, pivot = ap2, ap2 / 3
+    # m0 and m1 translate; two lever arms pivot; m3 moves with q; four legs pivot and two translate.
+    expected = (translate, translate, 2 * pivot, 1.0, 4 * pivot + 2 * translate)
+    assert dynamics.MASS_COEFFICIENTS == pytest.approx(expected)
+
+
+def test_frequency_uses_eq39_stiffness():
+    K = dynamics.stiffness_matrix(TABLE1)[0, 0]
+    assert K == pytest.approx(statics.actuation_stiffness(TABLE1, "eq39"))
+    M = dynamics.mass_matrix(TABLE1)[0, 0]
+    assert dynamics.natural_frequencies(TABLE1)[0] == pytest.approx(np.sqrt(K / M) / (2 * np.pi))
+
+
+def test_part_masses_from_geometry_scale_with_density_and_size():
+    m = dynamics.part_masses(TABLE2)
+    heavier = dynamics.part_masses(TABLE2.replace(rho=2 * TABLE2.rho))
+    assert np.allclose(np.array(heavier), 2 * np.array(m))
+    longer = dynamics.part_masses(TABLE2.replace(a=2 * TABLE2.a))
+    assert longer.m4 == pytest.approx(2 * m.m4) and longer.m0 == m.m0
+    assert m.m2 == pytest.approx(TABLE2.rho * TABLE2.l1 * TABLE2.w**2)
+
+
+def test_gravity_eq40():
+    m = dynamics.part_masses(TABLE1)
+    G = dynamics.gravity_vector(TABLE1)
+    assert G[0] == 0 and G[2] == 0
+    assert G[1] == pytest.approx(2 * (m.m0 + 3 * m.m1 + 6 * m.m2 + 3 * m.m3 + 6 * m.m4) * 9.80665)
+    with pytest.raises(ParameterError, match="g"):
+        dynamics.gravity_vector(TABLE1, g=-1.0)
+
+
+def test_batched_part_masses_equal_scalar(rng):
+    a = rng.uniform(0.06, 0.16, 6)
+    w = rng.uniform(0.01, 0.016, 6)
+    batched = dynamics.part_masses_from_dimensions(2810.0, a, a, 0.024, 0.092, w, 0.1, 5.0)
+    for i in range(6):
+        single = dynamics.part_masses(TABLE2.replace(a=a[i], l1=a[i], w=w[i], leg_depth=0.1, platform_ratio=5.0))
+        assert np.allclose([x[i] for x in batched], single, rtol=1e-14)
+
+
+def test_bad_mass_inputs():
+    with pytest.raises(ParameterError, match="rho"):
+        dynamics.part_masses_from_dimensions(-1.0, 0.1, 0.1, 0.02, 0.09, 0.01, 0.1, 5.0)
+    with pytest.raises(ParameterError, match="M \\(mass\\)"):
+        dynamics.frequency(1e5, 0.0)
+
+
+# --- identification --------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def identified():
+    return identify_mass_model()
+
+
+def test_identification_reruns_to_the_presets(identified):
+    """The presets store the identification's result: rerunning it gives it back."""
+    assert identified.leg_depth == pytest.approx(MASS_MODEL["leg_depth_mm"] * 1e-3, rel=1e-9)
+    assert identified.platform_ratio_table1 == pytest.approx(MASS_MODEL["platform_ratio_table1"], rel=1e-9)
+    assert identified.platform_ratio_table2 == pytest.approx(MASS_MODEL["platform_ratio_table2"], rel=1e-9)
+    assert TABLE1.leg_depth == TABLE2.leg_depth == pytest.approx(identified.leg_depth, rel=1e-9)
+
+
+def test_identified_constants_reproduce_their_targets(identified):
+    """Each constant fixes one published number; check each is met."""
+    assert identified.mass_table1 == pytest.approx(18.11, abs=0.01)  # SPEC.md: 12.6 Hz needs 18.1 kg
+    assert identified.mass_table2 == pytest.approx(7.25, abs=0.01)  # SPEC.md: 7.25 kg
+    problem = Problem()
+    x = table2_on_active_set()[None, :]
+    assert problem.eta * problem.frequency(x)[0] == pytest.approx(2 * problem.f_ctrl, rel=1e-9)
+
+
+def test_table1_platform_close_to_table2_platform(identified):
+    """A cross-check the identification does not impose: the two platforms come out about the
+    same absolute size (Table 1: 52.1 mm, Table 2: 51.2 mm cube side)."""
+    side1 = identified.platform_ratio_table1 * TABLE1.w
+    side2 = identified.platform_ratio_table2 * TABLE2.w
+    assert side1 == pytest.approx(side2, rel=0.03)
+    # Table 1 with Table 2's platform side: 12.6 Hz is reproduced to 0.5 %.
+    t1 = TABLE1.replace(platform_ratio=side2 / TABLE1.w)
+    assert dynamics.natural_frequencies(t1)[0] == pytest.approx(12.6, rel=0.005)

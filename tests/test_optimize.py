@@ -1,0 +1,220 @@
+"""The PSO of Section 7 and the problem behind it."""
+
+import json
+import signal
+
+import numpy as np
+import pytest
+
+from cpm3prc import ParameterError, TABLE2
+from cpm3prc.cli import main
+from cpm3prc.optimize import (
+    INFEASIBLE_OFFSET,
+    OptimizationResult,
+    PSOSettings,
+    fitness,
+    optimize,
+    solve_slsqp,
+)
+from cpm3prc.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from cpm3prc.reproduce import COST_RTOL, OPTIMUM_RTOL, OPTIMUM_W_ATOL, protocol_runs
+
+TABLE2_X = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
+
+
+# --- the problem ----------------------------------------------------------------------------
+
+
+def test_cost_at_table2_matches_fig15():
+    """Eq. 45 with e_i in um and t, r, w in mm at Table 2 (SPEC.md: 0.06154 with l = 103 mm)."""
+    f, g = Problem().evaluate(TABLE2_X[None, :])
+    assert f.shape == (1,) and g.shape == (1, len(CONSTRAINTS))
+    assert f[0] == pytest.approx(0.06154, abs=0.000005)
+    assert f[0] == pytest.approx(PUBLISHED_COST, rel=COST_RTOL)
+
+
+def test_evaluate_is_batched_and_agrees_with_rows(rng):
+    problem = Problem()
+    lo, hi = problem.bounds_mm
+    X = lo + rng.random((50, 5)) * (hi - lo)
+    f, g = problem.evaluate(X)
+    for i in range(0, 50, 7):
+        fi, gi = problem.evaluate(X[i : i + 1])
+        assert fi[0] == f[i] and np.array_equal(gi[0], g[i])
+
+
+def test_cost_is_far_below_the_infeasible_offset(rng):
+    """Deb's rules need every feasible cost below INFEASIBLE_OFFSET: sample the whole box."""
+    problem = Problem()
+    lo, hi = problem.bounds_mm
+    f, _ = problem.evaluate(lo + rng.random((200_000, 5)) * (hi - lo))
+    assert f.max() < 2.0 < INFEASIBLE_OFFSET
+
+
+def test_fitness_orders_feasible_before_infeasible():
+    problem = Problem()
+    feasible = np.array([[120.0, 120.0, 1.19, 2.975, 10.0]])
+    infeasible = np.array([[120.0, 120.0, 0.5, 2.975, 10.0]])  # frequency far too low
+    assert fitness(problem, feasible)[0] < 1 < INFEASIBLE_OFFSET < fitness(problem, infeasible)[0]
+
+
+def test_problem_bad_input():
+    with pytest.raises(ParameterError, match=r"expected \(n, 5\)"):
+        Problem().evaluate(np.ones(5))
+    with pytest.raises(ParameterError, match=r"X\[0, 2\] \(t\) = -1.0 mm is invalid"):
+        Problem().evaluate(np.array([[100, 100, -1.0, 3, 10]]))
+    with pytest.raises(ParameterError, match="not finite"):
+        Problem().evaluate(np.array([[100, 100, np.nan, 3, 10]]))
+    with pytest.raises(ParameterError, match="unknown field 'fctrl'"):
+        Problem(fctrl=20.0)
+    with pytest.raises(ParameterError, match="lower 12 mm must be below upper 10 mm"):
+        Problem(w_min=12e-3, w_max=10e-3)
+
+
+# --- the paper's protocol -------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return protocol_runs()
+
+
+def _within(x):
+    ok = {n: abs(x[j] - TABLE2_X[j]) <= OPTIMUM_RTOL[n] * TABLE2_X[j] for j, n in enumerate(VARIABLES[:4])}
+    ok["w"] = abs(x[4] - TABLE2_X[4]) <= OPTIMUM_W_ATOL
+    return ok
+
+
+def test_every_run_is_feasible_with_l1_exactly_a_and_fig15_cost(runs):
+    assert len(runs) == 10
+    for r in runs:
+        assert r.feasible and r.x[0] == r.x[1], r
+        assert r.cost == pytest.approx(PUBLISHED_COST, rel=COST_RTOL), r
+        assert _within(r.x)["w"], r
+        assert {"freq_low", "l1_equals_a", "w_min"} <= set(r.active), r
+        assert r.stop_reason in ("tolerance", "stall", "max_iter")
+        assert len(r.history) == r.n_iter and all(np.diff(r.history) <= 0)
+
+
+def test_best_of_ten_runs_is_table2(runs):
+    best = min(runs, key=lambda r: r.cost)
+    assert all(_within(best.x).values()), best.x
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: with the paper's stop rule (gain < 1e-6 over 500 iterations) 10 seeded runs end "
+    "anywhere along the flat valley a = l1 in 115.9..122.0 mm (-3.4 %..+1.7 %), t 1.170..1.200 mm, "
+    "at costs 0.061581..0.061684 (0.17 % apart); see docs/optimisation.md",
+)
+def test_every_run_within_1_percent_of_table2(runs):
+    bad = {r.seed: np.round(r.x, 3).tolist() for r in runs if not all(_within(r.x).values())}
+    assert not bad, f"runs outside 1 % of Table 2: {bad}"
+
+
+def test_every_polished_run_within_1_percent_of_table2():
+    for seed in range(10):
+        r = optimize(seed=seed, polish=True, progress=False)
+        assert r.method == "pso+slsqp" and all(_within(r.x).values()), (seed, r.x)
+        assert r.feasible and r.x[0] == r.x[1]
+
+
+def test_same_seed_same_result_and_rng_restored():
+    state = np.random.get_state()[1].copy()
+    settings = PSOSettings(max_iter=200)
+    a = optimize(seed=7, settings=settings, progress=False)
+    assert np.array_equal(np.random.get_state()[1], state), "global RNG state not restored"
+    b = optimize(seed=7, settings=settings, progress=False)
+    c = optimize(seed=8, settings=settings, progress=False)
+    assert a.x == b.x and a.history == b.history
+    assert a.history != c.history
+
+
+def test_inertia_schedule_is_held_after_1000_epochs():
+    s = PSOSettings()
+    assert s.inertia(0) == 0.9 and s.inertia(500) == pytest.approx(0.65)
+    assert s.inertia(1000) == pytest.approx(0.4) and s.inertia(2999) == pytest.approx(0.4)
+
+
+# --- the optimiser really optimises ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("changes", [{"f_ctrl": 25.0}, {"w_min": 12e-3}], ids=["f_ctrl=25Hz", "w_min=12mm"])
+def test_pso_agrees_with_multistart_slsqp(changes):
+    problem = Problem(**changes)
+    reference = solve_slsqp(problem, 10)
+    result = optimize(problem, seed=0, progress=False)
+    assert reference.feasible and result.feasible
+    assert result.cost == pytest.approx(reference.cost, rel=0.01)
+    polished = optimize(problem, seed=0, progress=False, polish=True)
+    assert np.allclose(polished.x, reference.x, rtol=0.01), (polished.x, reference.x)
+
+
+def test_infeasible_problem_reports_smallest_violation():
+    """f_ctrl = 500 Hz: 2 f_ctrl = 1000 Hz > f_max / 15 = 66.7 Hz, so nothing is feasible.
+    The least violation is at eta f = 66.7 Hz: 1 - 66.7/1000 = 0.933."""
+    r = optimize(Problem(f_ctrl=500.0), seed=0, progress=False)
+    assert not r.feasible
+    assert r.max_violation == pytest.approx(1 - (1000 / 15) / 1000, rel=1e-6)
+
+
+def test_ctrl_c_returns_best_so_far():
+    def interrupt(it, best):
+        if it == 50:
+            raise KeyboardInterrupt
+
+    r = optimize(seed=0, callback=interrupt, progress=False)
+    assert r.stop_reason == "interrupted" and r.n_iter == 51 and np.isfinite(r.cost)
+
+
+def test_result_save_load_round_trip(tmp_path):
+    r = optimize(seed=3, settings=PSOSettings(max_iter=100), progress=False)
+    path = tmp_path / "run.json"
+    r.save(path)
+    back = OptimizationResult.load(path)
+    assert back.x == r.x and back.cost == r.cost and back.history == r.history
+    assert back.design == r.design
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+# --- CLI ---------------------------------------------------------------------------------------
+
+
+def test_cli_optimize_json(capsys, tmp_path):
+    out = tmp_path / "runs.json"
+    assert main(["optimize", "--seed", "1", "--runs", "2", "--json", "--out", str(out), "--set", "f_ctrl=25"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r["seed"] for r in data["runs"]] == [1, 2]
+    for r in data["runs"]:
+        assert set(r) >= {"seed", "a", "l1", "t", "r", "w", "cost", "stop_reason", "active"}
+        assert r["a"] == r["l1"] and 60 <= r["a"] <= 160  # mm
+    saved = json.loads(out.read_text())
+    assert saved["runs"][0]["problem"]["f_ctrl"] == 25.0 and saved["runs"][0]["history"]
+
+
+def test_cli_out_is_atomic(tmp_path, monkeypatch):
+    """A failure while writing leaves no partial file and keeps an existing one intact."""
+    out = tmp_path / "runs.json"
+    out.write_text("old")
+
+    def broken_dump(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("cpm3prc.optimize.json.dump", broken_dump)
+    with pytest.raises(OSError, match="disk full"):
+        main(["optimize", "--out", str(out), "--set", "f_ctrl=25"])
+    assert out.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.json"]
+
+
+@pytest.mark.parametrize(
+    "item, message",
+    [("fctrl=20", "unknown field 'fctrl'"), ("f_ctrl=abc", "is not a number"), ("f_ctrl=-3", "greater than 0"),
+     ("l2_rule=both", "'fixed' or 'lever'"), ("f_ctrl", "unknown field")],
+)
+def test_cli_bad_set_exits_2_listing_fields(capsys, item, message):
+    with pytest.raises(SystemExit) as exc:
+        main(["optimize", "--set", item])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "valid fields: eta, f_ctrl [Hz]" in err and "w_min [mm]" in err
