@@ -19,8 +19,8 @@ def positive(name: str, value, unit: str) -> np.ndarray:
     bad = ~(np.isfinite(arr) & (arr > 0))
     if bad.any():
         raise ParameterError(
-            f"{name} = {_first_bad(arr, bad)} {unit} is invalid: "
-            f"allowed range is finite and > 0 {unit}".rstrip()
+            f"{name} = {_first_bad(arr, bad)}{' ' + unit if unit else ''} is invalid: "
+            f"allowed range is finite and > 0{' ' + unit if unit else ''}"
         )
     return arr
 
@@ -48,7 +48,7 @@ def in_open_interval(name: str, value, low: float, high: float, unit: str, why: 
     bad = ~((arr > low) & (arr < high))
     if bad.any():
         raise FormulaDomainError(
-            f"{name} = {_first_bad(arr, bad)} {unit} is outside the domain of {why}: "
-            f"allowed range is {low:g} < {name} < {high:g} {unit}".rstrip()
+            f"{name} = {_first_bad(arr, bad)}{' ' + unit if unit else ''} is outside the domain of {why}: "
+            f"allowed range is {low:g} < {name} < {high:g}{' ' + unit if unit else ''}"
         )
     return arr

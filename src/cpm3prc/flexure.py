@@ -148,8 +148,11 @@ def validity_ratio(t, r):
 def check_validity(t, r, *, stacklevel: int = 2) -> bool:
     """Warn with :class:`FormulaValidityWarning` where t/(2r) > 0.2 (Eq. 20).
 
-    Eqs. 18-19 and 27 are within 10 % of the exact compliances only for
-    0 < t/(2r) <= 0.2.  Returns True when every value is inside that range.
+    The paper states Eq. 20 for Eqs. 18-19: within 10 % of the true
+    compliances only for 0 < t/(2r) <= 0.2.  Returns True when every value is
+    inside that range.  (Eq. 27 rests on the same thin-hinge simplification but
+    the paper gives it no range; :mod:`cpm3prc.hinges` compares it with the exact
+    compliance.)
     """
     ratio = validity_ratio(t, r)
     ok = bool(np.all(ratio <= VALIDITY_LIMIT))
@@ -157,7 +160,7 @@ def check_validity(t, r, *, stacklevel: int = 2) -> bool:
         worst = float(np.max(ratio))
         warnings.warn(
             f"t/(2r) = {worst:.5g} exceeds {VALIDITY_LIMIT} (Eq. 20): the simplified "
-            "Paros-Weisbord hinge formulas (Eqs. 18, 19, 27) may deviate by more than 10 %",
+            "Paros-Weisbord stiffness ratios (Eqs. 18, 19) may deviate by more than 10 %",
             FormulaValidityWarning,
             stacklevel=stacklevel,
         )

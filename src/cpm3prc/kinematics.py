@@ -49,7 +49,7 @@ def _roots(params: CPMParameters, p: np.ndarray) -> np.ndarray:
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         raise UnreachablePositionError(
             f"position p = {p[idx[:-1]].tolist()} m is outside the reachable set: leg {idx[-1] + 1} "
-            f"needs the other two coordinates within a circle of radius l = {params.l} m "
+            f"needs the other two coordinates within a circle of radius l = {params.l:.6g} m "
             "(Eq. 4 has no real solution there)"
         )
     return np.sqrt(arg)
@@ -192,7 +192,13 @@ def forward(
     p = -d.copy()
     tol = rtol * params.l
     for _ in range(max_iter):
-        s = _roots(params, p)
+        try:
+            s = _roots(params, p)
+        except UnreachablePositionError:
+            raise UnreachablePositionError(
+                f"displacement d = {d.tolist() if d.ndim == 1 else '(array)'} m has no platform position: "
+                f"Newton's method left the set where Eq. 4 is real (leg length l = {params.l:.6g} m)"
+            ) from None
         residual = -p - params.l + s - d
         if np.max(np.abs(residual), initial=0.0) <= tol:
             return p

@@ -13,7 +13,7 @@ and reports convert back with :meth:`CPMParameters.to_display_units`.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -92,8 +92,6 @@ class CPMParameters(BaseModel):
     platform_ratio: float = _field(
         "platform cube side over hinge width w (identified)", "1", gt=0
     )
-
-    _LENGTHS: ClassVar[tuple[str, ...]] = ("a", "b", "l", "l1", "l2", "l3", "t", "r", "w")
 
     def __init__(self, /, **data: Any) -> None:
         try:
@@ -207,7 +205,7 @@ def _format_validation_error(cls: type[CPMParameters], exc: ValidationError) -> 
         unit = info.json_schema_extra["unit"]  # type: ignore[index]
         unit = "" if unit == "1" else unit
         if err["type"] == "missing":
-            msgs.append(f"{name} ({_describe(info)}) is missing: give a value in {unit}")
+            msgs.append(f"{name} ({_describe(info)}) is missing: give a value" + (f" in {unit}" if unit else ""))
         else:
             msgs.append(
                 f"{name} ({_describe(info)}) = {err.get('input')!r}{' ' + unit if unit else ''} is invalid: "

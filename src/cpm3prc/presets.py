@@ -11,7 +11,7 @@ Values the paper does not give for a design are stated here with their source:
 * Table 2 gives only the optimised variables a, l1, t, r, w.  The paper says
   l "can be determined with an offset from a" and that "other parameters have
   little effects"; the non-optimised lengths b, l, l2 and l3 are held at their
-  Table 1 values (docs/theory/parameters.md explains why this reading, and not
+  Table 1 values (docs/parameters.md explains why this reading, and not
   l2 = l1/A_p, is the one that reproduces the paper's optimum).  The kinematic
   amplification stays A_p = 2 as stated in Section 4.2.
 * The mass model's ``leg_depth`` and ``platform_ratio`` are identified from the

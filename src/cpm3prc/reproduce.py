@@ -134,8 +134,9 @@ def _workspace() -> list[Row]:
     return [
         _row("workspace_edge", "Workspace cube edge 2Q, Q = 80 um", "Sec. 4.4",
              "160", workspace.workspace_edge(TABLE2) * UM, "um", "analytic"),
-        _row("fea_table1_output_ratio", "Output/input displacement ratio (Table 1)", "Fig. 7",
-             "1.99", TABLE1.amplification, "-", "fea", "PRB: the lever ratio A_p"),
+        _row("fea_table1_output_ratio", "Output ratio modified/original CPM, same input (Table 1)",
+             "Fig. 7", "1.99", TABLE1.amplification, "-", "fea",
+             "PRB: the lever ratio A_p (the original CPM is direct-drive)"),
         _row("fea_table2_workspace_edge", "Workspace edge, Table 2", "Sec. 7.3",
              "141", workspace.workspace_edge(TABLE2) * UM, "um", "fea"),
         _row("fea_table2_resolution", "Platform resolution, Table 2 (A_p x 1.6 nm)", "Sec. 7.3",

@@ -13,7 +13,7 @@ paper's 27.55 N).  Two actuation stiffnesses per unit PZT displacement q:
 ``"eq39"`` -- the energy-consistent stiffness seen by the PZT, Eq. 39:
     :math:`K = k\,(4A_p^2/l^2 + 5/l_2^2 + 4A_p^2/a^2)`, i.e. the paper's
     :math:`16/l^2 + 5/l_2^2 + 16/a^2` for A_p = 2.  When l2 = l1/A_p it equals
-    :math:`A_p^2 (K_{1y}+K_{2y}+K_{3y})`, twice ``"eq33"``.
+    :math:`A_p^2 (K_{1y}+K_{2y}+K_{3y})`, A_p times ``"eq33"`` (twice, for A_p = 2).
 
 The actuation force of Eq. 35, with the sign fixed by virtual work (the PZT
 force balancing an external force F on the platform is :math:`-A_p J^{-T} F`;
