@@ -218,3 +218,10 @@ def test_cli_bad_set_exits_2_listing_fields(capsys, item, message):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert message in err and "valid fields: eta, f_ctrl [Hz]" in err and "w_min [mm]" in err
+
+
+def test_result_displays_as_text_and_markdown():
+    r = optimize(seed=0, settings=PSOSettings(max_iter=30), progress=False)
+    text = str(r)
+    assert "a = " in text and " mm" in text and "cost (Eq. 45)" in text
+    assert "| a [mm] |" in r._repr_markdown_()

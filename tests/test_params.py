@@ -77,3 +77,10 @@ def test_exported():
     assert issubclass(cpm3prc.UnreachablePositionError, ValueError)
     assert issubclass(cpm3prc.FormulaDomainError, ValueError)
     assert issubclass(cpm3prc.FormulaValidityWarning, UserWarning)
+
+
+def test_rich_display_has_units():
+    md = TABLE2._repr_markdown_()
+    html = TABLE2._repr_html_()
+    assert "| a | 120 | mm |" in md and "| E | 71.7 | GPa |" in md
+    assert "<table>" in html and "<td>mm</td>" in html and "g/cm^3" in html

@@ -124,6 +124,23 @@ class OptimizationResult:
         out["problem"] = self.problem.model_dump(mode="json")
         return out
 
+    def __str__(self) -> str:
+        a, l1, t, r, w = self.x
+        status = "feasible" if self.feasible else f"INFEASIBLE (max violation {self.max_violation:.3g})"
+        return (
+            f"OptimizationResult ({self.method}, seed {self.seed}): {status}\n"
+            f"  a = {a:.3f} mm, l1 = {l1:.3f} mm, t = {t:.4f} mm, r = {r:.4f} mm, w = {w:.3f} mm\n"
+            f"  cost (Eq. 45) = {self.cost:.6f}; stop: {self.stop_reason} after {self.n_iter} iterations\n"
+            f"  active: {', '.join(self.active) or '-'}"
+        )
+
+    def _repr_markdown_(self) -> str:
+        head = "| " + " | ".join(f"{n} [mm]" for n in VARIABLES) + " | cost | feasible | stop | active |"
+        sep = "|" + "---:|" * (len(VARIABLES) + 1) + "---|---|---|"
+        vals = " | ".join(f"{x:.4g}" for x in self.x)
+        row = f"| {vals} | {self.cost:.6f} | {self.feasible} | {self.stop_reason} | {', '.join(self.active)} |"
+        return f"**OptimizationResult** ({self.method}, seed {self.seed})\n\n{head}\n{sep}\n{row}"
+
     def save(self, path: str | os.PathLike) -> None:
         """Write the result as JSON, atomically (a temporary file renamed into place)."""
         write_json_atomic(path, self.as_dict())

@@ -161,11 +161,36 @@ class CPMParameters(BaseModel):
             out[name] = (getattr(self, name) / factor, unit)
         return out
 
+    def _table(self) -> list[tuple[str, str, str, str]]:
+        info = type(self).model_fields
+        return [
+            (name, f"{value:.6g}", unit, _describe(info[name]))
+            for name, (value, unit) in self.to_display_units().items()
+        ]
+
     def __str__(self) -> str:
         lines = [f"{type(self).__name__}:"]
-        for name, (value, unit) in self.to_display_units().items():
-            lines.append(f"  {name:<14} {value:>12.6g} {unit}")
+        for name, value, unit, _ in self._table():
+            lines.append(f"  {name:<15} {value:>11} {unit}")
         return "\n".join(lines)
+
+    def _repr_markdown_(self) -> str:
+        rows = [f"| {n} | {v} | {u} | {d} |" for n, v, u, d in self._table()]
+        return "\n".join([f"**{type(self).__name__}**", "", "| field | value | unit | meaning |",
+                          "|---|---:|---|---|", *rows])
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        rows = "".join(
+            f"<tr><td><code>{escape(n)}</code></td><td style='text-align:right'>{escape(v)}</td>"
+            f"<td>{escape(u)}</td><td>{escape(d)}</td></tr>"
+            for n, v, u, d in self._table()
+        )
+        return (
+            f"<b>{type(self).__name__}</b><table><thead><tr><th>field</th><th>value</th>"
+            f"<th>unit</th><th>meaning</th></tr></thead><tbody>{rows}</tbody></table>"
+        )
 
 
 def _describe(info: Any) -> str:
