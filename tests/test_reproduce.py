@@ -57,6 +57,9 @@ FEA_IDS = {
     "fea_table1_actuation_stiffness", "fea_table2_actuation_stiffness", "fea_eq35_actuation_force",
     "fea_table1_natural_frequency", "fea_table2_natural_frequency", "fea_table2_workspace_edge",
     "fea_table2_resolution", "fea_table2_parasitic_ux",
+    # compliance-matrix model (cpm3prc.stage) against the same FEA numbers
+    "cm_table1_actuation_stiffness", "cm_table2_actuation_stiffness", "cm_table2_parasitic_ux",
+    "cm_table2_parasitic_uz", "cm_table1_statics_force", "cm_table2_workspace_edge",
 }
 
 

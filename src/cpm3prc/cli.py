@@ -126,6 +126,10 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--json", action="store_true", help="print the runs as JSON")
     opt.add_argument("--out", metavar="FILE", help="write the full results (with histories) as JSON, atomically")
     opt.set_defaults(func=_cmd_optimize, parser=opt)
+
+    from . import cli_hinge
+
+    cli_hinge.register(sub)
     return parser
 
 

@@ -200,8 +200,54 @@ def _optimisation() -> list[Row]:
     return out
 
 
+def _compliance_model() -> list[Row]:
+    """The paper's FEA numbers against the compliance-matrix model (cpm3prc.stage)."""
+    from . import stage
+
+    t1, t2 = stage.analyse(TABLE1), stage.analyse(TABLE2)
+    k1s = stage.analyse(TABLE1, hinge_state="plane_strain").actuation_stiffness[1]
+    k2s = stage.analyse(TABLE2, hinge_state="plane_strain").actuation_stiffness[1]
+    par = t2.parasitic_at_full_stroke(1)
+    deg = 180.0 / np.pi
+    how = "exact hinges (plane stress), w x w lever beams"
+    m1 = dynamics.mass_matrix(TABLE1)[0, 0]
+    m2 = dynamics.mass_matrix(TABLE2)[0, 0]
+    return [
+        _row("cm_table1_actuation_stiffness", "Actuation stiffness, Table 1, compliance model", "Sec. 3.2",
+             "136.0", t1.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
+             f"{how}; plane strain: {k1s * N_PER_MM:.1f}"),
+        _row("cm_table2_actuation_stiffness", "Actuation stiffness, Table 2, compliance model", "Sec. 7.3",
+             "128.6", t2.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
+             f"{how}, l2 = l1/A_p; plane strain: {k2s * N_PER_MM:.1f}"),
+        _row("cm_table1_statics_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm, compliance model",
+             "Sec. 5.2", "30.74", t1.actuation_force(1, 8.1, 0.2e-3), "N", "fea", "K q + A F by reciprocity"),
+        _row("cm_table1_natural_frequency", "First natural frequency, Table 1, compliance model K",
+             "Sec. 6.2", "12.4", np.sqrt(t1.actuation_stiffness[1] / m1) / (2 * np.pi), "Hz", "fea",
+             "with the identified mass of Eq. 38"),
+        _row("cm_table2_natural_frequency", "First natural frequency, Table 2, compliance model K",
+             "Sec. 7.3", "35.0", np.sqrt(t2.actuation_stiffness[1] / m2) / (2 * np.pi), "Hz", "fea",
+             "mass identified under the held-l2 reading (K = 513.7 N/mm): inconsistent with l2 = l1/A_p"),
+        _row("cm_table2_workspace_edge", "Workspace edge, Table 2, compliance model (A Q)", "Sec. 7.3",
+             "141", t2.amplification[1] * TABLE2.stroke * UM, "um", "fea", "lever bending lowers A below 2"),
+        _row("cm_table2_resolution", "Platform resolution, Table 2, compliance model", "Sec. 7.3",
+             "2.8", t2.amplification[1] * TABLE2.pzt_resolution * NM, "nm", "fea"),
+        _row("cm_table2_parasitic_ux", "Parasitic u_x at full stroke, Table 2, compliance model", "Fig. 17",
+             "10.9", abs(par["u_x"]) * UM, "um", "fea", "linear cross-coupling only (no 1 - cos terms)"),
+        _row("cm_table2_parasitic_uz", "Parasitic u_z at full stroke, Table 2, compliance model", "Fig. 17",
+             "0.6", abs(par["u_z"]) * UM, "um", "fea"),
+        _row("cm_table2_parasitic_theta_x", "Parasitic theta_x at full stroke, Table 2, compliance model",
+             "Fig. 17", "0.002", abs(par["theta_x"]) * deg, "deg", "fea"),
+        _row("cm_table2_parasitic_theta_y", "Parasitic theta_y at full stroke, Table 2, compliance model",
+             "Fig. 17", "0.001", abs(par["theta_y"]) * deg, "deg", "fea"),
+        _row("cm_table2_parasitic_theta_z", "Parasitic theta_z at full stroke, Table 2, compliance model",
+             "Fig. 17", "0.019", abs(par["theta_z"]) * deg, "deg", "fea"),
+    ]
+
+
 #: The row groups, in display order.
-BUILDERS: tuple[Callable[[], list[Row]], ...] = (_buckling, _statics, _workspace, _dynamics, _optimisation)
+BUILDERS: tuple[Callable[[], list[Row]], ...] = (
+    _buckling, _statics, _workspace, _dynamics, _optimisation, _compliance_model,
+)
 
 
 def rows(builders: Iterable[Callable[[], list[Row]]] = BUILDERS) -> list[Row]:

@@ -1,0 +1,263 @@
+r"""2D finite-element reference model of one right-circular notch hinge (scikit-fem).
+
+Optional: needs ``scikit-fem`` (``pip install cpm3prc[fe]``); it is imported only when a
+function of this module runs.
+
+Model
+-----
+The hinge of :mod:`cpm3prc.hinges` (length ``2r`` along ``z``, thickness
+:math:`h(z) = t + 2r - 2\sqrt{r^2 - z^2}` along ``y``, width ``w``) is meshed in the
+``(z, y)`` plane together with two end blocks of full height ``t + 2r`` and length
+``block_length`` (default ``r/2``).  The blocks stand for the rigid links the hinge
+joins; their modulus is ``block_stiffness_factor * E`` (default 1000, "rigid-ish": the
+analytic models treat the sections at ``z = +-r`` as attached to rigid bodies; pass 1
+for a monolithic part whose links are as compliant as the hinge).
+
+* the outer face of the left block is clamped (every displacement zero);
+* the outer face of the right block is tied to a rigid master (``U_z``, ``U_y``,
+  in-plane rotation ``psi`` about the working axis ``x``, reference point on the
+  hinge axis at ``z = +r``) by exact condensation ``u = P q`` -- a rigid coupling;
+* loads are unit forces / moment on the master; the 3x3 compliance of the master is
+  solved honestly (no fitting), ``k_rot = 1/C_psi-psi`` [N m/rad] under a pure moment
+  (the end free to translate) and ``k_axial = 1/C_Uz-Uz`` [N/m];
+* quadratic triangles (``ElementTriP2``), linear elasticity, plane stress or plane
+  strain, 2D stiffness multiplied by ``w``;
+* the peak stress per unit rotation [Pa/rad] is read at the element vertices (the P2
+  gradient is linear in each element), over the hinge elements, under the pure moment:
+  the bending stress :math:`|\sigma_{zz}|` and the von Mises stress (plane strain
+  includes :math:`\sigma_{xx} = \nu(\sigma_{yy} + \sigma_{zz})`).
+
+The mesh is structured: ``ny`` elements across the thickness, spacing along ``z``
+proportional to ``h(z)`` in the hinge (elements of aspect ratio ~ 1 at every section),
+each quadrilateral split into two triangles with alternating diagonals.  Refinement
+level ``L`` uses ``ny = base_ny * 2**L``.
+
+Plane stress (a thin plate, ``w << h``) and plane strain (``w >> h``) bracket the 3D
+hinge; for the paper's hinges ``w/t`` is 32 and 8.4, so plane strain is the closer
+bound at the neck, which carries most of the compliance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as v
+from .errors import ParameterError
+from .hinges import check_hinge
+
+__all__ = ["FEResult", "solve_hinge", "convergence_study", "PLANES", "require_skfem"]
+
+#: The two 2D idealisations.
+PLANES = ("stress", "strain")
+
+
+def require_skfem():
+    """Import and return scikit-fem, or raise an ImportError that says how to install it."""
+    try:
+        import skfem  # noqa: F401
+        from skfem.models.elasticity import linear_elasticity  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - exercised only without scikit-fem
+        raise ImportError(
+            "cpm3prc.fe needs scikit-fem, an optional dependency: "
+            "pip install cpm3prc[fe]  (or: pip install scikit-fem)"
+        ) from exc
+    return skfem
+
+
+@dataclass(frozen=True)
+class FEResult:
+    """One FE solution of a hinge (SI units).
+
+    Attributes
+    ----------
+    plane : ``"stress"`` or ``"strain"``
+    level : refinement level; ``ny`` elements across the thickness
+    n_dofs : number of displacement unknowns of the mesh
+    k_rot : rotational stiffness about the working axis under a pure moment [N m/rad]
+    k_axial : axial stiffness [N/m]
+    compliance : 3x3 compliance of the master ``[Uz, Uy, psi]`` / ``[Fz, Fy, M]``
+        at ``z = +r`` [m/N, m/(N m), rad/(N m)]
+    sigma_bending_per_rad : peak |sigma_zz| in the hinge per unit rotation [Pa/rad]
+    sigma_vm_per_rad : peak von Mises stress in the hinge per unit rotation [Pa/rad]
+    """
+
+    plane: str
+    level: int
+    ny: int
+    n_dofs: int
+    k_rot: float
+    k_axial: float
+    compliance: np.ndarray
+    sigma_bending_per_rad: float
+    sigma_vm_per_rad: float
+
+
+def _mesh(t, r, ny, block_length):
+    """Structured triangle mesh of hinge + blocks; returns (points, triangles, n_hinge_cols)."""
+    H = t + 2.0 * r
+    # z-nodes in the hinge: uniform in s(z) = int_0^z dz/h, so that dz ~ h(z) / ny.
+    zf = np.linspace(-r, r, 4001)
+    hf = t + 2.0 * r - 2.0 * np.sqrt(np.maximum(r**2 - zf**2, 0.0))
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (1 / hf[1:] + 1 / hf[:-1]) * np.diff(zf))])
+    n_hinge = max(2, int(np.ceil(ny * s[-1])))
+    n_hinge += n_hinge % 2  # even, so that z = 0 is a node column
+    z_h = np.interp(np.linspace(0.0, s[-1], n_hinge + 1), s, zf)
+    z_h[0], z_h[-1], z_h[n_hinge // 2] = -r, r, 0.0
+    n_block = max(1, int(np.ceil(ny * block_length / H)))
+    z_b = np.linspace(0.0, block_length, n_block + 1)[1:]
+    z = np.concatenate([-r - z_b[::-1], z_h, r + z_b])
+    h = np.where(np.abs(z) < r, t + 2.0 * r - 2.0 * np.sqrt(np.maximum(r**2 - z**2, 0.0)), H)
+    eta = np.linspace(-0.5, 0.5, ny + 1)
+    Z = np.repeat(z[:, None], ny + 1, axis=1)
+    Y = h[:, None] * eta[None, :]
+    points = np.vstack([Z.ravel(), Y.ravel()])
+    nz = z.size
+    idx = np.arange(nz * (ny + 1)).reshape(nz, ny + 1)
+    i, j = np.meshgrid(np.arange(nz - 1), np.arange(ny), indexing="ij")
+    a, b = idx[i, j], idx[i + 1, j]
+    c, d = idx[i + 1, j + 1], idx[i, j + 1]
+    flip = ((i + j) % 2).astype(bool)
+    t1 = np.where(flip, np.array([a, b, d]), np.array([a, b, c]))
+    t2 = np.where(flip, np.array([b, c, d]), np.array([a, c, d]))
+    tri = np.hstack([t1.reshape(3, -1), t2.reshape(3, -1)])
+    return points, tri
+
+
+def _check_plane(plane):
+    if plane not in PLANES:
+        raise ParameterError(f"plane = {plane!r} is invalid: allowed values are 'stress', 'strain'")
+
+
+def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
+                block_length=None, block_stiffness_factor=1000.0) -> FEResult:
+    """Solve the 2D FE hinge model once.
+
+    Parameters
+    ----------
+    E : Young's modulus [Pa]
+    nu : Poisson's ratio [-], -1 < nu < 0.5
+    t : thinnest thickness [m], 0 < t < 2r
+    r : notch radius [m]
+    w : hinge width [m] (multiplies the 2D stiffness)
+    plane : ``"stress"`` or ``"strain"``
+    level : refinement level >= 0 (``ny = base_ny * 2**level``)
+    base_ny : elements across the thickness at level 0, >= 1
+    block_length : length of each end block [m] (default r/2), > 0
+    block_stiffness_factor : block modulus over E [-], > 0 (default 1000: rigid-ish links)
+
+    Returns
+    -------
+    FEResult
+    """
+    skfem = require_skfem()
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import splu
+    from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+    _check_plane(plane)
+    E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
+    if not (isinstance(level, (int, np.integer)) and level >= 0):
+        raise ParameterError(f"level (mesh refinement level) = {level!r} is invalid: allowed range is an integer >= 0")
+    if not (isinstance(base_ny, (int, np.integer)) and base_ny >= 1):
+        raise ParameterError(f"base_ny (elements across the thickness) = {base_ny!r} is invalid: allowed range is an integer >= 1")
+    block_length = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))
+    factor = float(v.positive("block_stiffness_factor", block_stiffness_factor, ""))
+    ny = int(base_ny) * 2 ** int(level)
+
+    points, tri = _mesh(t, r, ny, block_length)
+    mesh = skfem.MeshTri(points, tri)
+    elem = skfem.ElementVector(skfem.ElementTriP2())
+    centroid_z = mesh.p[0, mesh.t].mean(axis=0)
+    in_hinge = np.nonzero(np.abs(centroid_z) < r)[0]
+    in_block = np.nonzero(np.abs(centroid_z) >= r)[0]
+
+    lam, mu = lame_parameters(E, nu)
+    if plane == "stress":
+        lam = 2.0 * lam * mu / (lam + 2.0 * mu)
+    basis = skfem.Basis(mesh, elem, elements=in_hinge, intorder=4)
+    bblock = skfem.Basis(mesh, elem, elements=in_block, intorder=4)
+    K = (skfem.asm(linear_elasticity(lam, mu), basis)
+         + skfem.asm(linear_elasticity(factor * lam, factor * mu), bblock)) * w
+    K = K.tocsr()
+
+    N = K.shape[0]
+    comp = np.empty(N, dtype=int)
+    comp[basis.nodal_dofs[0]] = 0
+    comp[basis.nodal_dofs[1]] = 1
+    comp[basis.facet_dofs[0]] = 0
+    comp[basis.facet_dofs[1]] = 1
+    loc = basis.doflocs
+    z_left, z_right = -r - block_length, r + block_length
+    tol = 1e-9 * (r + block_length)
+    clamped = np.abs(loc[0] - z_left) < tol
+    tied = np.abs(loc[0] - z_right) < tol
+    free = np.nonzero(~clamped & ~tied)[0]
+    tied = np.nonzero(tied)[0]
+    nf = free.size
+    # u = P q, q = [u_free, Uz, Uy, psi]; master at (z, y) = (r, 0), psi counter-clockwise.
+    z0 = r
+    rows = [free]
+    cols = [np.arange(nf)]
+    vals = [np.ones(nf)]
+    for k in (0, 1):
+        sel = tied[comp[tied] == k]
+        rows.append(sel)
+        cols.append(np.full(sel.size, nf + k))
+        vals.append(np.ones(sel.size))
+        rows.append(sel)
+        cols.append(np.full(sel.size, nf + 2))
+        vals.append(-loc[1, sel] if k == 0 else loc[0, sel] - z0)
+    P = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                   shape=(N, nf + 3)).tocsc()
+    Kr = (P.T @ K @ P).tocsc()
+    lu = splu(Kr)
+    rhs = np.zeros((nf + 3, 3))
+    rhs[nf:, :] = np.eye(3)
+    sol = lu.solve(rhs)
+    C = sol[nf:, :]
+    C = 0.5 * (C + C.T)
+
+    # stress under a pure moment, at the vertices of the hinge elements
+    u = P @ sol[:, 2]
+    psi = sol[nf + 2, 2]
+    vbasis = skfem.Basis(mesh, elem, elements=in_hinge,
+                         quadrature=(np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), np.ones(3) / 6))
+    g = vbasis.interpolate(u).grad  # (2, 2, nel, 3): d u_i / d x_j
+    ezz, eyy = g[0, 0], g[1, 1]
+    ezy = 0.5 * (g[0, 1] + g[1, 0])
+    tr = ezz + eyy
+    szz = lam * tr + 2 * mu * ezz
+    syy = lam * tr + 2 * mu * eyy
+    szy = 2 * mu * ezy
+    sxx = nu * (szz + syy) if plane == "strain" else 0.0 * szz
+    vm = np.sqrt(0.5 * ((szz - syy) ** 2 + (syy - sxx) ** 2 + (sxx - szz) ** 2) + 3 * szy**2)
+    return FEResult(
+        plane=plane,
+        level=int(level),
+        ny=ny,
+        n_dofs=int(N),
+        k_rot=float(1.0 / C[2, 2]),
+        k_axial=float(1.0 / C[0, 0]),
+        compliance=C,
+        sigma_bending_per_rad=float(np.max(np.abs(szz)) / abs(psi)),
+        sigma_vm_per_rad=float(np.max(vm) / abs(psi)),
+    )
+
+
+def convergence_study(E, nu, t, r, w, *, plane="stress", levels=(0, 1, 2, 3), base_ny=2,
+                      block_length=None, block_stiffness_factor=1000.0) -> list[FEResult]:
+    """Solve :func:`solve_hinge` on successively refined meshes.
+
+    Parameters are those of :func:`solve_hinge`; ``levels`` is an increasing sequence
+    of refinement levels.  Returns one :class:`FEResult` per level, coarsest first; the
+    relative change between the two finest meshes is
+    ``abs(res[-1].k_rot / res[-2].k_rot - 1)`` (and likewise for the other values).
+    """
+    levels = [int(x) for x in levels]
+    if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:])):
+        raise ParameterError(f"levels = {levels!r} is invalid: allowed is an increasing sequence of >= 2 integers >= 0")
+    return [solve_hinge(E, nu, t, r, w, plane=plane, level=L, base_ny=base_ny,
+                        block_length=block_length, block_stiffness_factor=block_stiffness_factor)
+            for L in levels]

@@ -1,0 +1,132 @@
+r"""Linear compliance networks: rigid bodies joined by compliant joints with 6x6 stiffness.
+
+A small, general assembler used by :mod:`cpm3prc.stage` to build the compliance
+model of the whole 3-PRC stage from the 6x6 compliance of each notch hinge.
+
+Each rigid body ``b`` has six small-displacement coordinates
+:math:`q_b = [\theta_b;\ u_b]` [rad, m]: its rotation and the translation of the
+point of the body that coincides with the global origin, so that a point
+:math:`x` of the body moves by :math:`u_b + \theta_b \times x`.  Body 0 is the
+ground (fixed).
+
+A joint connects bodies A and B at point :math:`c` with local axes :math:`R`
+(columns: the joint's x, y, z in global coordinates) and a 6x6 stiffness
+:math:`K_j` acting on the relative motion at :math:`c` in those axes,
+:math:`\delta = \mathrm{diag}(R^T, R^T)\,T(c)\,(q_B - q_A)` with
+
+.. math:: T(c) = \begin{bmatrix} I & 0 \\ -[c]_\times & I \end{bmatrix}.
+
+The energy :math:`\tfrac12 \delta^T K_j \delta` summed over joints gives the
+global stiffness :math:`K = \sum G_j^T K_j G_j`.  A force F at point p of body b
+has the generalised force :math:`T(p)^T [0;\ F] = [p \times F;\ F]`.
+
+This is the matrix form of "hinge compliances placed at their location and
+orientation, in series along a limb and in parallel at the platform": series
+and parallel combinations, closed loops (parallelograms, levers) and the three
+limbs all come out of one assembly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["Joint", "Network", "skew", "point_transform"]
+
+
+def skew(c) -> np.ndarray:
+    """Cross-product matrix [c]x with [c]x v = c x v."""
+    x, y, z = np.asarray(c, dtype=float)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def point_transform(c) -> np.ndarray:
+    """T(c): body coordinates [theta; u] -> [rotation; translation of point c], shape (6, 6)."""
+    T = np.eye(6)
+    T[3:, :3] = -skew(c)
+    return T
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A compliant joint between bodies ``a`` and ``b`` at ``point`` [m] with local ``axes``.
+
+    ``stiffness`` is 6x6 [N m/rad, N/rad, N/m blocks] on [rotation; translation]
+    in the local axes (the columns of ``axes``).
+    """
+
+    a: int
+    b: int
+    point: np.ndarray
+    axes: np.ndarray
+    stiffness: np.ndarray
+    name: str = ""
+
+    def jacobian(self) -> np.ndarray:
+        """G: relative body coordinates (q_b - q_a) -> local relative motion at the joint, (6, 6)."""
+        R = np.asarray(self.axes, dtype=float)
+        rot = np.zeros((6, 6))
+        rot[:3, :3] = R.T
+        rot[3:, 3:] = R.T
+        return rot @ point_transform(self.point)
+
+
+@dataclass
+class Network:
+    """A set of rigid bodies (0 = ground) and compliant joints; assemble and solve."""
+
+    n_bodies: int
+    joints: list[Joint] = field(default_factory=list)
+
+    def add(self, joint: Joint) -> None:
+        for idx in (joint.a, joint.b):
+            if not 0 <= idx < self.n_bodies:
+                raise ParameterError(f"joint {joint.name!r} refers to body {idx}; bodies are 0..{self.n_bodies - 1}")
+        if joint.a == joint.b:
+            raise ParameterError(f"joint {joint.name!r} connects body {joint.a} to itself")
+        K = np.asarray(joint.stiffness, dtype=float)
+        if K.shape != (6, 6) or not np.all(np.isfinite(K)):
+            raise ParameterError(f"joint {joint.name!r}: stiffness must be a finite 6x6 matrix, got shape {K.shape}")
+        self.joints.append(joint)
+
+    def stiffness(self) -> np.ndarray:
+        """Global stiffness on all bodies' coordinates, shape (6 n, 6 n)."""
+        n = 6 * self.n_bodies
+        K = np.zeros((n, n))
+        for j in self.joints:
+            G = j.jacobian()
+            Kl = G.T @ np.asarray(j.stiffness, dtype=float) @ G
+            ia, ib = slice(6 * j.a, 6 * j.a + 6), slice(6 * j.b, 6 * j.b + 6)
+            K[ia, ia] += Kl
+            K[ib, ib] += Kl
+            K[ia, ib] -= Kl
+            K[ib, ia] -= Kl
+        return K
+
+    def solve(self, loads: dict[int, np.ndarray]) -> np.ndarray:
+        """Body coordinates under generalised loads ``{body: [moment; force]}`` (ground fixed).
+
+        Returns an array (n_bodies, 6) of [theta; u] (ground row zero).
+        """
+        K = self.stiffness()[6:, 6:]
+        f = np.zeros(6 * (self.n_bodies - 1))
+        for body, load in loads.items():
+            if body == 0:
+                continue
+            f[6 * (body - 1) : 6 * body] += load
+        q = np.linalg.solve(K, f)
+        return np.vstack([np.zeros(6), q.reshape(-1, 6)])
+
+    @staticmethod
+    def force_at(point, force) -> np.ndarray:
+        """Generalised load [p x F; F] of force F [N] applied at point p [m]."""
+        F = np.asarray(force, dtype=float)
+        return np.concatenate([np.cross(np.asarray(point, dtype=float), F), F])
+
+    @staticmethod
+    def motion_at(q_body: np.ndarray, point) -> np.ndarray:
+        """Translation [m] of ``point`` of a body with coordinates q_body = [theta; u]."""
+        return q_body[3:] + np.cross(q_body[:3], np.asarray(point, dtype=float))

@@ -1,0 +1,84 @@
+"""The compliance networks and the compliance-matrix model of the whole stage."""
+
+import numpy as np
+import pytest
+
+from cpm3prc import TABLE1, TABLE2, ParameterError, statics
+from cpm3prc.network import Joint, Network
+from cpm3prc.stage import analyse, beam_stiffness, build_network
+
+KW = np.diag([10.0, 1e9, 1e9, 1e12, 1e12, 1e12])  # a hinge: compliant about its local x only
+
+
+def test_cantilever_tip_deflection():
+    """A uniform beam joint referred to its centre gives the cantilever's L^3/(3EI) + shear."""
+    E, nu, L, w, h = 70e9, 0.33, 0.1, 0.01, 0.005
+    net = Network(2)
+    # beam along global z, across (local y) = global y, width (local x) = global x
+    net.add(Joint(0, 1, np.array([0, 0, L / 2]), np.eye(3), beam_stiffness(E, nu, L, w, h)))
+    F = 1.0
+    q = net.solve({1: Network.force_at([0, 0, L], [0, F, 0])})
+    tip = Network.motion_at(q[1], [0, 0, L])
+    G = E / (2 * (1 + nu))
+    expected = F * L**3 / (3 * E * w * h**3 / 12) + F * L / (5 / 6 * G * w * h)
+    assert tip[1] == pytest.approx(expected, rel=1e-10)
+
+
+def test_parallelogram_is_4k_over_l_squared():
+    """Two legs with two hinges each (Eq. 29's passive P joint): translation stiffness 4k/l^2."""
+    l, sep = 0.1, 0.04
+    net = Network(4)  # ground, coupler, two legs
+    frame = np.column_stack([[0, 0, 1], [0, 1, 0], [1, 0, 0]])  # working axis z, along x
+    for leg, y in ((2, sep / 2), (3, -sep / 2)):
+        net.add(Joint(0, leg, np.array([0, y, 0]), frame, KW))
+        net.add(Joint(leg, 1, np.array([l, y, 0]), frame, KW))
+    q = net.solve({1: Network.force_at([l, 0, 0], [0, 1.0, 0])})
+    assert 1 / q[1][4] == pytest.approx(4 * 10.0 / l**2, rel=1e-6)
+    assert abs(q[1][2]) < 1e-9  # the coupler translates without rotating
+
+
+def test_network_bad_input():
+    net = Network(2)
+    with pytest.raises(ParameterError, match="refers to body 5"):
+        net.add(Joint(0, 5, np.zeros(3), np.eye(3), KW))
+    with pytest.raises(ParameterError, match="finite 6x6"):
+        net.add(Joint(0, 1, np.zeros(3), np.eye(3), np.ones((3, 3))))
+
+
+@pytest.mark.parametrize("design", [TABLE1, TABLE2], ids=["TABLE1", "TABLE2"])
+def test_prb_limit_reproduces_eq39(design):
+    """With only Eq. 27's working-axis compliance and rigid links, the network is the PRB model:
+    actuation stiffness = Eq. 39 (with l2 = l1 / A_p) and output/input = A_p, no parasitic motion."""
+    consistent = design.replace(l2=design.l1 / design.amplification)
+    res = analyse(design, "prb", links="rigid")
+    assert np.allclose(res.actuation_stiffness, statics.actuation_stiffness(consistent, "eq39"), rtol=1e-3)
+    assert np.allclose(res.amplification, design.amplification, rtol=1e-6)
+    par = res.parasitic_at_full_stroke()
+    # zero up to the conditioning of the "rigid" (x 1e6) directions: 1e-6 of the stroke
+    assert abs(par["u_x"]) < 1e-6 * par["u_y"] and abs(par["u_z"]) < 1e-6 * par["u_y"]
+
+
+def test_three_limbs_are_symmetric_and_platform_compliance_symmetric():
+    res = analyse(TABLE1)
+    assert np.allclose(res.actuation_stiffness, res.actuation_stiffness[0], rtol=1e-7)
+    C = res.platform_compliance
+    assert np.allclose(C, C.T, rtol=1e-6, atol=1e-12 * np.abs(C).max())
+    assert np.all(np.linalg.eigvalsh(0.5 * (C + C.T)) > 0)
+
+
+def test_exact_hinges_and_flexible_levers_soften_the_stage():
+    prb = analyse(TABLE2, "prb", links="rigid").actuation_stiffness[1]
+    exact_rigid = analyse(TABLE2, links="rigid").actuation_stiffness[1]
+    exact_beams = analyse(TABLE2).actuation_stiffness[1]
+    strain = analyse(TABLE2, hinge_state="plane_strain").actuation_stiffness[1]
+    assert exact_beams < exact_rigid < prb  # off-axis compliance, then lever bending
+    assert strain == pytest.approx(exact_beams, rel=0.2) and strain > exact_beams
+
+
+def test_bad_options():
+    with pytest.raises(ParameterError, match="hinge_model = 'fea' is not known"):
+        analyse(TABLE1, "fea")
+    with pytest.raises(ParameterError, match="links"):
+        build_network(TABLE1, links="flexible")
+    with pytest.raises(ParameterError, match="hinge_state"):
+        analyse(TABLE1, hinge_state="3d")
