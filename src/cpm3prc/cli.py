@@ -15,6 +15,11 @@ __all__ = ["main", "build_parser"]
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from . import reproduce
 
+    if args.figures:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            args.parser.error('--figures needs matplotlib: pip install "cpm3prc[plot]"')
     print(f"running the paper's protocol ({reproduce.PROTOCOL_RUNS} PSO runs) ...", file=sys.stderr)
     table = reproduce.rows()
     if args.json:
@@ -22,6 +27,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         print("cpm3prc reproduce: Li & Xu, J Intell Robot Syst 55:377-402 (2009), paper vs library\n")
         print(reproduce.format_table(table))
+    if args.figures:
+        from . import plot
+
+        for path in plot.write_figures(args.figures, table=table):
+            print(f"wrote {path}", file=sys.stderr)
     return 0
 
 
@@ -115,7 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
         "reproduce", help="print the paper's numbers side by side with the library's"
     )
     rep.add_argument("--json", action="store_true", help="print the table as JSON")
-    rep.set_defaults(func=_cmd_reproduce)
+    rep.add_argument("--figures", metavar="DIR",
+                     help="also write the figures of cpm3prc.plot into DIR as PNG (needs matplotlib)")
+    rep.set_defaults(func=_cmd_reproduce, parser=rep)
 
     opt = sub.add_parser("optimize", help="run the paper's PSO on the Section 7 design problem")
     opt.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")

@@ -14,6 +14,7 @@ Rows whose paper value is ``None`` are library values the paper does not print
 
 from __future__ import annotations
 
+import functools
 import json
 import warnings
 from dataclasses import asdict, dataclass
@@ -169,12 +170,17 @@ OPTIMUM_W_ATOL = 0.05
 COST_RTOL = 0.03
 
 
-def protocol_runs(runs: int = PROTOCOL_RUNS, *, polish: bool = False):
-    """The paper's protocol: ``runs`` independent PSO runs, seeds 0 .. runs-1, on :class:`Problem` ()."""
+@functools.lru_cache(maxsize=4)
+def protocol_runs(runs: int = PROTOCOL_RUNS, *, polish: bool = False) -> tuple:
+    """The paper's protocol: ``runs`` independent PSO runs, seeds 0 .. runs-1, on :class:`Problem` ().
+
+    Deterministic, so cached: the table and the figures share one set of runs.
+    Returns a tuple of :class:`~cpm3prc.optimize.OptimizationResult`.
+    """
     from .optimize import optimize
 
     problem = Problem()
-    return [optimize(problem, seed=seed, progress=False, polish=polish) for seed in range(runs)]
+    return tuple(optimize(problem, seed=seed, progress=False, polish=polish) for seed in range(runs))
 
 
 def _optimisation() -> list[Row]:

@@ -1,6 +1,6 @@
 """Regenerate the numbers of docs/theory/hinges.md (FE vs exact vs simplified).
 
-Run:  python docs/hinge_study.py  > /tmp/hinge_study.md   (needs scikit-fem; ~3 min on 2 cores)
+Run:  python scripts/hinge_study.py  > /tmp/hinge_study.md   (needs scikit-fem; ~3 min on 2 cores)
 No benchmark, no timing: it prints markdown tables.
 """
 

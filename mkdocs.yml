@@ -1,0 +1,91 @@
+site_name: cpm3prc
+site_description: >-
+  Analytical design and optimisation of the 3-PRC compliant parallel micromanipulator
+  of Li & Xu, J Intell Robot Syst 55:377-402 (2009)
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - toc.follow
+
+nav:
+  - Home: index.md
+  - Getting started: getting_started.md
+  - Parameters: parameters.md
+  - Errors: errors.md
+  - Theory:
+      - Flexure hinge: theory/flexure.md
+      - Kinematics: theory/kinematics.md
+      - Parasitic motion: theory/parasitic.md
+      - Workspace: theory/workspace.md
+      - Statics: theory/statics.md
+      - Dynamics: theory/dynamics.md
+      - Hinge models: theory/hinges.md
+      - Stage compliance model: theory/stage.md
+  - Mass model: mass_model.md
+  - Optimisation: optimisation.md
+  - Performance: performance.md
+  - Validation: validation.md
+  - API reference:
+      - Overview: api/index.md
+      - Parameters and errors: api/parameters.md
+      - Models: api/models.md
+      - Design problem and PSO: api/optimisation.md
+      - Sweeps and tolerances: api/studies.md
+      - Reproduce, plots and CLI: api/reproduce.md
+  - Changelog: changelog.md
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.details
+  - pymdownx.highlight
+  - pymdownx.superfences
+
+# MathJax 3 typesets the \( \) and \[ \] that arithmatex (generic) writes.  The script is
+# loaded by the reader's browser; building the site needs no network.
+extra_javascript:
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            # The docstrings use Sphinx markup (:func:, :math:, .. math::, ==== tables), shown
+            # verbatim by mkdocstrings; this griffe extension rewrites it as Markdown.
+            extensions:
+              - docs/hooks/rst_docstrings.py:RstDocstrings
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 2
+            members_order: source
+            filters: ["!^_"]
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+            show_if_no_docstring: false
+
+exclude_docs: |
+  hooks/
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn

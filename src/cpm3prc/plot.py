@@ -1,0 +1,466 @@
+r"""Figures of the paper's results, computed from the library's models.
+
+Every function returns a :class:`matplotlib.figure.Figure` built without
+:mod:`matplotlib.pyplot` (no global figure registry, no display needed), with
+axes labelled in the paper's display units (µm, mm, Hz, %) and a legend
+wherever several series share an axes.  Save with ``fig.savefig(path)``; in a
+notebook, ``display(fig)`` or end a cell with ``fig``.
+
+* :func:`parasitic_motion` -- e1, e2, e3 and the net u_z vs the output displacement d2,
+  limb 2 driven (PRB model, Eqs. 9-15): the analytic counterparts of Figs. 10 and 17;
+* :func:`design_space` -- the Eq. 45 cost and the constraints over (a, t) on the slice
+  l1 = a, r = 2.5 t, w = w_min, with the feasible region and Table 2 (Section 7);
+* :func:`convergence` -- global-best cost vs epoch of PSO runs (Fig. 15);
+* :func:`swarm_spread` -- the final designs of several PSO runs against Table 2;
+* :func:`paper_vs_model` -- relative errors of the ``cpm3prc reproduce`` rows.
+
+:func:`write_figures` writes them all as PNG files.
+
+matplotlib is an optional dependency: ``pip install cpm3prc[plot]``.  It is
+imported inside the functions, so importing this module never needs it.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+from typing import TYPE_CHECKING, Mapping, Sequence
+
+import numpy as np
+
+from . import parasitic
+from .params import CPMParameters
+from .problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from .optimize import OptimizationResult
+    from .reproduce import Row
+
+__all__ = [
+    "FEA_PARASITIC_TABLE2",
+    "parasitic_motion",
+    "design_space",
+    "convergence",
+    "swarm_spread",
+    "paper_vs_model",
+    "write_figures",
+]
+
+_UM = 1e6  # m -> µm
+_MM = 1e3  # m -> mm
+
+#: Maximum parasitic translations of the paper's FEA of the Table 2 design,
+#: limb 2 driven over 0 .. 0.16 mm (Sec. 7.3, Fig. 17) [m].
+FEA_PARASITIC_TABLE2 = {"u_x": 10.9e-6, "u_z": 0.6e-6}
+
+#: Constraints drawn as boundary lines by :func:`design_space`, with their labels.
+_CONSTRAINT_LABELS = {
+    "stiffness": r"(1) $K_q/\eta = K_{PZT}$",
+    "freq_low": r"(2) $\eta f_{mech} = 2 f_{ctrl}$",
+    "freq_high": r"(2) $\eta f_{mech} = f_{max}/15$",
+    "elastic": r"(4) Eq. 24 elastic limit",
+    "validity": r"(5) $t/(2r) = 0.2$",
+    "bounds": "(6) bounds",
+}
+
+
+def _figure(**kwargs) -> "Figure":
+    """A new Figure, or an ImportError saying how to install matplotlib."""
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
+        raise ImportError(
+            "cpm3prc.plot needs matplotlib, which is not installed: "
+            'run `pip install "cpm3prc[plot]"` (or `pip install matplotlib`)'
+        ) from exc
+    return Figure(layout="constrained", **kwargs)
+
+
+# --- Figs. 10 and 17 -----------------------------------------------------------------
+
+
+def parasitic_motion(
+    params: CPMParameters,
+    *,
+    name: str = "",
+    d2_max: float | None = None,
+    fea: Mapping[str, float] | None = None,
+    n: int = 201,
+) -> "Figure":
+    r"""Parasitic translations vs output displacement, limb 2 driven (Figs. 10 and 17).
+
+    Left panel: e1 (= -u_x), e2, e3 and the net z error u_z = e2 - e3 of the
+    PRB model (:func:`cpm3prc.parasitic.translations`, Eqs. 9-15) for
+    0 <= d2 <= ``d2_max``.  With ``fea``, a right panel compares the PRB value
+    at ``d2_max`` with the paper's FEA maximum on a log scale (the PRB model
+    captures only the arm-shortening part of the parasitic motion; the FEA's
+    u_x is about 100 times larger, see docs/validation.md).
+
+    Parameters
+    ----------
+    params : the design (e.g. :data:`cpm3prc.TABLE1`, :data:`cpm3prc.TABLE2`).
+    name : design name for the title (e.g. ``"Table 2"``).
+    d2_max : largest output displacement [m]; default the full output stroke
+        A_p Q (160 µm for the P-178.50 PZT).
+    fea : the FEA maxima [m] to compare, keys ``"u_x"`` and/or ``"u_z"``
+        (e.g. :data:`FEA_PARASITIC_TABLE2`); None for no comparison panel.
+    n : number of points of the curves.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    d2_max = params.amplification * params.stroke if d2_max is None else float(d2_max)
+    d2 = np.linspace(0.0, d2_max, n)
+    e = parasitic.translations(params, d2)
+    fig = _figure(figsize=(11.0, 4.6) if fea else (6.8, 4.6))
+    if fea:
+        ax, axc = fig.subplots(1, 2, width_ratios=[1.35, 1.0])
+    else:
+        ax, axc = fig.subplots(), None
+    x = d2 * _UM
+    ax.plot(x, e.e1 * _UM, lw=2, label=r"$e_1$ along $-x$ (limb 1, Eq. 9) $= -u_x$")
+    ax.plot(x, e.e2 * _UM, lw=2, label=r"$e_2$ along $+z$ (lever of limb 2, Eq. 10)")
+    ax.plot(x, e.e3 * _UM, lw=2, ls="--", label=r"$e_3$ along $-z$ (R-R leg of limb 3, Eq. 11)")
+    ax.plot(x, e.u_z * _UM, lw=2, color="k", ls=":", label=r"net $u_z = e_2 - e_3$ (Fig. 14 mounting)")
+    ax.set_xlabel(r"output displacement $d_2$ of limb 2 [µm]")
+    ax.set_ylabel("parasitic translation [µm]")
+    geometry = (f"l = {params.l * _MM:g} mm, $l_1$ = {params.l1 * _MM:g} mm, "
+                f"a = {params.a * _MM:g} mm")
+    ax.set_title(f"{name + ': ' if name else ''}PRB parasitic translations, limb 2 driven\n{geometry}",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.set_xlim(0, x[-1])
+    ax.legend(fontsize=8, loc="upper left")
+    if axc is not None:
+        _fea_panel(axc, e, fea, d2_max)
+    return fig
+
+
+def _fea_panel(ax, e: parasitic.ParasiticTranslations, fea: Mapping[str, float], d2_max: float) -> None:
+    prb = {"u_x": abs(float(e.u_x[-1])), "u_z": abs(float(e.u_z[-1]))}
+    keys = [k for k in ("u_x", "u_z") if k in fea]
+    y = np.arange(len(keys))
+    h = 0.36
+    fea_vals = np.array([fea[k] for k in keys]) * _UM
+    prb_vals = np.array([prb[k] for k in keys]) * _UM
+    floor = 1e-3  # µm: left edge of the log axis, where a zero PRB value is written out
+    ax.barh(y + h / 2, fea_vals, h, color="tab:red", label="paper FEA maximum (Fig. 17)")
+    ax.barh(y - h / 2, np.where(prb_vals > floor, prb_vals, np.nan), h, color="tab:blue",
+            label=f"PRB model at $d_2$ = {d2_max * _UM:g} µm")
+    ax.set_xscale("log")
+    ax.set_xlim(floor, 10 ** np.ceil(np.log10(max(fea_vals.max(), prb_vals.max()) * 3)))
+    for yi, fv, pv in zip(y, fea_vals, prb_vals):
+        ax.text(fv * 1.1, yi + h / 2, f"{fv:g} µm", va="center", fontsize=8)
+        if pv > floor:
+            ax.text(pv * 1.1, yi - h / 2, f"{pv:.3g} µm  (FEA/PRB = {fv / pv:.0f}x)", va="center", fontsize=8)
+        else:
+            ax.text(floor * 1.3, yi - h / 2, "0 (e2 = e3 as l1 = a, Eq. 15)", va="center", fontsize=8)
+    ax.set_yticks(y, [f"$|{k[0]}_{k[2]}|$" for k in keys])
+    ax.set_xlabel("maximum parasitic translation [µm] (log scale)")
+    ax.set_ylabel("parasitic translation (limb 2 driven)")
+    ax.set_title("PRB model vs the paper's FEA at full stroke", fontsize=10)
+    ax.grid(alpha=0.3, axis="x", which="both")
+    ax.legend(fontsize=8, loc="upper right")
+
+
+# --- design space (Sec. 7) -----------------------------------------------------------------
+
+
+def design_space(
+    problem: Problem | None = None,
+    *,
+    r: float | None = None,
+    n: int = 161,
+    a_range: tuple[float, float] | None = None,
+    t_range: tuple[float, float] | None = None,
+) -> "Figure":
+    r"""Map of the Eq. 45 cost and the constraints over (a, t), with the feasible region.
+
+    The slice of the five-variable problem shown is l1 = a (constraint 3, so it
+    holds everywhere), w = ``problem.w_min`` and, by default, r = 2.5 t: the
+    validity limit t/(2r) = 0.2 of Eq. 20 held active, as it is at the optimum.
+    Table 2 lies on this slice.  The feasible region (every g <= 0 of
+    :meth:`cpm3prc.problem.Problem.evaluate`, within
+    :data:`cpm3prc.optimize.FEASIBILITY_TOL`) is shaded, each constraint's
+    boundary g = 0 is drawn and labelled, and the slice's grid optimum and
+    Table 2 are marked.
+
+    Parameters
+    ----------
+    problem : the design problem (default :class:`~cpm3prc.problem.Problem` ()).
+    r : notch radius [mm] held fixed instead of r = 2.5 t (then the validity
+        constraint appears as a boundary line).
+    n : grid points per axis.
+    a_range, t_range : plotted ranges [mm]; default the bounds of a and t.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .optimize import FEASIBILITY_TOL
+
+    problem = Problem() if problem is None else problem
+    lo, hi = problem.bounds_mm
+    a_range = (lo[0], hi[0]) if a_range is None else a_range
+    t_range = (lo[2], hi[2]) if t_range is None else t_range
+    a = np.linspace(*a_range, n)
+    t = np.linspace(*t_range, n)
+    A, T = np.meshgrid(a, t)
+    R = 2.5 * T if r is None else np.full_like(T, float(r))
+    W = np.full_like(A, problem.w_min * _MM)
+    X = np.stack([A, A, T, R, W], axis=-1).reshape(-1, 5)
+    with warnings.catch_warnings():  # the map crosses Eq. 20's range on purpose
+        warnings.simplefilter("ignore")
+        f, g = problem.evaluate(X)
+    f = f.reshape(A.shape)
+    g = g.reshape(*A.shape, len(CONSTRAINTS))
+    feasible = np.all(g <= FEASIBILITY_TOL, axis=-1)
+
+    fig = _figure(figsize=(8.4, 6.0))
+    ax = fig.subplots()
+    levels = np.geomspace(max(float(f.min()), 1e-4), float(f.max()), 14)
+    cs = ax.contour(A, T, f, levels=levels, cmap="viridis", linewidths=1.0)
+    ax.clabel(cs, fmt="%.3f", fontsize=7)
+    cbar = fig.colorbar(cs, ax=ax)
+    cbar.set_label("Eq. 45 cost $f$ [-]")
+    ax.contourf(A, T, feasible.astype(float), levels=[0.5, 1.5], colors=["tab:green"], alpha=0.18)
+
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color="tab:green", alpha=0.3, label="feasible region (all $g \\leq 0$)")]
+    palette = ["tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:gray", "tab:pink"]
+    drawn, inactive = 0, []
+    for name, label in _CONSTRAINT_LABELS.items():
+        gj = g[..., CONSTRAINTS.index(name)]
+        # The boundary is drawn at g = FEASIBILITY_TOL: "bounds" is 0, not negative, inside
+        # the bounds on this slice (w sits at w_min), and "validity" is 0 up to round-off
+        # everywhere when r = 2.5 t.
+        if not (gj.min() < FEASIBILITY_TOL < gj.max()):
+            if gj.max() <= FEASIBILITY_TOL and not (name == "validity" and r is None):
+                inactive.append(label.split(" ")[0] + " " + name)
+            continue
+        color = palette[drawn % len(palette)]
+        ax.contour(A, T, gj, levels=[FEASIBILITY_TOL], colors=[color], linewidths=2.0)
+        if name == "bounds" and r is None:
+            label += f" ($r = 2.5t \\geq r_{{min}}$ = {problem.r_min * _MM:g} mm)"
+        handles.append(Line2D([], [], color=color, lw=2, label=label))
+        drawn += 1
+    if inactive:
+        handles.append(Line2D([], [], ls="", label="satisfied on the whole map: " + ", ".join(inactive)))
+
+    if feasible.any():
+        k = np.unravel_index(np.argmin(np.where(feasible, f, np.inf)), f.shape)
+        ax.plot(A[k], T[k], "D", color="tab:blue", ms=8, mec="k")
+        handles.append(Line2D([], [], marker="D", color="tab:blue", mec="k", ls="",
+                              label=f"grid optimum of the slice, f = {f[k]:.5f}"))
+    ax.plot(PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["t"], "*", color="gold", ms=18, mec="k")
+    handles.append(Line2D([], [], marker="*", color="gold", mec="k", ms=14, ls="",
+                          label=f"Table 2 (a = {PUBLISHED_OPTIMUM['a']:.0f}, t = {PUBLISHED_OPTIMUM['t']} mm)"))
+    ax.legend(handles=handles, fontsize=8, loc="upper right", framealpha=0.9)
+    ax.set_xlabel("limb distance $a = l_1$ [mm]")
+    ax.set_ylabel("hinge thickness $t$ [mm]")
+    r_text = "r = 2.5 t (Eq. 20 limit active)" if r is None else f"r = {float(r):g} mm"
+    ax.set_title(f"Design space of Sec. 7 on the slice $l_1$ = a, {r_text}, "
+                 f"w = {problem.w_min * _MM:g} mm\n(l2_rule = {problem.l2_rule!r}; "
+                 "cost contours log-spaced)", fontsize=10)
+    return fig
+
+
+# --- Fig. 15 and the spread of the runs ------------------------------------------------------
+
+
+def convergence(results: Sequence["OptimizationResult"], *, logy: bool = False) -> "Figure":
+    """Global-best cost vs epoch of PSO runs, overlaid (Fig. 15).
+
+    Iterations at which a run had not yet found a feasible design (fitness at
+    or above :data:`cpm3prc.optimize.INFEASIBLE_OFFSET`) are not drawn.
+
+    Parameters
+    ----------
+    results : :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+    logy : logarithmic cost axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .optimize import INFEASIBLE_OFFSET
+
+    results = _check_results(results)
+    fig = _figure(figsize=(7.4, 4.8))
+    ax = fig.subplots()
+    for res in results:
+        h = np.asarray(res.history, dtype=float)
+        h = np.where(h < INFEASIBLE_OFFSET, h, np.nan)
+        ax.plot(np.arange(1, h.size + 1), h, lw=1.3,
+                label=f"seed {res.seed}: {res.n_iter} epochs, f = {res.cost:.6f}")
+    ax.axhline(PUBLISHED_COST, color="k", ls="--", lw=1.2, label=f"Fig. 15 final cost {PUBLISHED_COST}")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel("epoch (PSO iteration) [-]")
+    ax.set_ylabel("global-best cost gBest, Eq. 45 [-]")
+    ax.set_title(f"PSO convergence ({len(results)} run{'s' if len(results) > 1 else ''}, "
+                 f"{results[0].problem.l2_rule!r} reading of l2; cf. Fig. 15)", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, ncol=2 if len(results) > 5 else 1, loc="upper right")
+    return fig
+
+
+def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
+    """Final designs of several PSO runs against Table 2.
+
+    Left: thickness t vs limb distance a = l1; right: notch radius r vs t with
+    the validity limit r = 2.5 t (Eq. 20).  Colour: final cost (Eq. 45).
+
+    Parameters
+    ----------
+    results : :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    results = _check_results(results)
+    X = np.array([r.x for r in results])
+    cost = np.array([r.cost for r in results])
+    ia, it, ir, iw = (VARIABLES.index(k) for k in ("a", "t", "r", "w"))
+    fig = _figure(figsize=(10.5, 4.4))
+    ax1, ax2 = fig.subplots(1, 2)
+    vmin, vmax = min(cost.min(), PUBLISHED_COST), max(cost.max(), PUBLISHED_COST)
+    if vmax <= vmin:
+        vmax = vmin * (1 + 1e-6)
+    kw = dict(c=cost, cmap="viridis", vmin=vmin, vmax=vmax, s=45, edgecolors="k", zorder=3)
+    sc = ax1.scatter(X[:, ia], X[:, it], label=f"final designs of {len(results)} PSO runs", **kw)
+    ax2.scatter(X[:, it], X[:, ir], label=f"final designs of {len(results)} PSO runs", **kw)
+    star = dict(marker="*", color="gold", ms=18, mec="k", ls="", zorder=4)
+    ax1.plot(PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["t"], label="Table 2", **star)
+    ax2.plot(PUBLISHED_OPTIMUM["t"], PUBLISHED_OPTIMUM["r"], label="Table 2", **star)
+    tt = np.array(ax2.get_xlim())
+    ax2.plot(tt, 2.5 * tt, "k--", lw=1, label="r = 2.5 t (Eq. 20 limit)")
+    ax2.set_xlim(*tt)
+    ax1.set_xlabel("limb distance $a = l_1$ [mm]")
+    ax1.set_ylabel("hinge thickness $t$ [mm]")
+    ax2.set_xlabel("hinge thickness $t$ [mm]")
+    ax2.set_ylabel("notch radius $r$ [mm]")
+    w_text = f"w = {X[:, iw].min():.3f} to {X[:, iw].max():.3f} mm in all runs (Table 2: 10.00)"
+    ax1.set_title("Final designs vs Table 2\n" + w_text, fontsize=10)
+    ax2.set_title("Notch radius vs thickness", fontsize=10)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    fig.colorbar(sc, ax=[ax1, ax2]).set_label("final cost $f$ (Eq. 45) [-]")
+    return fig
+
+
+def _check_results(results) -> list:
+    results = list(results)
+    if not results:
+        raise ValueError("results is empty: pass at least one OptimizationResult (cpm3prc.optimize.optimize)")
+    return results
+
+
+# --- paper vs library ----------------------------------------------------------------------
+
+
+def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
+    """Relative error (model - paper) / paper of the ``cpm3prc reproduce`` rows.
+
+    Rows without a paper value are skipped.  ``analytic`` rows (the paper's own
+    formula results, expected to match) and ``fea`` rows (the paper's ANSYS
+    results, a model gap) are coloured apart; the x axis is symmetric-log so
+    that 0.01 % and 300 % are both readable.
+
+    Parameters
+    ----------
+    rows : rows of :func:`cpm3prc.reproduce.rows`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    rows = [r for r in rows if r.rel_error is not None]
+    if not rows:
+        raise ValueError("no row has a paper value: pass the rows of cpm3prc.reproduce.rows()")
+    fig = _figure(figsize=(8.6, 0.30 * len(rows) + 1.6))
+    ax = fig.subplots()
+    y = np.arange(len(rows))[::-1]
+    colors = {"analytic": "tab:blue", "fea": "tab:red"}
+    labels = {"analytic": "analytic: the paper's own formula result",
+              "fea": "fea: the paper's ANSYS result (PRB model gap)"}
+    for kind in ("analytic", "fea"):
+        sel = [i for i, r in enumerate(rows) if r.kind == kind]
+        if sel:
+            ax.plot([100 * rows[i].rel_error for i in sel], y[sel], "o", color=colors[kind],
+                    ms=7, label=labels[kind])
+            ax.hlines(y[sel], 0, [100 * rows[i].rel_error for i in sel], color=colors[kind], lw=1.5)
+    for yi, r in zip(y, rows):
+        ax.annotate(f"{100 * r.rel_error:+.2f} %", (100 * r.rel_error, yi), xytext=(6 if r.rel_error >= 0 else -6, 0),
+                    textcoords="offset points", ha="left" if r.rel_error >= 0 else "right", va="center",
+                    fontsize=7)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_xlim(-3000, 10000)  # room for the labels of the largest gaps (-100 %, +300 %)
+    ax.set_yticks(y, [f"{r.id} ({r.unit})" for r in rows], fontsize=8)
+    ax.set_xlabel("relative error (model - paper) / paper [%] (symmetric log scale, linear within ±1 %)")
+    ax.set_ylabel("row of cpm3prc reproduce (unit)")
+    ax.set_title("Paper vs library: Li & Xu (2009) numbers against cpm3prc", fontsize=10)
+    ax.grid(alpha=0.3, axis="x", which="both")
+    ax.set_ylim(-0.7, len(rows) + 0.9)  # a free row on top for the legend
+    ax.legend(fontsize=8, loc="upper center", ncols=2)
+    return fig
+
+
+# --- all of them ---------------------------------------------------------------------------
+
+
+def write_figures(
+    directory: str | os.PathLike,
+    *,
+    results: Sequence["OptimizationResult"] | None = None,
+    table: Sequence["Row"] | None = None,
+    dpi: int = 150,
+) -> list[Path]:
+    """Write every figure of this module as PNG into ``directory`` (created if needed).
+
+    Parameters
+    ----------
+    directory : output directory.
+    results : PSO runs for the convergence and spread figures; default the
+        paper's protocol (:func:`cpm3prc.reproduce.protocol_runs`, ten runs).
+    table : rows for the paper-vs-model figure; default
+        :func:`cpm3prc.reproduce.rows` (which runs the protocol itself).
+    dpi : resolution of the PNG files.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written: ``parasitic_table1.png``, ``parasitic_table2.png``,
+        ``design_space.png``, ``convergence.png``, ``swarm_spread.png``,
+        ``paper_vs_model.png``.
+    """
+    from . import reproduce
+    from .presets import TABLE1, TABLE2
+
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    results = reproduce.protocol_runs() if results is None else list(results)
+    table = reproduce.rows() if table is None else list(table)
+    figures = {
+        "parasitic_table1.png": lambda: parasitic_motion(TABLE1, name="Table 1"),
+        "parasitic_table2.png": lambda: parasitic_motion(TABLE2, name="Table 2", fea=FEA_PARASITIC_TABLE2),
+        "design_space.png": lambda: design_space(),
+        "convergence.png": lambda: convergence(results),
+        "swarm_spread.png": lambda: swarm_spread(results),
+        "paper_vs_model.png": lambda: paper_vs_model(table),
+    }
+    written = []
+    for filename, make in figures.items():
+        path = out / filename
+        make().savefig(path, dpi=dpi)
+        written.append(path)
+    return written
