@@ -225,3 +225,18 @@ def test_result_displays_as_text_and_markdown():
     text = str(r)
     assert "a = " in text and " mm" in text and "cost (Eq. 45)" in text
     assert "| a [mm] |" in r._repr_markdown_()
+
+
+def test_pso_writes_no_report_log_and_leaves_logging_alone(tmp_path):
+    """pyswarms' default logging writes ./report.log and adds root handlers; cpm3prc must not."""
+    import subprocess
+    import sys
+
+    code = (
+        "import logging\n"
+        "from cpm3prc.optimize import optimize, PSOSettings\n"
+        "optimize(seed=0, settings=PSOSettings(max_iter=5), progress=False)\n"
+        "assert logging.getLogger().handlers == [], logging.getLogger().handlers\n"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True)
+    assert not (tmp_path / "report.log").exists()

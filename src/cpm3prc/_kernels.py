@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .flexure import VALIDITY_LIMIT
+
 #: (2 + pi)/pi of Eqs. 18-19, as in :mod:`cpm3prc.flexure`.
 _PW = (2.0 + np.pi) / np.pi
 _UM = 1e6  # m -> um (Eq. 45 takes e_i in um)
@@ -83,3 +85,126 @@ def stress_per_rad(E, t, r):
 def alpha_max(E, sigma_y, t, r, n_a):
     """Allowable hinge rotation of Eqs. 21-22 [rad], as :func:`cpm3prc.flexure.alpha_max`."""
     return sigma_y / n_a / stress_per_rad(E, t, r)
+
+
+# --- the model outputs of one Problem, from field columns -----------------------------------
+
+#: Names of the outputs :func:`outputs` can compute, with their units.
+OUTPUT_UNITS: dict[str, str] = {
+    "K_eq39": "N/m",
+    "K_eq33": "N/m",
+    "f_mech": "Hz",
+    "mass": "kg",
+    "e1": "m",
+    "e2": "m",
+    "e3": "m",
+    "eps1": "m^2",
+    "eps2": "1",
+    "alpha_allow": "rad",
+    "alpha_need": "rad",
+    "stress_ratio": "1",
+    "stress_margin": "1",
+    "sigma_need": "Pa",
+    "objective": "1",
+}
+
+
+def outputs(problem, c, names, x_mm=None) -> dict[str, np.ndarray]:
+    """Compute the outputs ``names`` of designs with field columns ``c`` under ``problem``.
+
+    ``c`` maps every :class:`~cpm3prc.params.CPMParameters` field to an array or
+    scalar in SI (broadcastable; the caller has validated them).  ``problem`` is a
+    :class:`~cpm3prc.problem.Problem` (its eta, f_ctrl, bounds, l2_rule ...).
+    ``x_mm`` (..., 5) are the design variables [mm] for the ``bounds`` constraint;
+    if omitted they are ``c[a, l1, t, r, w] / 1 mm``.  Constraint columns are
+    named ``"g_<constraint>"``; ``"g"`` gives all of them stacked on the last axis.
+    Each result has the broadcast shape of the inputs (except scalars that stay scalar).
+    """
+    memo: dict[str, np.ndarray] = {}
+    ap, a, l1, t, r, w, E = c["amplification"], c["a"], c["l1"], c["t"], c["r"], c["w"], c["E"]
+    l = c["l"]
+
+    def get(name):
+        if name in memo:
+            return memo[name]
+        memo[name] = val = _compute(name)
+        return val
+
+    def _l2():
+        return l1 / ap if problem.l2_rule == "lever" else c["l2"]
+
+    def _compute(name):
+        if name == "k":
+            return k_rot(E, w, t, r)
+        if name == "K_eq39":
+            return stiffness_eq39(get("k"), l, _l2(), a, ap)
+        if name == "K_eq33":
+            return stiffness_eq33(get("k"), l, l1, a, ap)
+        if name == "mass":
+            return effective_mass(c["rho"], a, l1, _l2(), c["l3"], w, c["leg_depth"], c["platform_ratio"])
+        if name == "f_mech":
+            return frequency(get("K_eq39"), get("mass"))
+        if name in ("e1", "e2", "e3"):  # exact Eqs. 12-14 at the full output stroke, as parasitic.arm_error
+            L = {"e1": l, "e2": l1, "e3": a}[name]
+            u = get("d_out") / L
+            return L * (u**2 / (1.0 + np.sqrt(1.0 - u**2)))
+        if name == "d_out":
+            return ap * c["stroke"]
+        if name == "eps1":
+            return eps1(t, r)
+        if name == "eps2":
+            return 12.0 / w**2 * get("eps1")
+        if name == "alpha_allow":
+            return alpha_max(E, c["sigma_y"], t, r, problem.n_a)
+        if name == "d_eq24":
+            return c["stroke"] if problem.eq24_displacement == "stroke" else ap * c["stroke"]
+        if name == "L_min":
+            return get("d_eq24") / get("alpha_allow")
+        if name == "L_short":
+            return np.minimum(np.minimum(l, l1), a)
+        if name == "alpha_need":
+            return get("d_eq24") / get("L_short")
+        if name == "stress_ratio":
+            return get("L_short") / get("L_min")
+        if name == "stress_margin":
+            return get("stress_ratio") - 1.0
+        if name == "sigma_need":
+            return stress_per_rad(E, t, r) * get("alpha_need")
+        if name == "objective":
+            d = get("d_out")
+            terms = (
+                arm_error_um(l, d) ** 2,
+                arm_error_um(l1, d) ** 2,
+                arm_error_um(a, d) ** 2,
+                (get("eps1") * _MM2) ** 2,
+                get("eps2") ** 2,
+            )
+            return sum(terms)
+        if name == "g":
+            from .problem import CONSTRAINTS  # problem.py imports this module
+
+            return np.stack(np.broadcast_arrays(*(get(f"g_{n}") for n in CONSTRAINTS)), axis=-1)
+        if name == "g_stiffness":
+            return get("K_eq33") / (problem.eta * problem.k_pzt) - 1.0
+        if name == "g_freq_low":
+            return 1.0 - problem.eta * get("f_mech") / (2.0 * problem.f_ctrl)
+        if name == "g_freq_high":
+            return problem.eta * get("f_mech") / (problem.f_max / 15.0) - 1.0
+        if name == "g_l1_equals_a":
+            return np.abs(l1 - a) / a
+        if name == "g_elastic":
+            return get("L_min") / get("L_short") - 1.0
+        if name == "g_validity":
+            return t / (2.0 * r) / VALIDITY_LIMIT - 1.0
+        if name == "g_bounds":
+            X = x_mm
+            if X is None:
+                X = np.stack(np.broadcast_arrays(a, l1, t, r, w), axis=-1) / 1e-3
+            lo, hi = problem.bounds_mm
+            return np.max(np.maximum(lo - X, X - hi) / (hi - lo), axis=-1)
+        raise KeyError(name)
+
+    result = {n: get(n) for n in names}
+    memo.clear()  # get/_compute form a reference cycle: free the temporaries now, not at the next GC
+    return result
+

@@ -139,9 +139,10 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--out", metavar="FILE", help="write the full results (with histories) as JSON, atomically")
     opt.set_defaults(func=_cmd_optimize, parser=opt)
 
-    from . import cli_hinge
+    from . import cli_hinge, cli_tolerance
 
     cli_hinge.register(sub)
+    cli_tolerance.register(sub)
     return parser
 
 

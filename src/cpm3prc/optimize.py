@@ -32,6 +32,7 @@ Choices the paper does not state (documented in docs/optimisation.md):
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -50,6 +51,7 @@ __all__ = [
     "PSOSettings",
     "OptimizationResult",
     "optimize",
+    "optimize_many",
     "fitness",
     "solve_slsqp",
     "INFEASIBLE_OFFSET",
@@ -166,6 +168,38 @@ class OptimizationResult:
         )
 
 
+@contextlib.contextmanager
+def _quiet_pyswarms():
+    """Point pyswarms' logging at a quiet configuration while its objects are made.
+
+    pyswarms creates a Reporter at import time and in every topology and handler
+    constructor; its default logging configuration writes ./report.log in the
+    working directory and adds handlers to the root logger.  Its documented
+    ``LOG_CFG`` hook points it at a quiet configuration instead (a user's own
+    LOG_CFG wins).
+    """
+    from importlib.resources import files
+
+    key = "LOG_CFG"
+    previous = os.environ.get(key)
+    if previous is None:
+        os.environ[key] = str(files("cpm3prc") / "_pyswarms_logging.yaml")
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop(key, None)
+
+
+def _import_pyswarms():
+    """The pyswarms backend modules, imported quietly (see :func:`_quiet_pyswarms`)."""
+    with _quiet_pyswarms():
+        import pyswarms.backend as backend
+        from pyswarms.backend.handlers import BoundaryHandler, VelocityHandler
+        from pyswarms.backend.topology import Star
+    return backend, BoundaryHandler, VelocityHandler, Star
+
+
 def write_json_atomic(path: str | os.PathLike, data) -> None:
     """Write ``data`` as JSON to ``path`` so that no partial file is ever visible."""
     path = Path(path)
@@ -240,6 +274,71 @@ def _progress_bar(enabled: bool | None, total: int):
     return tqdm(total=total, desc="PSO", unit="it", leave=False)
 
 
+def _global_seed(seed: int | None):
+    """The value given to ``np.random.seed`` for a run with ``seed`` (None: fresh entropy)."""
+    return np.random.SeedSequence(seed).generate_state(1)[0] if seed is not None else None
+
+
+def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None, callback=None):
+    """The paper's PSO loop on the pyswarms backend, in the unit cube [0, 1]^ndim.
+
+    ``cost`` maps positions (n_particles, ndim) to fitness (n_particles,).  numpy's
+    global RNG (which pyswarms draws from) is seeded from ``seed`` and restored.
+    Returns (best position (ndim,), global-best history, stop reason).  Used by
+    :func:`optimize`, and by benchmarks/run.py with a trivial cost to time the loop itself.
+    """
+    P, BoundaryHandler, VelocityHandler, Star = _import_pyswarms()
+
+    unit_bounds = (np.zeros(ndim), np.ones(ndim))
+    clamp = (-settings.velocity_clamp, settings.velocity_clamp)
+    saved_state = np.random.get_state()
+    np.random.seed(_global_seed(seed))
+    try:
+        swarm = P.create_swarm(
+            n_particles=settings.n_particles,
+            dimensions=ndim,
+            options={"c1": settings.c1, "c2": settings.c2, "w": settings.w_start},
+            bounds=unit_bounds,
+            clamp=clamp,
+        )
+        with _quiet_pyswarms():
+            topology = Star()
+            bh = BoundaryHandler(strategy="nearest")
+            vh = VelocityHandler(strategy="unmodified")
+        history: list[float] = []
+        stop: StopReason = "max_iter"
+        swarm.pbest_cost = np.full(settings.n_particles, np.inf)
+        try:
+            for it in range(settings.max_iter):
+                swarm.options["w"] = settings.inertia(it)
+                swarm.current_cost = cost(swarm.position)
+                swarm.pbest_pos, swarm.pbest_cost = P.compute_pbest(swarm)
+                swarm.best_pos, swarm.best_cost = topology.compute_gbest(swarm)
+                history.append(float(swarm.best_cost))
+                if callback is not None:
+                    callback(it, history[-1])
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
+                if it >= settings.window:
+                    gain = history[-1 - settings.window] - history[-1]
+                    if gain == 0.0:
+                        stop = "stall"
+                        break
+                    if gain < settings.tol:
+                        stop = "tolerance"
+                        break
+                swarm.velocity = topology.compute_velocity(swarm, clamp, vh, unit_bounds)
+                swarm.position = topology.compute_position(swarm, unit_bounds, bh)
+        except KeyboardInterrupt:
+            stop = "interrupted"
+        if not history:  # interrupted before the first evaluation
+            swarm.best_pos = swarm.position[0]
+        return np.asarray(swarm.best_pos), history, stop
+    finally:
+        np.random.set_state(saved_state)
+
+
 def optimize(
     problem: Problem | None = None,
     *,
@@ -273,69 +372,23 @@ def optimize(
         ``max_violation`` gives the smallest violation found.  Ctrl-C stops the
         run and returns the best design so far (``stop_reason="interrupted"``).
     """
-    import pyswarms.backend as P
-    from pyswarms.backend.handlers import BoundaryHandler, VelocityHandler
-    from pyswarms.backend.topology import Star
-
     problem = Problem() if problem is None else problem
     settings = PSOSettings() if settings is None else settings
     lo, hi = problem.bounds_mm
     span = hi - lo
-    ndim = len(VARIABLES)
-    unit_bounds = (np.zeros(ndim), np.ones(ndim))
-    clamp = (-settings.velocity_clamp, settings.velocity_clamp)
 
     def to_x(u):
         return _repair(problem, lo + u * span)
 
-    saved_state = np.random.get_state()
-    np.random.seed(np.random.SeedSequence(seed).generate_state(1)[0] if seed is not None else None)
     bar = _progress_bar(progress, settings.max_iter)
     try:
-        swarm = P.create_swarm(
-            n_particles=settings.n_particles,
-            dimensions=ndim,
-            options={"c1": settings.c1, "c2": settings.c2, "w": settings.w_start},
-            bounds=unit_bounds,
-            clamp=clamp,
+        best_u, history, stop = _pso_loop(
+            lambda u: fitness(problem, to_x(u)), len(VARIABLES), settings, seed, bar, callback
         )
-        topology = Star()
-        bh = BoundaryHandler(strategy="nearest")
-        vh = VelocityHandler(strategy="unmodified")
-        history: list[float] = []
-        stop: StopReason = "max_iter"
-        swarm.pbest_cost = np.full(settings.n_particles, np.inf)
-        try:
-            for it in range(settings.max_iter):
-                swarm.options["w"] = settings.inertia(it)
-                swarm.current_cost = fitness(problem, to_x(swarm.position))
-                swarm.pbest_pos, swarm.pbest_cost = P.compute_pbest(swarm)
-                swarm.best_pos, swarm.best_cost = topology.compute_gbest(swarm)
-                history.append(float(swarm.best_cost))
-                if callback is not None:
-                    callback(it, history[-1])
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
-                if it >= settings.window:
-                    gain = history[-1 - settings.window] - history[-1]
-                    if gain == 0.0:
-                        stop = "stall"
-                        break
-                    if gain < settings.tol:
-                        stop = "tolerance"
-                        break
-                swarm.velocity = topology.compute_velocity(swarm, clamp, vh, unit_bounds)
-                swarm.position = topology.compute_position(swarm, unit_bounds, bh)
-        except KeyboardInterrupt:
-            stop = "interrupted"
-        if not history:  # interrupted before the first evaluation
-            swarm.best_pos = swarm.position[0]
-        best_x = to_x(np.asarray(swarm.best_pos)[None, :])[0]
     finally:
-        np.random.set_state(saved_state)
         if bar is not None:
             bar.close()
+    best_x = to_x(best_u[None, :])[0]
     result = _result(problem, best_x, stop, len(history), seed, history, "pso")
     if polish and stop != "interrupted":
         local = solve_slsqp(problem, best_x[None, :])
@@ -343,6 +396,141 @@ def optimize(
             result = replace(local, stop_reason=result.stop_reason, n_iter=result.n_iter, seed=seed,
                              history=result.history, method="pso+slsqp")
     return result
+
+
+def optimize_many(
+    problem: Problem | None = None,
+    seeds=range(10),
+    *,
+    settings: PSOSettings | None = None,
+    polish: bool = False,
+) -> list[OptimizationResult]:
+    """Independent PSO runs, one per seed, advanced together: the same results as
+    ``[optimize(problem, seed=s, settings=settings, polish=polish) for s in seeds]``.
+
+    All swarms still running are moved in lockstep and their particles are
+    evaluated in **one** :meth:`Problem.evaluate` call per iteration, a batch of
+    (n_running_swarms * n_particles, 5) designs, which pays numpy's per-call cost once
+    instead of once per swarm.  The update equations are pyswarms' backend
+    operators (``compute_pbest``, ``Star.compute_gbest``, ``compute_velocity``
+    with the ``"unmodified"`` clamp, ``compute_position`` with ``"nearest"``)
+    written over a leading swarm axis, in the same floating-point order; each
+    swarm draws its random numbers from its own ``RandomState`` seeded as
+    :func:`optimize` seeds numpy's global RNG (which is not touched).  Every
+    evaluation is elementwise in the design rows, so each seed gets bit-for-bit
+    the result of its sequential run (tests/test_sweep.py checks it).
+
+    Parameters
+    ----------
+    problem : the design problem (default: the paper's Section 7 problem).
+    seeds : one run per seed (int; None draws fresh entropy).
+    settings : PSO settings (default: the paper's).
+    polish : as in :func:`optimize`.
+
+    Returns
+    -------
+    list of OptimizationResult, in the order of ``seeds``.
+    """
+    P = _import_pyswarms()[0]
+
+    from .errors import ParameterError
+
+    problem = Problem() if problem is None else problem
+    settings = PSOSettings() if settings is None else settings
+    seeds = list(seeds)
+    if not seeds:
+        raise ParameterError("seeds is empty: give at least one seed (e.g. range(10))")
+    lo, hi = problem.bounds_mm
+    span = hi - lo
+    S, n, d = len(seeds), settings.n_particles, len(VARIABLES)
+    c1, c2 = settings.c1, settings.c2
+    vmin, vmax = -settings.velocity_clamp, settings.velocity_clamp
+    ub_lo, ub_hi = np.zeros(d), np.ones(d)
+
+    # initial swarms exactly as _pso_loop makes them, one RandomState per seed
+    rngs, pos, vel = [], np.empty((S, n, d)), np.empty((S, n, d))
+    saved_state = np.random.get_state()
+    try:
+        for i, seed in enumerate(seeds):
+            np.random.seed(_global_seed(seed))
+            sw = P.create_swarm(n_particles=n, dimensions=d, options={"c1": c1, "c2": c2, "w": settings.w_start},
+                                bounds=(ub_lo, ub_hi), clamp=(vmin, vmax))
+            pos[i], vel[i] = sw.position, sw.velocity
+            rs = np.random.RandomState()
+            rs.set_state(np.random.get_state())
+            rngs.append(rs)
+    finally:
+        np.random.set_state(saved_state)
+    pbest_pos, pbest_cost = pos.copy(), np.full((S, n), np.inf)
+    best_pos, best_cost = np.zeros((S, d)), np.full(S, np.inf)
+    histories: list[list[float]] = [[] for _ in range(S)]
+    stops: list[StopReason] = ["max_iter"] * S
+    running = np.ones(S, dtype=bool)
+    try:
+        for it in range(settings.max_iter):
+            idx = np.flatnonzero(running)
+            if idx.size == 0:
+                break
+            w = settings.inertia(it)
+            P_ = pos[idx]
+            cost = fitness(problem, _repair(problem, lo + P_.reshape(-1, d) * span)).reshape(idx.size, n)
+            # compute_pbest
+            better = cost < pbest_cost[idx]
+            pbest_pos[idx] = np.where(~better[:, :, None], pbest_pos[idx], P_)
+            pbest_cost[idx] = np.where(~better, pbest_cost[idx], cost)
+            # Star.compute_gbest
+            m = pbest_cost[idx].min(axis=1)
+            arg = pbest_cost[idx].argmin(axis=1)
+            improved = m < best_cost[idx]
+            best_pos[idx[improved]] = pbest_pos[idx[improved], arg[improved]]
+            best_cost[idx[improved]] = m[improved]
+            moving = []
+            for k, i in enumerate(idx):
+                h = histories[i]
+                h.append(float(best_cost[i]))
+                if it >= settings.window:
+                    gain = h[-1 - settings.window] - h[-1]
+                    if gain == 0.0 or gain < settings.tol:
+                        stops[i] = "stall" if gain == 0.0 else "tolerance"
+                        running[i] = False
+                        continue
+                moving.append(k)
+            if not moving:
+                continue
+            mv = idx[moving]
+            P_ = P_[moving]
+            # compute_velocity (draws: cognitive then social, per swarm)
+            r1 = np.empty((mv.size, n, d))
+            r2 = np.empty((mv.size, n, d))
+            for k, i in enumerate(mv):
+                r1[k] = rngs[i].uniform(0, 1, (n, d))
+                r2[k] = rngs[i].uniform(0, 1, (n, d))
+            cognitive = c1 * r1 * (pbest_pos[mv] - P_)
+            social = c2 * r2 * (best_pos[mv][:, None, :] - P_)
+            v = (w * vel[mv]) + cognitive + social
+            v = np.where(v <= vmin, vmin, v)
+            v = np.where(v >= vmax, vmax, v)
+            vel[mv] = v
+            # compute_position with the "nearest" boundary strategy
+            x = P_ + v
+            x = np.where(x < ub_lo, ub_lo, x)
+            x = np.where(x > ub_hi, ub_hi, x)
+            pos[mv] = x
+    except KeyboardInterrupt:
+        for i in np.flatnonzero(running):
+            stops[i] = "interrupted"
+    results = []
+    for i, seed in enumerate(seeds):
+        u = best_pos[i] if histories[i] else pos[i, 0]
+        best_x = _repair(problem, (lo + u * span)[None, :])[0]
+        result = _result(problem, best_x, stops[i], len(histories[i]), seed, histories[i], "pso")
+        if polish and stops[i] != "interrupted":
+            local = solve_slsqp(problem, best_x[None, :])
+            if local.feasible and local.cost <= result.cost:
+                result = replace(local, stop_reason=result.stop_reason, n_iter=result.n_iter, seed=seed,
+                                 history=result.history, method="pso+slsqp")
+        results.append(result)
+    return results
 
 
 def solve_slsqp(

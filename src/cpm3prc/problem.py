@@ -34,7 +34,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _validate as v
-from . import dynamics, flexure, statics
+from . import _kernels, dynamics, flexure, statics
 from .errors import ParameterError
 from .params import CPMParameters
 
@@ -50,6 +50,8 @@ PUBLISHED_OPTIMUM = {"a": 120.00, "l1": 120.00, "t": 1.19, "r": 2.97, "w": 10.00
 PUBLISHED_COST = 0.061652
 
 _MM = 1e-3  # mm -> m
+#: Rows per block in :meth:`Problem.evaluate` (temporaries of 8192 floats stay in L2 cache).
+EVAL_BLOCK = 8192
 _UM = 1e6  # m -> um
 
 
@@ -137,13 +139,13 @@ class Problem(BaseModel):
     # --- the variables ---------------------------------------------------------------------
     @property
     def bounds_mm(self) -> tuple[np.ndarray, np.ndarray]:
-        """(lower, upper) bounds of [a, l1, t, r, w] [mm], each shape (5,)."""
+        """(lower, upper) bounds of ``[a, l1, t, r, w]`` [mm], each shape (5,)."""
         lo = np.array([getattr(self, f"{n}_min") for n in VARIABLES]) / _MM
         hi = np.array([getattr(self, f"{n}_max") for n in VARIABLES]) / _MM
         return lo, hi
 
     def design(self, x_mm) -> CPMParameters:
-        """The full :class:`CPMParameters` of one design vector x = [a, l1, t, r, w] [mm]."""
+        """The full :class:`CPMParameters` of one design vector ``x = [a, l1, t, r, w]`` [mm]."""
         x = v.finite("x (design vector)", x_mm, "mm", shape_last=5)
         if x.ndim != 1:
             raise ParameterError(f"x has shape {x.shape}; expected (5,) for one design")
@@ -207,29 +209,45 @@ class Problem(BaseModel):
         f : Eq. 45 cost, shape (n,).
         g : constraint values, shape (n, 7), columns :data:`CONSTRAINTS`;
             a design is feasible where every g <= 0.
+
+        Notes
+        -----
+        One broadcasting numpy pass, no Python loop over designs.  X is checked
+        once (finite, > 0, beta = t/(2r) < 2.3) and the fused kernels of
+        :mod:`cpm3prc._kernels` (the same expressions as the public formula
+        functions, without their per-call checks) run over blocks of
+        :data:`EVAL_BLOCK` rows, so that the temporaries stay in cache.
         """
-        X, a, l1, t, r, w, l2 = self._columns(X)
-        b = self.base
-        f = sum(self._terms(a, l1, t, r, w).values())
-        fmech = self._frequency(a, l1, t, r, w, l2)
-        kq = statics.stiffness_eq33(b.E, w, t, r, b.l, l1, a, b.amplification)
-        d = b.stroke if self.eq24_displacement == "stroke" else b.amplification * b.stroke
-        lmin = d / flexure.alpha_max(b.E, b.sigma_y, t, r, self.n_a)
-        lo, hi = self.bounds_mm
-        span = hi - lo
-        g = np.stack(
-            [
-                kq / (self.eta * self.k_pzt) - 1.0,
-                1.0 - self.eta * fmech / (2.0 * self.f_ctrl),
-                self.eta * fmech / (self.f_max / 15.0) - 1.0,
-                np.abs(l1 - a) / a,
-                lmin / np.minimum(np.minimum(b.l, l1), a) - 1.0,
-                t / (2.0 * r) / flexure.VALIDITY_LIMIT - 1.0,
-                np.max(np.maximum(lo - X, X - hi) / span, axis=-1),
-            ],
-            axis=-1,
-        )
-        return f, g
+        X = self._checked(X)
+        lead = X.shape[:-1]
+        X = X.reshape(-1, len(VARIABLES))
+        n = X.shape[0]
+        f = np.empty(n)
+        g = np.empty((n, len(CONSTRAINTS)))
+        cols = self._base_columns()
+        for start in range(0, n, EVAL_BLOCK):
+            Xb = X[start : start + EVAL_BLOCK]
+            for j, name in enumerate(VARIABLES):
+                cols[name] = Xb[:, j] * _MM
+            out = _kernels.outputs(self, cols, ("objective", "g"), x_mm=Xb)
+            f[start : start + EVAL_BLOCK] = out["objective"]
+            g[start : start + EVAL_BLOCK] = out["g"]
+        return f.reshape(lead), g.reshape(lead + (len(CONSTRAINTS),))
+
+    def _base_columns(self) -> dict:
+        """Every field of ``base`` as a float (SI), the columns the kernels read."""
+        return {name: getattr(self.base, name) for name in type(self.base).model_fields}
+
+    def _checked(self, X) -> np.ndarray:
+        """X as a float array (..., 5), finite, > 0, with beta = t/(2r) < 2.3 (else raise)."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim >= 2 and X.shape[-1] == len(VARIABLES):
+            # one pass for the common, valid case; the exact messages below otherwise
+            if np.all((X > 0) & (X < np.inf)) and np.all(X[..., 2] < flexure.BETA_MAX * 2.0 * X[..., 3]):
+                return X
+        X = self._columns(X)[0]
+        flexure.f_beta(X[..., 2] / (2.0 * X[..., 3]))  # raises FormulaDomainError (Eqs. 22-23)
+        return X
 
     def violation(self, g) -> np.ndarray:
         """Total constraint violation sum(max(g, 0)) of constraint values g, shape (..., 7)."""

@@ -296,8 +296,8 @@ def analyse(
     --------
     >>> from cpm3prc import TABLE1
     >>> from cpm3prc.statics import actuation_stiffness
-    >>> prb = analyse(TABLE1, "prb")
-    >>> round(prb.actuation_stiffness[1] / actuation_stiffness(TABLE1, "eq39"), 3)
+    >>> prb = analyse(TABLE1, "prb", links="rigid")
+    >>> round(float(prb.actuation_stiffness[1] / actuation_stiffness(TABLE1, "eq39")), 3)
     1.0
     """
     stiffness = np.empty(3)

@@ -1,0 +1,159 @@
+"""cpm3prc speed, memory and scale benchmarks: one command, one table.
+
+    python benchmarks/run.py           # full run (~2-4 min on 2 cores)
+    python benchmarks/run.py --quick   # smoke run (~20 s), smaller sizes
+
+Every row is measured in this one run, so the ratios compare like with like on
+the same (possibly noisy, shared) machine.  Times are wall-clock best-of-N
+(time.perf_counter) unless said otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+import tracemalloc
+
+import numpy as np
+
+from cpm3prc import TABLE2, sweep
+from cpm3prc import tolerance as T
+from cpm3prc.optimize import PSOSettings, _pso_loop, optimize, optimize_many
+from cpm3prc.problem import Problem
+
+
+def best_of(fn, repeat):
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def machine() -> str:
+    cpu = "?"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import os
+
+    return f"{os.cpu_count()} cpus, {cpu}, Python {platform.python_version()}, numpy {np.__version__}"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    args = ap.parse_args(argv)
+    q = args.quick
+    rows = []
+
+    def row(what, value, target, note=""):
+        rows.append((what, value, target, note))
+        print(f"  {what}: {value}", flush=True)
+
+    problem = Problem()
+    lo, hi = problem.bounds_mm
+    rng = np.random.default_rng(0)
+
+    # 1. Problem.evaluate throughput vs a per-design loop -------------------------------------
+    n = 100_000 if q else 1_000_000
+    X = lo + rng.random((n, 5)) * (hi - lo)
+    t_vec, _ = best_of(lambda: problem.evaluate(X), 3)
+    n_loop = 300 if q else 3_000
+    def loop():
+        for i in range(n_loop):
+            problem.evaluate(X[i : i + 1])
+    t_loop, _ = best_of(loop, 2)
+    rate_vec, rate_loop = n / t_vec, n_loop / t_loop
+    row(f"Problem.evaluate, {n:.0e} designs", f"{rate_vec:.3g} designs/s", ">= 3e6/s")
+    row("per-design Python loop (evaluate of 1 row)", f"{rate_loop:.3g} designs/s", "",
+        f"{n_loop} designs timed, extrapolated to {n:.0e}: {n / rate_loop:.1f} s")
+    row("batched / loop", f"{rate_vec / rate_loop:.0f}x", ">= 100x")
+
+    # 2. one PSO run vs the same pyswarms loop on a sphere -----------------------------------
+    iters = 300 if q else 3000
+    fixed = PSOSettings(max_iter=iters, window=iters)  # window = max_iter: the stop rule never fires
+    t_pso, res = best_of(lambda: optimize(problem, seed=0, settings=fixed, progress=False), 1 if not q else 2)
+    sphere = lambda u: np.sum((u - 0.5) ** 2, axis=1)  # noqa: E731
+    t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 2)
+    assert res.n_iter == len(hist) == iters
+    row(f"one PSO run, {iters} iterations (paper settings)", f"{t_pso:.2f} s", "")
+    row(f"same pyswarms loop, sphere, {iters} iterations", f"{t_sph:.2f} s", "")
+    row("PSO / sphere", f"{t_pso / t_sph:.2f}x", "<= 1.5x")
+
+    # 3. the 10-run protocol: sequential vs batched -----------------------------------------
+    settings = PSOSettings(max_iter=300) if q else PSOSettings()
+    t0 = time.perf_counter()
+    seq = [optimize(problem, seed=s, settings=settings, progress=False) for s in range(10)]
+    t_seq = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    many = optimize_many(problem, range(10), settings=settings)
+    t_many = time.perf_counter() - t0
+    same = all(a.x == b.x and a.history == b.history for a, b in zip(seq, many))
+    row("10-run protocol, sequential optimize()", f"{t_seq:.2f} s", "",
+        f"{sum(r.n_iter for r in seq)} iterations in all")
+    row("10-run protocol, optimize_many (one evaluate per iteration)", f"{t_many:.2f} s", "",
+        f"bit-identical per seed: {same}")
+    row("batched / sequential", f"{t_many / t_seq:.2f}x", "<= 0.7x")
+
+    # 4. Monte Carlo: samples/s and peak memory ------------------------------------------------
+    for ns in ((100_000, 1_000_000) if q else (1_000_000, 10_000_000)):
+        tracemalloc.start()
+        t0 = time.perf_counter()
+        T.study(TABLE2, {"t": T.plus_minus(0.01e-3)}, samples=ns, seed=0)
+        dt = time.perf_counter() - t0
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        row(f"Monte Carlo t +- 0.01 mm, {ns:.0e} samples (numpy)", f"{ns / dt:.3g} samples/s", ">= 2e6/s",
+            f"{dt:.2f} s incl. 2 passes; peak traced memory {peak / 2**20:.0f} MB (target <= 300 MB at 1e7)")
+    try:
+        import dask
+
+        ns = 100_000 if q else 1_000_000
+        with dask.config.set(scheduler="threads"):
+            dt, _ = best_of(lambda: T.study(TABLE2, {"t": T.plus_minus(0.01e-3)}, samples=ns, seed=0,
+                                            backend="dask"), 1)
+        row(f"Monte Carlo {ns:.0e} samples, backend='dask' (threads)", f"{ns / dt:.3g} samples/s", "")
+    except ImportError:
+        row("Monte Carlo, dask backend", "skipped (pip install cpm3prc[dask])", "")
+
+    # 5. chunked and dask paths vs the numpy path ---------------------------------------------
+    tol = {"t": T.Normal(0.004e-3), "w": T.Uniform(0.02e-3)}
+    ref = T.study(TABLE2, tol, samples=100_000, seed=0, chunk_size=100_000)
+    chk = T.study(TABLE2, tol, samples=100_000, seed=0, chunk_size=3_001)
+    def rel(a, b):
+        worst = 0.0
+        for o, s in a.stats.items():
+            u = b.stats[o]
+            vals = [(getattr(s, k), getattr(u, k)) for k in ("mean", "std", "min", "max")]
+            vals += [(v, u.percentiles[p]) for p, v in s.percentiles.items()]
+            worst = max(worst, max(abs(x - y) / abs(s.mean) for x, y in vals))
+        return worst
+    row("tolerance chunked (3001) vs unchunked, max rel. diff", f"{rel(ref, chk):.1e}", "<= 1e-12")
+    try:
+        import dask
+
+        with dask.config.set(scheduler="threads"):
+            dsk = T.study(TABLE2, tol, samples=100_000, seed=0, chunk_size=3_001, backend="dask")
+        row("tolerance dask vs numpy, max rel. diff", f"{rel(chk, dsk):.1e}", "<= 1e-12")
+    except ImportError:
+        pass
+
+    print(f"\nmachine: {machine()}\n")
+    head = ("measurement", "result", "target", "note")
+    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(3)]
+    print(" | ".join(h.ljust(w) for h, w in zip(head, widths + [0])))
+    print("-|-".join("-" * w for w in widths + [4]))
+    for r in rows:
+        print(" | ".join(str(c).ljust(w) for c, w in zip(r, widths + [0])))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

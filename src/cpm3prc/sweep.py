@@ -1,0 +1,294 @@
+r"""Evaluate named model outputs over a grid or a sample of designs, in bounded memory.
+
+Two entry points, both returning a frozen :class:`SweepResult` (plain numpy
+arrays with names and units):
+
+* :func:`grid` -- the cartesian product of given values of any
+  :class:`~cpm3prc.params.CPMParameters` fields; each output has the grid's shape
+  (one axis per swept field, in the order given);
+* :func:`sample` -- a given set of designs, one value (or a scalar) per field;
+  each output has shape (n,).  If any column is a ``dask.array``, the outputs
+  are ``dask.array`` s computed block-wise with ``map_blocks`` (the ``[dask]``
+  extra): the same kernels, the same numbers.
+
+Fields not swept come from ``base`` (default: ``problem.base``, i.e. TABLE2).
+Every value is in SI (metres, pascals ...); see :data:`OUTPUTS` for the outputs.
+Designs outside the model's domain (a field <= 0, t >= 2r, ...) are not
+evaluated: their outputs are NaN and ``valid`` is False there, ``n_invalid``
+counts them.
+
+Outputs under ``problem`` (a :class:`~cpm3prc.problem.Problem`, default the
+paper's Section 7 problem; its ``l2_rule`` decides l2):
+
+=================  ======  ==========================================================
+name               unit    meaning
+=================  ======  ==========================================================
+``K_eq39``         N/m     actuation stiffness seen by the PZT, Eq. 39
+``K_eq33``         N/m     K_q as printed in Eq. 33 (used by constraint 1)
+``f_mech``         Hz      natural frequency, Eq. 44 with the mass model of Eq. 38
+``mass``           kg      effective mass M of Eq. 38
+``e1, e2, e3``     m       parasitic translations, Eqs. 12-14, at the full output stroke A_p Q
+``eps1``           m^2     stiffness ratio of Eq. 18
+``eps2``           1       stiffness ratio of Eq. 19
+``alpha_allow``    rad     allowable hinge rotation, Eqs. 21-23 with n_a of the problem
+``alpha_need``     rad     rotation needed, d / min(l, l1, a), d of Eq. 24 (problem.eq24_displacement)
+``stress_ratio``   1       alpha_allow / alpha_need (= min(l, l1, a) / L_min of Eq. 24)
+``stress_margin``  1       stress_ratio - 1: >= 0 where Eq. 24 holds
+``sigma_need``     Pa      peak hinge stress at alpha_need, Eq. 22
+``objective``      1       cost of Eq. 45 (as Problem.evaluate)
+``g_<name>``       1       each constraint of :data:`~cpm3prc.problem.CONSTRAINTS` (feasible where <= 0)
+=================  ======  ==========================================================
+
+Examples
+--------
+>>> import numpy as np
+>>> from cpm3prc import sweep
+>>> res = sweep.grid({"t": np.array([1.0, 1.19]) * 1e-3, "w": np.array([10.0, 12.0]) * 1e-3},
+...                  outputs=("f_mech", "g_freq_low"))
+>>> res.shape, res.dims
+((2, 2), ('t', 'w'))
+>>> bool(abs(res["g_freq_low"][1, 0]) < 1e-3)  # the frequency constraint is active at Table 2
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from . import _chunks, _kernels
+from .errors import ParameterError
+from .params import CPMParameters
+from .problem import CONSTRAINTS, Problem
+
+__all__ = ["OUTPUTS", "DEFAULT_OUTPUTS", "SweepResult", "grid", "sample"]
+
+#: Every output name with its SI unit.
+OUTPUTS: dict[str, str] = {**_kernels.OUTPUT_UNITS, **{f"g_{n}": "1" for n in CONSTRAINTS}}
+#: Outputs computed when none are named.
+DEFAULT_OUTPUTS: tuple[str, ...] = (
+    "K_eq39", "K_eq33", "f_mech", "e1", "e2", "e3", "stress_margin", "objective",
+    *(f"g_{n}" for n in CONSTRAINTS),
+)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Named outputs over a grid or a sample (frozen; values in SI, see :attr:`units`)."""
+
+    names: tuple[str, ...]  #: output names, in the order asked
+    dims: tuple[str, ...]  #: grid axes (swept field names), or ("sample",)
+    inputs: dict  #: grid: each swept field's values (1-D); sample: each given column
+    outputs: dict  #: output name -> array of shape :attr:`shape` (NaN where not valid)
+    valid: np.ndarray  #: True where the design is inside the model's domain
+    units: dict = field(repr=False)  #: output name -> SI unit
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Shape of every output array."""
+        return tuple(self.valid.shape)
+
+    @property
+    def n_invalid(self) -> int:
+        """Number of designs outside the domain (not evaluated)."""
+        return int(np.size(self.valid) - np.count_nonzero(self.valid))
+
+    def __getitem__(self, name: str):
+        return self.outputs[name]
+
+    def compute(self, **kwargs) -> "SweepResult":
+        """A numpy-backed copy (computes dask arrays; ``kwargs`` go to ``dask.compute``)."""
+        if not _is_dask(self.valid):
+            return self
+        dask = _import_dask()
+        outs, valid = dask.compute(self.outputs, self.valid, **kwargs)
+        inputs = {k: np.asarray(dask.compute(v)[0]) if _is_dask(v) else v for k, v in self.inputs.items()}
+        return SweepResult(self.names, self.dims, inputs, outs, np.asarray(valid), self.units)
+
+
+def _setup(base, problem, outputs, chunk_size):
+    problem = Problem() if problem is None else problem
+    if not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
+    base = problem.base if base is None else base
+    if not isinstance(base, CPMParameters):
+        raise ParameterError(f"base must be a CPMParameters, not {type(base).__name__}")
+    names = tuple(outputs)
+    unknown = [n for n in names if n not in OUTPUTS]
+    if unknown or not names:
+        raise ParameterError(
+            f"unknown output(s) {', '.join(map(repr, unknown)) or '(none given)'}; valid outputs: "
+            + ", ".join(f"{n} [{u}]" for n, u in OUTPUTS.items())
+        )
+    chunk_size = _chunks.check_count("chunk_size", chunk_size)
+    return base, problem, names, chunk_size
+
+
+def grid(
+    axes: Mapping[str, Sequence[float]],
+    *,
+    base: CPMParameters | None = None,
+    problem: Problem | None = None,
+    outputs: Sequence[str] = DEFAULT_OUTPUTS,
+    chunk_size: int = _chunks.DEFAULT_CHUNK,
+) -> SweepResult:
+    """Outputs over the cartesian product of ``axes`` (field -> 1-D values [SI unit of the field]).
+
+    Parameters
+    ----------
+    axes : swept fields of :class:`CPMParameters` and their values, e.g.
+        ``{"t": np.linspace(0.3e-3, 2e-3, 100), "r": ...}`` [m]; the grid has one
+        axis per entry, in this order.
+    base : the design supplying every other field (default ``problem.base``).
+    problem : the Section 7 problem whose constraints and settings are used.
+    outputs : names from :data:`OUTPUTS`.
+    chunk_size : designs per block (memory ~ chunk_size x 40 x 8 B beyond the results).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown field or output, an empty axis or a bad chunk size.
+    """
+    base, problem, names, chunk_size = _setup(base, problem, outputs, chunk_size)
+    _chunks.check_fields(list(axes), "swept field(s)")
+    values = {}
+    for k, v in axes.items():
+        a = np.asarray(v, dtype=float)
+        if a.ndim != 1 or a.size == 0:
+            raise ParameterError(
+                f"values of swept field {k!r} have shape {a.shape}: give a non-empty 1-D sequence "
+                f"in {CPMParameters.field_unit(k)}"
+            )
+        values[k] = a
+    shape = tuple(a.size for a in values.values())
+    n = int(np.prod(shape, dtype=np.int64))
+    flat = {name: np.full(n, np.nan) for name in names}
+    valid = np.empty(n, dtype=bool)
+    fixed = base.model_dump()
+    for start, stop in _chunks.blocks(n, chunk_size):
+        idx = np.unravel_index(np.arange(start, stop), shape)
+        cols = {**fixed, **{k: a[i] for (k, a), i in zip(values.items(), idx)}}
+        out, ok = _chunks.evaluate_rows(problem, cols, names)
+        valid[start:stop] = ok
+        for name in names:
+            flat[name][start:stop][ok] = out[name]
+    return SweepResult(
+        names=names,
+        dims=tuple(values),
+        inputs=values,
+        outputs={k: v.reshape(shape) for k, v in flat.items()},
+        valid=valid.reshape(shape),
+        units={n: OUTPUTS[n] for n in names},
+    )
+
+
+def sample(
+    designs: Mapping[str, object],
+    *,
+    base: CPMParameters | None = None,
+    problem: Problem | None = None,
+    outputs: Sequence[str] = DEFAULT_OUTPUTS,
+    chunk_size: int = _chunks.DEFAULT_CHUNK,
+) -> SweepResult:
+    """Outputs of a given sample of designs.
+
+    Parameters
+    ----------
+    designs : field -> values [SI unit of the field], each 1-D of one common
+        length n or a scalar.  numpy arrays give numpy outputs; if any column is
+        a ``dask.array``, every output is a ``dask.array`` with that column's
+        chunks, computed by the same kernels block by block (``map_blocks``):
+        call :meth:`SweepResult.compute` or ``dask.compute`` on them.
+    base, problem, outputs, chunk_size : as in :func:`grid` (``chunk_size`` is
+        the block length of the numpy path; the dask path uses the dask chunks).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown field or output, columns of different lengths, or a bad chunk size.
+    """
+    base, problem, names, chunk_size = _setup(base, problem, outputs, chunk_size)
+    _chunks.check_fields(list(designs), "design field(s)")
+    if any(_is_dask(v) for v in designs.values()):
+        return _sample_dask(designs, base, problem, names)
+    cols = {k: np.asarray(v, dtype=float) for k, v in designs.items()}
+    lengths = {k: a.shape[0] for k, a in cols.items() if a.ndim == 1}
+    bad = [k for k, a in cols.items() if a.ndim > 1]
+    if bad or len(set(lengths.values())) > 1:
+        raise ParameterError(
+            "every design column must be 1-D of one common length or a scalar; got shapes "
+            + ", ".join(f"{k}: {a.shape}" for k, a in cols.items())
+        )
+    n = next(iter(lengths.values()), 1)
+    flat = {name: np.full(n, np.nan) for name in names}
+    valid = np.empty(n, dtype=bool)
+    fixed = base.model_dump()
+    for start, stop in _chunks.blocks(n, chunk_size):
+        block = {**fixed, **{k: (a[start:stop] if a.ndim else a) for k, a in cols.items()}}
+        if not lengths:  # every column scalar: one design
+            block["a"] = np.full(stop - start, block["a"])
+        out, ok = _chunks.evaluate_rows(problem, block, names)
+        valid[start:stop] = ok
+        for name in names:
+            flat[name][start:stop][ok] = out[name]
+    return SweepResult(names, ("sample",), cols, flat, valid, {n: OUTPUTS[n] for n in names})
+
+
+# --- dask -----------------------------------------------------------------------------------
+
+
+def _import_dask():
+    try:
+        import dask
+        import dask.array  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "dask is needed for dask arrays in cpm3prc.sweep / cpm3prc.tolerance: "
+            "pip install cpm3prc[dask]"
+        ) from exc
+    return dask
+
+
+def _is_dask(x) -> bool:
+    mod = type(x).__module__
+    return mod.startswith("dask.") and hasattr(x, "chunks")
+
+
+def _rows_block(*columns, keys, fixed, problem, names):
+    """One dask block: evaluate rows -> (m, n_outputs + 1) array, last column the validity."""
+    cols = {**fixed, **dict(zip(keys, columns))}
+    m = columns[0].shape[0]
+    out, ok = _chunks.evaluate_rows(problem, cols, names)
+    res = np.full((m, len(names) + 1), np.nan)
+    for j, name in enumerate(names):
+        res[ok, j] = out[name]
+    res[:, -1] = ok
+    return res
+
+
+def _sample_dask(designs, base, problem, names) -> SweepResult:
+    _import_dask()
+    import dask.array as da
+
+    arrays = {k: v for k, v in designs.items() if _is_dask(v)}
+    ref = next(iter(arrays.values()))
+    if ref.ndim != 1:
+        raise ParameterError(f"dask design columns must be 1-D; got shape {ref.shape}")
+    cols = {}
+    for k, v in designs.items():
+        if _is_dask(v):
+            cols[k] = v.astype(float).rechunk(ref.chunks)
+        elif np.ndim(v) == 0:
+            cols[k] = None  # scalar: passed as a fixed field
+        else:
+            cols[k] = da.from_array(np.asarray(v, dtype=float), chunks=ref.chunks)
+    keys = [k for k, v in cols.items() if v is not None]
+    fixed = {**base.model_dump(), **{k: float(designs[k]) for k, v in cols.items() if v is None}}
+    stacked = da.map_blocks(
+        _rows_block, *(cols[k] for k in keys), keys=keys, fixed=fixed, problem=problem, names=names,
+        new_axis=1, chunks=(ref.chunks[0], (len(names) + 1,)), dtype=float,
+    )
+    outs = {name: stacked[:, j] for j, name in enumerate(names)}
+    return SweepResult(names, ("sample",), dict(designs), outs, stacked[:, -1] > 0.5, {n: OUTPUTS[n] for n in names})

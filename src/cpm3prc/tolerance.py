@@ -1,0 +1,498 @@
+r"""Monte-Carlo tolerance analysis of a design under manufacturing tolerances.
+
+:func:`study` draws ``samples`` designs around a nominal one (default TABLE2),
+each toleranced field from its own distribution, evaluates them block by block
+(memory bounded whatever ``samples``), and reports:
+
+* the spread of each output of :mod:`cpm3prc.sweep` (default: stiffness Eq. 39
+  and Eq. 33, natural frequency, parasitic e1..e3, stress margin, objective):
+  mean, standard deviation, min, max and percentiles;
+* the probability that each constraint of the Section 7 :class:`Problem` is
+  violated (g > 0), and that any is;
+* local sensitivities d ln(output) / d ln(field) at the nominal design
+  (central differences, relative step 1e-6);
+* how many samples left the model's domain (a field <= 0, t >= 2r, nu out of
+  range): **they are counted in** ``n_invalid`` **(by reason) and not evaluated**;
+  every statistic and probability is over the ``n_valid`` valid samples.
+
+Distributions (values in the SI unit of the field; the CLI takes mm)
+--------------------------------------------------------------------
+* :class:`Uniform` ``(half_width)`` -- nominal +- half_width, flat;
+* :class:`Normal` ``(sigma)`` -- nominal + sigma N(0, 1), unbounded;
+* :func:`plus_minus` ``(h, interpretation)`` reads a drawing's "+- h":
+  ``"uniform"`` (default) is Uniform(h), every part inside the band;
+  ``"3sigma"`` is Normal(h / 3), 99.73 % of parts inside the band.
+
+The paper's wire-EDM case (Section 7) is ``{"t": plus_minus(0.01e-3)}``.
+
+Reproducibility and chunking
+----------------------------
+Each toleranced field draws from its own PCG64 stream, spawned from
+``numpy.random.SeedSequence(seed)`` in sorted field order, one 64-bit draw per
+sample (normals by the inverse normal CDF of a uniform).  A block starting at
+sample i jumps its streams ahead by i (``PCG64.advance``), so the samples, and
+so every result, do not depend on ``chunk_size`` nor on the dask chunks.
+Means and variances are merged block by block (Chan et al.), exact to round-off.
+Percentiles need the whole distribution: a second pass over the same samples
+(re-drawn, not stored) fills a histogram of :data:`HIST_BINS` bins between each
+output's min and max, and a percentile is interpolated inside its bin, so it is
+within (max - min) / HIST_BINS of numpy's ``percentile`` (``resolution`` in the
+result).  Memory: O(chunk_size), about 0.3 kB per sample of a block.
+
+Examples
+--------
+>>> from cpm3prc import tolerance
+>>> res = tolerance.study(tolerances={"t": tolerance.plus_minus(0.01e-3)}, samples=20_000, seed=0)
+>>> res.n_invalid, round(res.p_violation["freq_low"], 1)
+(0, 0.5)
+"""
+
+from __future__ import annotations
+
+import json
+import numbers
+from dataclasses import dataclass, field
+from typing import Literal, Mapping, Sequence
+
+import numpy as np
+
+from . import _chunks
+from .errors import ParameterError
+from .params import CPMParameters
+from .problem import CONSTRAINTS, Problem
+from .sweep import OUTPUTS, _import_dask
+
+__all__ = [
+    "Uniform",
+    "Normal",
+    "plus_minus",
+    "Stats",
+    "ToleranceResult",
+    "study",
+    "STUDY_OUTPUTS",
+    "SENSITIVITY_OUTPUTS",
+    "HIST_BINS",
+]
+
+#: Outputs whose spread is reported by default.
+STUDY_OUTPUTS: tuple[str, ...] = ("K_eq39", "K_eq33", "f_mech", "e1", "e2", "e3", "stress_margin", "objective")
+#: Outputs in the sensitivity table (positive at any valid design, so d ln is defined).
+SENSITIVITY_OUTPUTS: tuple[str, ...] = (
+    "K_eq39", "K_eq33", "f_mech", "mass", "e1", "e2", "e3", "alpha_allow", "stress_ratio", "objective",
+)
+#: Histogram bins per output for the percentiles.
+HIST_BINS = 4096
+#: Relative step of the central differences of the sensitivities.
+SENSITIVITY_STEP = 1e-6
+_DEFAULT_PERCENTILES = (0.135, 2.5, 50.0, 97.5, 99.865)
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """Uniform deviation on [-half_width, +half_width] around the nominal [SI unit of the field]."""
+
+    half_width: float
+
+    def __post_init__(self):
+        _check_spread("half_width", self.half_width)
+
+    def draw(self, u: np.ndarray) -> np.ndarray:
+        """Deviations from uniforms u in [0, 1)."""
+        return self.half_width * (2.0 * u - 1.0)
+
+
+@dataclass(frozen=True)
+class Normal:
+    """Normal deviation N(0, sigma^2) around the nominal [SI unit of the field]."""
+
+    sigma: float
+
+    def __post_init__(self):
+        _check_spread("sigma", self.sigma)
+
+    def draw(self, u: np.ndarray) -> np.ndarray:
+        """Deviations from uniforms u in [0, 1), by the inverse normal CDF."""
+        from scipy.special import ndtri
+
+        tiny = 2.0**-53  # u = 0 would give -inf
+        return self.sigma * ndtri(np.clip(u, tiny, 1.0 - tiny))
+
+
+def _check_spread(name: str, value) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (np.isfinite(value) and value >= 0):
+        raise ParameterError(
+            f"{name} = {value!r} is invalid: a tolerance spread must be a finite number >= 0 "
+            "(in the SI unit of the field, e.g. m for lengths)"
+        )
+
+
+def plus_minus(h: float, interpretation: Literal["uniform", "3sigma"] = "uniform") -> Uniform | Normal:
+    """The distribution of a drawing's "+- h" [SI unit of the field].
+
+    ``"uniform"``: Uniform(h), flat over the band.  ``"3sigma"``: Normal(h/3),
+    the band holding 99.73 % of the parts.
+    """
+    if interpretation == "uniform":
+        return Uniform(h)
+    if interpretation == "3sigma":
+        _check_spread("h", h)
+        return Normal(h / 3.0)
+    raise ParameterError(f"interpretation {interpretation!r} is not known: use 'uniform' or '3sigma'")
+
+
+@dataclass(frozen=True)
+class Stats:
+    """Spread of one output over the valid samples [SI unit of the output]."""
+
+    mean: float
+    std: float  #: sample standard deviation (ddof = 1)
+    min: float
+    max: float
+    nominal: float  #: value at the nominal design
+    percentiles: dict  #: percentile [%] -> value
+    resolution: float  #: bound on the percentile error, (max - min) / HIST_BINS
+
+
+@dataclass(frozen=True)
+class ToleranceResult:
+    """Outcome of :func:`study` (frozen).  Probabilities are over the valid samples."""
+
+    design: CPMParameters = field(repr=False)
+    problem: Problem = field(repr=False)
+    tolerances: dict
+    seed: int | None
+    n_samples: int
+    n_valid: int
+    n_invalid: int
+    invalid_reasons: dict  #: reason -> count (see cpm3prc._chunks.INVALID_REASONS)
+    stats: dict  #: output -> Stats
+    units: dict  #: output -> SI unit
+    p_violation: dict  #: constraint -> P(g > 0) over the valid samples
+    p_any_violation: float  #: P(any g > 0) over the valid samples
+    nominal_g: dict  #: constraint -> g at the nominal design
+    sensitivities: dict  #: field -> {output: d ln output / d ln field} at the nominal design
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary (SI units; tolerances as {field: [kind, value]})."""
+        return {
+            "tolerances": {k: [type(d).__name__, getattr(d, "sigma", getattr(d, "half_width", None))]
+                           for k, d in self.tolerances.items()},
+            "seed": self.seed,
+            "n_samples": self.n_samples,
+            "n_valid": self.n_valid,
+            "n_invalid": self.n_invalid,
+            "invalid_reasons": self.invalid_reasons,
+            "probabilities_over": "valid samples",
+            "stats": {k: {**{a: getattr(s, a) for a in ("mean", "std", "min", "max", "nominal", "resolution")},
+                          "percentiles": {str(p): v for p, v in s.percentiles.items()}, "unit": self.units[k]}
+                      for k, s in self.stats.items()},
+            "p_violation": self.p_violation,
+            "p_any_violation": self.p_any_violation,
+            "nominal_g": self.nominal_g,
+            "sensitivities": self.sensitivities,
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.as_dict(), indent=2, allow_nan=True)
+
+    def format_table(self) -> str:
+        """Plain-text report."""
+        tol = ", ".join(f"{k}: {_describe(d, k)}" for k, d in self.tolerances.items())
+        lines = [
+            f"tolerances: {tol}",
+            f"samples: {self.n_samples} (seed {self.seed}); valid {self.n_valid}, invalid {self.n_invalid}"
+            + (f" {self.invalid_reasons}" if self.n_invalid else "") + "; statistics over the valid samples",
+            "",
+        ]
+        pcts = list(next(iter(self.stats.values())).percentiles) if self.stats else []
+        head = ["output", "unit", "nominal", "mean", "std", *[f"p{p:g}" for p in pcts]]
+        body = [[k, self.units[k], *(f"{x:.6g}" for x in (s.nominal, s.mean, s.std, *s.percentiles.values()))]
+                for k, s in self.stats.items()]
+        lines += _table(head, body)
+        lines += ["", "constraint     g(nominal)    P(g > 0)"]
+        for n in CONSTRAINTS:
+            lines.append(f"{n:<14} {self.nominal_g[n]:>+11.4g}   {self.p_violation[n]:.6f}")
+        lines.append(f"{'any':<14} {'':>11}   {self.p_any_violation:.6f}")
+        if self.sensitivities:
+            outs = list(next(iter(self.sensitivities.values())))
+            lines += ["", "sensitivities d ln(output) / d ln(field) at the nominal design"]
+            lines += _table(["field", *outs], [[f, *(f"{v:+.4g}" for v in row.values())]
+                                                for f, row in self.sensitivities.items()])
+        return "\n".join(lines)
+
+
+def _table(head, body):
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
+    line = lambda cells: "  ".join(str(c).rjust(w) for c, w in zip(cells, widths))
+    return [line(head)] + [line(b) for b in body]
+
+
+def _describe(d, name):
+    unit = CPMParameters.field_unit(name)
+    if isinstance(d, Uniform):
+        return f"uniform +-{d.half_width:g} {unit}"
+    return f"normal sigma {d.sigma:g} {unit}"
+
+
+# --- the study --------------------------------------------------------------------------------
+
+
+def study(
+    design: CPMParameters | None = None,
+    tolerances: Mapping[str, Uniform | Normal] | None = None,
+    *,
+    samples: int = 100_000,
+    seed: int | None = 0,
+    problem: Problem | None = None,
+    outputs: Sequence[str] = STUDY_OUTPUTS,
+    percentiles: Sequence[float] = _DEFAULT_PERCENTILES,
+    sensitivity_fields: Sequence[str] | None = None,
+    chunk_size: int = _chunks.DEFAULT_CHUNK,
+    backend: Literal["numpy", "dask"] = "numpy",
+) -> ToleranceResult:
+    """Monte-Carlo tolerance study of ``design`` (see the module docstring).
+
+    Parameters
+    ----------
+    design : nominal design (default: TABLE2), SI.
+    tolerances : field -> :class:`Uniform` / :class:`Normal` [SI unit of the field]
+        (default: the paper's wire-EDM case, t +- 0.01 mm uniform).
+    samples : number of Monte-Carlo samples, an int >= 1.
+    seed : seed of the samples (same seed, same result; None: fresh entropy).
+    problem : the Section 7 problem whose constraints are checked (default:
+        ``Problem(base=design)``); its ``base`` is replaced by ``design``.
+    outputs : outputs of :data:`cpm3prc.sweep.OUTPUTS` whose spread is reported.
+    percentiles : percentiles to report [%], each in [0, 100].
+    sensitivity_fields : fields of the sensitivity table (default: the toleranced
+        fields and the five design variables a, l1, t, r, w).
+    chunk_size : samples per block (memory is O(chunk_size)).
+    backend : ``"numpy"`` (default) or ``"dask"``: the same blocks as
+        ``dask.array.map_blocks`` tasks, run by dask's current scheduler (threads
+        by default, or a ``dask.distributed`` Client if one is active).  Same result.
+
+    Raises
+    ------
+    ParameterError
+        Unknown field (the message lists the valid ones), a negative or non-finite
+        spread, samples not an int >= 1, a bad chunk size, percentile or output.
+    """
+    from .presets import TABLE2
+
+    design = TABLE2 if design is None else design
+    if not isinstance(design, CPMParameters):
+        raise ParameterError(f"design must be a CPMParameters, not {type(design).__name__}")
+    tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
+    _chunks.check_fields(list(tolerances), "toleranced field(s)")
+    for k, d in tolerances.items():
+        if not isinstance(d, (Uniform, Normal)):
+            raise ParameterError(f"tolerance of {k!r} must be a Uniform or Normal, not {d!r}")
+    samples = _chunks.check_count("samples", samples)
+    chunk_size = _chunks.check_count("chunk_size", chunk_size)
+    outputs = tuple(outputs)
+    bad = [o for o in outputs if o not in OUTPUTS]
+    if bad or not outputs:
+        raise ParameterError(f"unknown output(s) {bad}; valid outputs: {', '.join(OUTPUTS)}")
+    pcts = tuple(float(p) for p in percentiles)
+    if not all(0.0 <= p <= 100.0 for p in pcts):
+        raise ParameterError(f"percentiles {pcts} must each lie in [0, 100] %")
+    if backend not in ("numpy", "dask"):
+        raise ParameterError(f"backend {backend!r} is not known: use 'numpy' or 'dask'")
+    problem = (Problem() if problem is None else problem).replace(base=design)
+    sens_fields = list(sensitivity_fields) if sensitivity_fields is not None else list(
+        dict.fromkeys([*tolerances, "a", "l1", "t", "r", "w"]))
+    _chunks.check_fields(sens_fields, "sensitivity field(s)")
+
+    plan = _Plan(design, problem, tolerances, samples, seed, outputs)
+    starts = list(_chunks.blocks(samples, chunk_size))
+    if backend == "dask":
+        run = lambda fn, *extra: _run_dask(plan, chunk_size, fn, *extra)  # noqa: E731
+    else:
+        run = lambda fn, *extra: (fn(plan, a, b, *extra) for a, b in starts)  # noqa: E731  (lazy: O(1) memory)
+    first = run(_pass1)
+    merged = _merge(first, outputs)
+    lo = {o: merged["min"][j] for j, o in enumerate(outputs)}
+    hi = {o: merged["max"][j] for j, o in enumerate(outputs)}
+    n_valid = merged["n_valid"]
+    hist = sum(run(_pass2, merged["min"], merged["max"])) if n_valid else None
+
+    nominal = _chunks.evaluate_rows(problem, {**design.model_dump(), "a": np.array([design.a])},
+                                    (*outputs, *(f"g_{c}" for c in CONSTRAINTS)))[0]
+    stats = {}
+    for j, o in enumerate(outputs):
+        if n_valid:
+            pv = {p: _hist_percentile(hist[j], lo[o], hi[o], n_valid, p) for p in pcts}
+            std = float(np.sqrt(merged["m2"][j] / (n_valid - 1))) if n_valid > 1 else float("nan")
+            if lo[o] == hi[o]:  # constant output: no round-off spread
+                std = 0.0
+            mean = float(merged["mean"][j])
+        else:
+            pv, std, mean = {p: float("nan") for p in pcts}, float("nan"), float("nan")
+        stats[o] = Stats(mean=mean, std=std, min=float(lo[o]), max=float(hi[o]), nominal=float(nominal[o][0]),
+                         percentiles=pv, resolution=float((hi[o] - lo[o]) / HIST_BINS) if n_valid else float("nan"))
+    denom = n_valid if n_valid else float("nan")
+    return ToleranceResult(
+        design=design,
+        problem=problem,
+        tolerances=tolerances,
+        seed=seed,
+        n_samples=samples,
+        n_valid=int(n_valid),
+        n_invalid=int(samples - n_valid),
+        invalid_reasons={r: int(c) for r, c in zip(_chunks.INVALID_REASONS, merged["invalid"])},
+        stats=stats,
+        units={o: OUTPUTS[o] for o in outputs},
+        p_violation={c: float(merged["viol"][k] / denom) for k, c in enumerate(CONSTRAINTS)},
+        p_any_violation=float(merged["viol"][-1] / denom),
+        nominal_g={c: float(nominal[f"g_{c}"][0]) for c in CONSTRAINTS},
+        sensitivities=sensitivities(design, sens_fields, problem=problem),
+    )
+
+
+def sensitivities(
+    design: CPMParameters, fields: Sequence[str], *, problem: Problem | None = None,
+    outputs: Sequence[str] = SENSITIVITY_OUTPUTS,
+) -> dict[str, dict[str, float]]:
+    """Local sensitivities d ln(output) / d ln(field) at ``design`` (central differences).
+
+    Each field is scaled by 1 +- :data:`SENSITIVITY_STEP`; an output that does not
+    depend on a field gets 0.  ``problem`` as in :func:`study`.
+    """
+    _chunks.check_fields(list(fields), "sensitivity field(s)")
+    problem = (Problem() if problem is None else problem).replace(base=design)
+    h = SENSITIVITY_STEP
+    base = design.model_dump()
+    out: dict[str, dict[str, float]] = {}
+    for f in fields:
+        x0 = base[f]
+        cols = {**base, f: np.array([x0 * (1 + h), x0 * (1 - h), x0])}
+        cols["a"] = np.broadcast_to(cols["a"], (3,)).astype(float)
+        vals, ok = _chunks.evaluate_rows(problem, cols, tuple(outputs))
+        if not ok.all():
+            out[f] = {o: float("nan") for o in outputs}
+            continue
+        out[f] = {o: float((np.log(vals[o][0]) - np.log(vals[o][1])) / (np.log1p(h) - np.log1p(-h)))
+                  for o in outputs}
+    return out
+
+
+@dataclass(frozen=True)
+class _Plan:
+    design: CPMParameters
+    problem: Problem
+    tolerances: dict
+    samples: int
+    seed: int | None
+    outputs: tuple
+
+    def columns(self, start: int, stop: int) -> dict:
+        """The samples start..stop-1 of every field (toleranced ones as arrays)."""
+        cols = self.design.model_dump()
+        for name, child in self._children.items():
+            bg = np.random.PCG64(child)
+            bg.advance(start)
+            u = np.random.Generator(bg).random(stop - start)
+            cols[name] = cols[name] + self.tolerances[name].draw(u)
+        if not self.tolerances:
+            cols["a"] = np.full(stop - start, cols["a"])
+        return cols
+
+    def __post_init__(self):
+        # one stream per field; with seed None the fresh entropy is drawn once, here,
+        # so that both passes see the same samples
+        ss = np.random.SeedSequence(self.seed)
+        names = sorted(self.tolerances)
+        object.__setattr__(self, "_children", dict(zip(names, ss.spawn(len(names)))))
+
+
+def _pass1(plan: _Plan, start: int, stop: int) -> dict:
+    """Block statistics: count, mean, M2, min, max per output; violation counts; invalid counts."""
+    cols = plan.columns(start, stop)
+    masks = _chunks.domain_masks(cols)
+    gnames = tuple(f"g_{c}" for c in CONSTRAINTS)
+    out, ok = _chunks.evaluate_rows(plan.problem, cols, plan.outputs + gnames)
+    m = int(ok.sum())
+    k = len(plan.outputs)
+    res = {"n": m, "invalid": np.array([int(np.count_nonzero(masks[r])) for r in _chunks.INVALID_REASONS])}
+    if m:
+        Y = np.stack([np.broadcast_to(out[o], (m,)) for o in plan.outputs])
+        G = np.stack([np.broadcast_to(out[g], (m,)) for g in gnames]) > 0.0
+        mean = Y.mean(axis=1)
+        res.update(mean=mean, m2=((Y - mean[:, None]) ** 2).sum(axis=1), min=Y.min(axis=1), max=Y.max(axis=1),
+                   viol=np.append(G.sum(axis=1), np.count_nonzero(G.any(axis=0))))
+    else:
+        res.update(mean=np.zeros(k), m2=np.zeros(k), min=np.full(k, np.inf), max=np.full(k, -np.inf),
+                   viol=np.zeros(len(CONSTRAINTS) + 1, dtype=np.int64))
+    return res
+
+
+def _merge(parts: list, outputs) -> dict:
+    """Combine block statistics in block order (Chan, Golub & LeVeque's pairwise update)."""
+    n, mean, m2 = 0, np.zeros(len(outputs)), np.zeros(len(outputs))
+    lo, hi = np.full(len(outputs), np.inf), np.full(len(outputs), -np.inf)
+    viol = np.zeros(len(CONSTRAINTS) + 1, dtype=np.int64)
+    invalid = np.zeros(len(_chunks.INVALID_REASONS), dtype=np.int64)
+    for p in parts:
+        invalid += p["invalid"]
+        nb = p["n"]
+        if not nb:
+            continue
+        tot = n + nb
+        delta = p["mean"] - mean
+        mean = mean + delta * (nb / tot)
+        m2 = m2 + p["m2"] + delta**2 * (n * nb / tot)
+        n = tot
+        lo, hi = np.minimum(lo, p["min"]), np.maximum(hi, p["max"])
+        viol += p["viol"]
+    return {"n_valid": n, "mean": mean, "m2": m2, "min": lo, "max": hi, "viol": viol, "invalid": invalid}
+
+
+def _pass2(plan: _Plan, start: int, stop: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Block histograms (n_outputs, HIST_BINS) of the outputs between lo and hi."""
+    cols = plan.columns(start, stop)
+    out, ok = _chunks.evaluate_rows(plan.problem, cols, plan.outputs)
+    m = int(ok.sum())
+    H = np.zeros((len(plan.outputs), HIST_BINS), dtype=np.int64)
+    for j, o in enumerate(plan.outputs):
+        if not m:
+            continue
+        width = hi[j] - lo[j]
+        if not width > 0:
+            H[j, 0] = m
+            continue
+        y = np.broadcast_to(out[o], (m,))
+        b = np.minimum(((y - lo[j]) * (HIST_BINS / width)).astype(np.int64), HIST_BINS - 1)
+        H[j] = np.bincount(b, minlength=HIST_BINS)
+    return H
+
+
+def _hist_percentile(h: np.ndarray, lo: float, hi: float, n: int, p: float) -> float:
+    """Percentile p [%] from histogram h over [lo, hi], numpy's 'linear' rank p (n-1)/100."""
+    if not hi > lo:
+        return float(lo)
+    rank = p / 100.0 * (n - 1)  # 0-based order statistic, as numpy.percentile
+    cum = np.cumsum(h)
+    b = int(np.searchsorted(cum, rank, side="right"))
+    b = min(b, len(h) - 1)
+    before = cum[b - 1] if b else 0
+    width = (hi - lo) / len(h)
+    frac = (rank - before + 0.5) / h[b] if h[b] else 0.5
+    return float(lo + (b + min(max(frac, 0.0), 1.0)) * width)
+
+
+def _block_task(start_block, *, plan, chunk_size, fn, extra):
+    """Dask task: run ``fn`` on the block whose first sample index is start_block[0]."""
+    start = int(start_block[0])
+    stop = min(start + chunk_size, plan.samples)
+    box = np.empty(1, dtype=object)  # one opaque result per block
+    box[0] = fn(plan, start, stop, *extra)
+    return box
+
+
+def _run_dask(plan: _Plan, chunk_size: int, fn, *extra) -> list:
+    _import_dask()
+    import dask.array as da
+
+    starts = da.arange(0, plan.samples, chunk_size, chunks=1, dtype=np.int64)
+    parts = da.map_blocks(_block_task, starts, plan=plan, chunk_size=chunk_size, fn=fn, extra=extra,
+                          dtype=object, meta=np.array([], dtype=object))
+    return list(parts.compute())
