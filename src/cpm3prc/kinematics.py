@@ -94,9 +94,12 @@ def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarr
 
     Examples
     --------
+    Close to d = -p (Eq. 8), but not equal: a leg tilted by the other axes' motion
+    shortens (in micrometres here):
+
     >>> from cpm3prc import TABLE2
-    >>> inverse(TABLE2, [-50e-6, -20e-6, -1e-6]).round(12)
-    array([5.e-05, 2.e-05, 1.e-06])
+    >>> (inverse(TABLE2, [-50e-6, -20e-6, -1e-6]) * 1e6).round(3)
+    array([49.998, 19.988,  0.986])
     """
     p = v.finite("p (platform position)", p, "m", shape_last=3)
     d = -p - params.l + _roots(params, p)

@@ -174,13 +174,14 @@ COST_RTOL = 0.03
 def protocol_runs(runs: int = PROTOCOL_RUNS, *, polish: bool = False) -> tuple:
     """The paper's protocol: ``runs`` independent PSO runs, seeds 0 .. runs-1, on :class:`Problem` ().
 
-    Deterministic, so cached: the table and the figures share one set of runs.
-    Returns a tuple of :class:`~cpm3prc.optimize.OptimizationResult`.
+    Run together by :func:`~cpm3prc.optimize.optimize_many` (each seed's result is
+    bit-identical to its own :func:`~cpm3prc.optimize.optimize` run).  Deterministic,
+    so cached: the table and the figures share one set of runs.  Returns a tuple of
+    :class:`~cpm3prc.optimize.OptimizationResult`.
     """
-    from .optimize import optimize
+    from .optimize import optimize_many
 
-    problem = Problem()
-    return tuple(optimize(problem, seed=seed, progress=False, polish=polish) for seed in range(runs))
+    return tuple(optimize_many(Problem(), range(runs), polish=polish))
 
 
 def _optimisation() -> list[Row]:
