@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-da = pytest.importorskip("dask.array")
+import dask.array as da  # in the "test" extra: a missing install must fail, not skip
 import dask  # noqa: E402
 
 from cpm3prc import TABLE2, sweep  # noqa: E402

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import pytest
 
-nbformat = pytest.importorskip("nbformat", reason="examples need nbformat (see the 'test' extra)")
-nbclient = pytest.importorskip("nbclient", reason="examples need nbclient (see the 'test' extra)")
-pytest.importorskip("ipykernel", reason="examples need ipykernel (see the 'test' extra)")
-pytest.importorskip("matplotlib", reason="examples need matplotlib (see the 'plot' extra)")
+# All in the "test" extra: a missing install must fail, not skip.
+import ipykernel  # noqa: F401
+import matplotlib  # noqa: F401
+import nbclient
+import nbformat
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 NOTEBOOKS = sorted(EXAMPLES.glob("*.ipynb"))

@@ -9,7 +9,7 @@ import pytest
 from cpm3prc import hinges
 from cpm3prc.errors import ParameterError
 
-pytest.importorskip("skfem")
+import skfem  # noqa: F401  (in the "test" extra: a missing install must fail, not skip)
 from cpm3prc import fe  # noqa: E402
 
 TABLE1 = dict(E=113.8e9, nu=0.342, t=0.5e-3, r=5e-3, w=16e-3)
@@ -57,6 +57,8 @@ def test_fe_vs_exact_beam_at_table1():
     exact = float(hinges.stiffness_summary("exact_euler_bernoulli", **TABLE1)["k_rot"])
     s = fe.solve_hinge(**TABLE1, plane="stress", level=4)
     e = fe.solve_hinge(**TABLE1, plane="strain", level=4)
+    # Regression snapshot of this FE model (docs/theory/hinges.md's table), not an
+    # independent reference: the bracket below is the physical check.
     assert s.k_rot / exact - 1 == pytest.approx(-0.0366, abs=1e-3)
     assert e.k_rot / exact - 1 == pytest.approx(0.0912, abs=1e-3)
     assert s.k_rot < exact < e.k_rot
@@ -107,5 +109,6 @@ def test_cli_fe_entries(capsys):
     models = json.loads(capsys.readouterr().out)["models"]
     ref = fe.solve_hinge(**TABLE1, plane="strain", level=2)
     assert models["fe_plane_strain"]["k_rot"] == pytest.approx(ref.k_rot, rel=1e-12)
-    assert set(models["fe_plane_stress"]) == {"k_rot", "k_axial", "sigma_per_rad"}
+    assert set(models["fe_plane_stress"]) == {"k_rot", "k_axial", "k_rot_out_of_plane", "sigma_per_rad"}
+    assert models["fe_plane_stress"]["k_rot_out_of_plane"] is None  # out of the 2D model's plane
     assert {"exact_euler_bernoulli", "paros_weisbord_simplified"} <= set(models)

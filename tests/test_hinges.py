@@ -139,7 +139,11 @@ def test_thin_limit_error_is_first_order_in_beta():
 
 
 def test_simplified_at_eq20_limit_deviations():
-    """At t/(2r) = 0.2: rotation +5.4 %, axial -21.5 % vs exact (Eq. 20's 10 % holds only for rotation)."""
+    """At t/(2r) = 0.2: rotation +5.4 %, axial -21.5 % vs exact (Eq. 20's 10 % holds only for rotation).
+
+    A regression snapshot of the two closed forms (both are checked against quadrature
+    elsewhere); what it pins is the finding that the axial error exceeds Eq. 20's 10 %.
+    """
     p = dict(TABLE2, t=0.4 * TABLE2["r"])
     s = hinges.compliance(SIMPLE, **p)
     x = hinges.compliance(EXACT, **p)

@@ -15,6 +15,8 @@ strokes = hnp.arrays(float, 3, elements=st.floats(0.0, 1.0)).map(lambda u: u * D
 
 @given(d=strokes)
 def test_forward_inverse_identity_over_workspace(d):
+    """Round trip to round-off: forward stops one Newton step after |residual| <= 1e-14 l,
+    so the error is set by the arithmetic of Eq. 4 (~ eps * l ~ 2e-17 m), far below 1e-15 m."""
     p = kin.forward(TABLE2, d)
     assert np.allclose(kin.inverse(TABLE2, p), d, rtol=0, atol=1e-15)
     assert workspace.contains(TABLE2, p)
@@ -100,6 +102,12 @@ def test_non_finite_inputs(bad):
 def test_wrong_shape():
     with pytest.raises(ParameterError, match=r"expected \(\.\.\., 3\)"):
         kin.inverse(TABLE2, [0.0, 0.0])
+
+
+def test_round_trip_at_the_point_hypothesis_found():
+    """The case that once failed: converged at the tolerance edge, round trip 1.02e-15 m."""
+    d = np.array([0.2265625, 0.0, 0.228515625]) * D_MAX
+    assert np.max(np.abs(kin.inverse(TABLE2, kin.forward(TABLE2, d)) - d)) < 1e-16
 
 
 def test_convergence_error_is_reported():

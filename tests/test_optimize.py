@@ -26,7 +26,7 @@ TABLE2_X = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
 
 
 def test_cost_at_table2_matches_fig15():
-    """Eq. 45 with e_i in um and t, r, w in mm at Table 2 (SPEC.md: 0.06154 with l = 103 mm)."""
+    """Eq. 45 with e_i in um and t, r, w in mm at Table 2 (the reading's check: 0.06154 with l = 103 mm)."""
     f, g = Problem().evaluate(TABLE2_X[None, :])
     assert f.shape == (1,) and g.shape == (1, len(CONSTRAINTS))
     assert f[0] == pytest.approx(0.06154, abs=0.000005)

@@ -58,11 +58,11 @@ def test_paper_number(row_id, where, printed, unit, compute):
 def test_statics_example_inputs_are_the_papers():
     """F = [0, 8.1, 0] N needs q = [0, 0.2, 0] mm: the force at q is what Eq. 35 gives."""
     f = statics.actuation_force(TABLE1, np.array([0, 8.1, 0]), np.array([0, 0.2e-3, 0]))
-    # external part A_p F = 16.2 N plus K_q q with K_q of Eq. 33 (56.77 N/mm per SPEC.md)
+    # external part A_p F = 16.2 N plus K_q q with K_q of Eq. 33 (56.77 N/mm, docs/theory/statics.md)
     assert f[1] == pytest.approx(2 * 8.1 + statics.actuation_stiffness(TABLE1, "eq33") * 0.2e-3, rel=1e-6)
     assert statics.actuation_stiffness(TABLE1, "eq33") == pytest.approx(56.77e3, abs=0.005e3)
 
 
 def test_table1_eq39_stiffness_matches_spec_reading():
-    """SPEC.md: Eq. 39 with Table 1 gives 113.5 N/mm (FEA 136.0 N/mm)."""
+    """Eq. 39 with Table 1 gives 113.5 N/mm (FEA 136.0 N/mm), docs/theory/statics.md."""
     assert statics.actuation_stiffness(TABLE1, "eq39") == pytest.approx(113.5e3, abs=0.05e3)

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib", reason="cpm3prc.plot needs matplotlib (pip install cpm3prc[plot])")
+import matplotlib  # noqa: F401  (in the "test" extra: a missing install must fail, not skip)
 
 from matplotlib.figure import Figure  # noqa: E402
 

@@ -4,7 +4,7 @@ import pytest
 
 from cpm3prc import TABLE1, flexure, statics
 from cpm3prc.cli import main
-from cpm3prc.reproduce import rows
+from cpm3prc.reproduce import format_table, rows
 from conftest import printed_tolerance
 
 REQUIRED_IDS = {"eq1_buckling_load", "eq1_buckling_stroke", "eq35_actuation_force", "workspace_edge"}
@@ -84,3 +84,18 @@ def test_unknown_command_exits_2(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["nonsense"])
     assert exc.value.code == 2
+
+
+def test_validation_page_lists_every_row(table):
+    """docs/validation.md carries the reproduce output (scripts/update_validation.py): not stale."""
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "validation.md").read_text()
+    block = page.split("<!-- reproduce:begin -->", 1)[1].split("<!-- reproduce:end -->", 1)[0]
+    missing = [r.id for r in table if f"\n{r.id} " not in block]
+    assert not missing, f"rerun scripts/update_validation.py: rows missing from docs/validation.md: {missing}"
+
+
+def test_identified_row_is_marked_in_the_table(table):
+    row = {r.id: r for r in table}["eq44_natural_frequency"]
+    assert row.identified and "ident." in format_table(table)

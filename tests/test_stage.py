@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2, ParameterError, statics
+import warnings
+
+from cpm3prc import TABLE1, TABLE2, GeometryWarning, ParameterError, statics
 from cpm3prc.network import Joint, Network
 from cpm3prc.stage import analyse, beam_stiffness, build_network
 
@@ -45,13 +47,15 @@ def test_network_bad_input():
         net.add(Joint(0, 1, np.zeros(3), np.eye(3), np.ones((3, 3))))
 
 
-@pytest.mark.parametrize("design", [TABLE1, TABLE2], ids=["TABLE1", "TABLE2"])
+TABLE2_LEVER = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)
+
+
+@pytest.mark.parametrize("design", [TABLE1, TABLE2_LEVER], ids=["TABLE1", "TABLE2 l2=l1/A_p"])
 def test_prb_limit_reproduces_eq39(design):
     """With only Eq. 27's working-axis compliance and rigid links, the network is the PRB model:
     actuation stiffness = Eq. 39 (with l2 = l1 / A_p) and output/input = A_p, no parasitic motion."""
-    consistent = design.replace(l2=design.l1 / design.amplification)
     res = analyse(design, "prb", links="rigid")
-    assert np.allclose(res.actuation_stiffness, statics.actuation_stiffness(consistent, "eq39"), rtol=1e-3)
+    assert np.allclose(res.actuation_stiffness, statics.actuation_stiffness(design, "eq39"), rtol=1e-3)
     assert np.allclose(res.amplification, design.amplification, rtol=1e-6)
     par = res.parasitic_at_full_stroke()
     # zero up to the conditioning of the "rigid" (x 1e6) directions: 1e-6 of the stroke
@@ -66,11 +70,20 @@ def test_three_limbs_are_symmetric_and_platform_compliance_symmetric():
     assert np.all(np.linalg.eigvalsh(0.5 * (C + C.T)) > 0)
 
 
+def test_inconsistent_lever_warns_and_amplifies_by_l1_over_l2():
+    with pytest.warns(GeometryWarning, match=r"l1/l2 = 5 differs from the amplification A_p = 2"):
+        res = analyse(TABLE2, "prb", links="rigid")
+    assert np.allclose(res.amplification, 5.0, rtol=1e-6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", GeometryWarning)
+        analyse(TABLE1)
+
+
 def test_exact_hinges_and_flexible_levers_soften_the_stage():
-    prb = analyse(TABLE2, "prb", links="rigid").actuation_stiffness[1]
-    exact_rigid = analyse(TABLE2, links="rigid").actuation_stiffness[1]
-    exact_beams = analyse(TABLE2).actuation_stiffness[1]
-    strain = analyse(TABLE2, hinge_state="plane_strain").actuation_stiffness[1]
+    prb = analyse(TABLE2_LEVER, "prb", links="rigid").actuation_stiffness[1]
+    exact_rigid = analyse(TABLE2_LEVER, links="rigid").actuation_stiffness[1]
+    exact_beams = analyse(TABLE2_LEVER).actuation_stiffness[1]
+    strain = analyse(TABLE2_LEVER, hinge_state="plane_strain").actuation_stiffness[1]
     assert exact_beams < exact_rigid < prb  # off-axis compliance, then lever bending
     assert strain == pytest.approx(exact_beams, rel=0.2) and strain > exact_beams
 
@@ -82,3 +95,39 @@ def test_bad_options():
         build_network(TABLE1, links="flexible")
     with pytest.raises(ParameterError, match="hinge_state"):
         analyse(TABLE1, hinge_state="3d")
+
+
+# --- the issue's goals against the paper's FEA (Sec. 3.2, 7.3, Fig. 17) --------------------
+
+FEA_STIFFNESS = {"TABLE1": 136.0e3, "TABLE2": 128.6e3}  # N/m
+FEA_PARASITIC_UX, FEA_PARASITIC_UZ, FEA_WORKSPACE = 10.9e-6, 0.6e-6, 141e-6  # m, Table 2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: actuation stiffness 113.8 N/mm vs FEA 136.0 (-16.4 %) for Table 1 and 148.8 vs 128.6 "
+    "(+15.7 %) for Table 2 (l2 = l1/A_p); plane strain gives -5.3 % / +28.3 %: no one setting is within "
+    "10 % for both (docs/theory/stage.md)",
+)
+def test_compliance_model_stiffness_within_10_percent_of_fea():
+    for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):
+        k = analyse(design).actuation_stiffness[1]
+        assert abs(k / FEA_STIFFNESS[name] - 1) <= 0.10, (name, k)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: parasitic u_x at full stroke 0.55 um vs FEA 10.9 um (20x low): the symmetric, linear "
+    "model has little coupling into x (docs/theory/stage.md)",
+)
+def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
+    ux = abs(analyse(TABLE2_LEVER).parasitic_at_full_stroke(1)["u_x"])
+    assert FEA_PARASITIC_UX / 2 <= ux <= 2 * FEA_PARASITIC_UX, ux
+
+
+def test_compliance_model_uz_and_workspace_near_fea():
+    """What the model does reach: u_z within a factor 2, the workspace edge within 5 %."""
+    res = analyse(TABLE2_LEVER)
+    uz = abs(res.parasitic_at_full_stroke(1)["u_z"])
+    assert FEA_PARASITIC_UZ / 2 <= uz <= 2 * FEA_PARASITIC_UZ, uz
+    assert res.amplification[1] * TABLE2.stroke == pytest.approx(FEA_WORKSPACE, rel=0.05)

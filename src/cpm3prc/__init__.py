@@ -9,6 +9,7 @@ from .errors import (
     CPMValueError,
     FormulaDomainError,
     FormulaValidityWarning,
+    GeometryWarning,
     ParameterError,
     UnreachablePositionError,
 )
@@ -27,5 +28,6 @@ __all__ = [
     "UnreachablePositionError",
     "ConvergenceError",
     "FormulaValidityWarning",
+    "GeometryWarning",
     "__version__",
 ]

@@ -13,9 +13,18 @@ def _first_bad(arr: np.ndarray, bad: np.ndarray) -> str:
     return f"{float(arr[tuple(idx)])!r}{where}"
 
 
+def _as_float(name: str, value, unit: str) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{name} = {value!r} is not a number or an array of numbers{' in ' + unit if unit else ''}"
+        ) from None
+
+
 def positive(name: str, value, unit: str) -> np.ndarray:
     """Return ``value`` as a float array; raise if any element is not finite and > 0."""
-    arr = np.asarray(value, dtype=float)
+    arr = _as_float(name, value, unit)
     bad = ~(np.isfinite(arr) & (arr > 0))
     if bad.any():
         raise ParameterError(
@@ -30,7 +39,7 @@ def finite(name: str, value, unit: str, *, shape_last: int | None = None) -> np.
 
     With ``shape_last``, the last axis must have that length (e.g. 3 for a position).
     """
-    arr = np.asarray(value, dtype=float)
+    arr = _as_float(name, value, unit)
     if shape_last is not None and (arr.ndim == 0 or arr.shape[-1] != shape_last):
         raise ParameterError(
             f"{name} has shape {arr.shape}; expected (..., {shape_last}) "
@@ -44,7 +53,7 @@ def finite(name: str, value, unit: str, *, shape_last: int | None = None) -> np.
 
 def in_open_interval(name: str, value, low: float, high: float, unit: str, why: str) -> np.ndarray:
     """Raise :class:`FormulaDomainError` unless ``low < value < high`` everywhere."""
-    arr = np.asarray(value, dtype=float)
+    arr = _as_float(name, value, unit)
     bad = ~((arr > low) & (arr < high))
     if bad.any():
         raise FormulaDomainError(

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+from pathlib import Path
 
 __all__ = ["main", "build_parser"]
 
@@ -70,6 +72,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from .problem import VARIABLES
 
     problem = _parse_sets(args.parser, args.set or [])
+    if args.out:  # fail now, not after the runs
+        parent = Path(args.out).resolve().parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            args.parser.error(f"--out {args.out!r}: directory {str(parent)!r} does not exist or is not writable")
     results = []
     for i in range(args.runs):
         seed = args.seed + i
@@ -130,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=_cmd_reproduce, parser=rep)
 
     opt = sub.add_parser("optimize", help="run the paper's PSO on the Section 7 design problem")
-    opt.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
+    opt.add_argument("--seed", type=_nonnegative_int, default=0, help="seed of the first run (default 0)")
     opt.add_argument("--runs", type=_positive_int, default=1, help="independent runs, seeds S, S+1, ...")
     opt.add_argument("--set", action="append", metavar="NAME=VALUE",
                      help="change a problem field, in mm / Hz / N/um (e.g. f_ctrl=25, w_min=12)")
@@ -144,6 +150,16 @@ def build_parser() -> argparse.ArgumentParser:
     cli_hinge.register(sub)
     cli_tolerance.register(sub)
     return parser
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
 
 
 def _positive_int(text: str) -> int:

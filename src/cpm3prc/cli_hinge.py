@@ -5,10 +5,10 @@ object.  Input is in display units (mm, GPa); output is SI (N m/rad, N/m, Pa/rad
 Exit codes: 0 success, 2 bad input (argparse's convention).
 
 JSON output: ``{"models": {NAME: {KEY: value}}, "notes": [...]}`` with the keys of
-:data:`OUTPUT_KEYS`.  A key a model cannot compute is *omitted*, never NaN: the FE
-entries (``fe_plane_stress``, ``fe_plane_strain``) have no ``k_rot_out_of_plane``
-(bending about ``y`` is out of the 2D model's plane), and the simplified model is
-omitted (with a note) where it is undefined, t/(2r) >= 0.7467.
+:data:`OUTPUT_KEYS` for every model, never NaN: a value a model cannot compute is
+null -- the FE entries (``fe_plane_stress``, ``fe_plane_strain``) give
+``k_rot_out_of_plane`` as null (bending about ``y`` is out of the 2D model's plane) --
+and the simplified model is omitted (with a note) where it is undefined, t/(2r) >= 0.7467.
 """
 
 from __future__ import annotations
@@ -101,12 +101,13 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             models[f"fe_plane_{plane}"] = {
                 "k_rot": res.k_rot,
                 "k_axial": res.k_axial,
-                # no "k_rot_out_of_plane": bending about y is out of the FE plane, a 2D
-                # model cannot compute it, and the key is omitted rather than NaN.
+                # bending about y is out of the FE plane: a 2D model cannot compute it, so
+                # the key is there (the schema is the same for every model) and null.
+                "k_rot_out_of_plane": None,
                 "sigma_per_rad": res.sigma_bending_per_rad,
             }
             notes.append(f"fe_plane_{plane}: level {res.level}, {res.n_dofs} dofs; "
-                         "no k_rot_out_of_plane (a 2D model cannot compute it)")
+                         "k_rot_out_of_plane is null (a 2D model cannot compute it)")
     if args.json:
         print(json.dumps({"models": models, "notes": notes}, indent=2, allow_nan=False))
         return 0
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     head = f"{'model':<28}" + "".join(f"{k + ' [' + u + ']':>30}" for k, u in OUTPUT_KEYS.items())
     print(head)
     for name, vals in models.items():
-        row = "".join(f"{vals[k]:>30.6g}" if k in vals else f"{'-':>30}" for k in OUTPUT_KEYS)
+        row = "".join(f"{vals[k]:>30.6g}" if vals.get(k) is not None else f"{'-':>30}" for k in OUTPUT_KEYS)
         print(f"{name:<28}{row}")
     for n in notes:
         print(f"note: {n}")

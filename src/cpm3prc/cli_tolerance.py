@@ -102,7 +102,7 @@ def _run(args: argparse.Namespace) -> int:
     except CPMValueError as exc:
         parser.error(str(exc))
     if args.json:
-        print(json.dumps(res.as_dict(), indent=2))
+        print(res.to_json())
     else:
         print(f"cpm3prc tolerance: {args.design.upper()} under manufacturing tolerances (SI units)\n")
         print(res.format_table())

@@ -13,6 +13,9 @@ Warning policy (see ``docs/errors.md``):
   Eqs. 18--19 are within 10 % only for ``0 < t/(2r) <= 0.2``).  Computation goes on.
 * :class:`FormulaDomainError` -- a formula is used where it has no meaning at
   all (Eq. 22: ``beta = t/(2r)`` must satisfy ``0 < beta < 2.3``).  Computation stops.
+* :class:`GeometryWarning` -- a model that builds the geometry finds dimensions
+  that contradict each other (:mod:`cpm3prc.stage`: the lever ratio l1/l2 differs
+  from the amplification A_p).  Computation goes on with the dimensions given.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ __all__ = [
     "UnreachablePositionError",
     "ConvergenceError",
     "FormulaValidityWarning",
+    "GeometryWarning",
 ]
 
 
@@ -49,3 +53,7 @@ class ConvergenceError(RuntimeError):
 
 class FormulaValidityWarning(UserWarning):
     """A formula is evaluated outside its documented accuracy range (e.g. Eq. 20)."""
+
+
+class GeometryWarning(UserWarning):
+    """A design's dimensions contradict each other (e.g. lever ratio l1/l2 != A_p)."""

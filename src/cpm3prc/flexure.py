@@ -40,6 +40,7 @@ __all__ = [
     "buckling_stroke",
     "VALIDITY_LIMIT",
     "BETA_MAX",
+    "EPS_BETA_MAX",
 ]
 
 #: Upper limit of t/(2r) for the simplified compliances of Eqs. 18-19 (Eq. 20).
@@ -48,6 +49,8 @@ VALIDITY_LIMIT = 0.2
 BETA_MAX = 2.3
 #: Coefficient (2 + pi)/pi of the simplified Paros-Weisbord compliances (Eqs. 18-19).
 _PW = (2.0 + np.pi) / np.pi
+#: Largest t/(2r) at which Eqs. 18-19 stay positive: 2 - _PW sqrt(2 beta) > 0.
+EPS_BETA_MAX = 2.0 / _PW**2
 
 
 def k_rot(E, w, t, r):
@@ -113,6 +116,8 @@ def eps1(t, r):
     """
     t = v.positive("t (hinge thickness)", t, "m")
     r = v.positive("r (notch radius)", r, "m")
+    # The bracket is positive only for sqrt(t/r) < 2/_PW, i.e. t/(2r) < 2/_PW^2 = 0.7467.
+    v.in_open_interval("t/(2r)", t / (2.0 * r), 0.0, EPS_BETA_MAX, "", "Eqs. 18-19 (positive stiffness ratio)")
     return t**2 / 9.0 * (2.0 - _PW * np.sqrt(t / r))
 
 
@@ -308,5 +313,6 @@ def buckling_stroke(params: CPMParameters, stiffness: float) -> float:
     gets 3.44 mm; pass :func:`cpm3prc.statics.actuation_stiffness` for the
     analytic counterpart.
     """
-    k = float(v.positive("stiffness (actuation stiffness)", stiffness, "N/m"))
-    return buckling_load(params) / k
+    k = v.positive("stiffness (actuation stiffness)", stiffness, "N/m")
+    out = buckling_load(params) / k
+    return float(out) if out.ndim == 0 else out

@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import _validate as v
+from . import flexure
 from .errors import FormulaDomainError, FormulaValidityWarning, ParameterError
 
 __all__ = [
@@ -91,10 +92,11 @@ SHEAR_COEFFICIENT = 5.0 / 6.0
 #: Coefficient (2 + pi)/2 = 2.5708 of the simplified Paros-Weisbord axial compliance.
 _PW_AXIAL = (2.0 + np.pi) / 2.0
 #: beta = t/(2r) above which the simplified axial compliance pi sqrt(r/t) - (2+pi)/2
-#: is no longer positive: sqrt(r/t) = (2+pi)/(2 pi)  ->  beta = 2 pi^2/(2+pi)^2.
-_PW_BETA_POSITIVE = 2.0 * np.pi**2 / (2.0 + np.pi) ** 2
+#: is no longer positive: sqrt(r/t) = (2+pi)/(2 pi)  ->  beta = 2 pi^2/(2+pi)^2
+#: (the same bound as Eqs. 18-19's bracket, :data:`cpm3prc.flexure.EPS_BETA_MAX`).
+_PW_BETA_POSITIVE = flexure.EPS_BETA_MAX
 #: Accuracy range of the simplified formulas stated by the paper (Eq. 20).
-_PW_VALIDITY = 0.2
+_PW_VALIDITY = flexure.VALIDITY_LIMIT
 
 
 class UndefinedEntryError(LookupError):
@@ -459,14 +461,6 @@ def compliance_matrix(name: str, E, nu, t, r, w, *, at: str = "end") -> np.ndarr
     return out
 
 
-def _smith_sigma_per_rad(E, t, r):
-    """Eq. 22 (Smith 2000): E (1+beta)^(9/20) / (beta^2 f(beta)) [Pa/rad]."""
-    from .flexure import f_beta  # the paper's Eq. 23, implemented once
-
-    beta = t / (2.0 * r)
-    return E * (1.0 + beta) ** 0.45 / (beta**2 * f_beta(beta))
-
-
 def stiffness_summary(name: str, E, nu, t, r, w) -> dict[str, np.ndarray]:
     r"""The four headline numbers of a hinge by model ``name`` (what ``cpm3prc hinge`` prints).
 
@@ -494,7 +488,7 @@ def stiffness_summary(name: str, E, nu, t, r, w) -> dict[str, np.ndarray]:
     c = compliance(name, E, nu, t, r, w)
     E, nu, t, r, w = check_hinge(E, nu, t, r, w)
     if name == "paros_weisbord_simplified":
-        sigma = _smith_sigma_per_rad(E, t, r)
+        sigma = flexure._stress_per_rad(E, t, r)  # Eq. 22 (Smith 2000)
     else:
         sigma = 6.0 / (w * t**2 * c["thx_Mx"])
     return {

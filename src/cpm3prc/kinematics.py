@@ -160,7 +160,8 @@ def forward(
     """Platform position p for actuated P-joint displacements d (inverse of Eq. 4).
 
     Newton's method on ``inverse(p) - d = 0`` with the exact Jacobian, from
-    p0 = -d (Eq. 8), vectorised over leading axes.
+    p0 = -d (Eq. 8), vectorised over leading axes; once the residual is within
+    ``rtol * l`` one more step is taken, so the result is at round-off.
 
     Parameters
     ----------
@@ -203,10 +204,11 @@ def forward(
                 f"Newton's method left the set where Eq. 4 is real (leg length l = {params.l:.6g} m)"
             ) from None
         residual = -p - params.l + s - d
-        if np.max(np.abs(residual), initial=0.0) <= tol:
-            return p
+        converged = np.max(np.abs(residual), initial=0.0) <= tol
         step = np.linalg.solve(_jacobian_from_roots(p, s), residual[..., None])[..., 0]
         p = p - step
+        if converged:  # one more (quadratically convergent) step: residual down to round-off
+            return p
     raise ConvergenceError(
         f"forward kinematics did not converge in {max_iter} Newton steps "
         f"(largest residual {np.max(np.abs(residual)):.3g} m, tolerance {tol:.3g} m)"

@@ -42,8 +42,9 @@ from pathlib import Path
 from typing import Callable, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from .errors import ParameterError
 from .params import CPMParameters
 from .problem import CONSTRAINTS, VARIABLES, Problem
 
@@ -69,7 +70,10 @@ FEASIBILITY_TOL = 1e-9
 #: A constraint counts as active where -ACTIVE_TOL <= g <= 0 (relative, as g is normalised).
 ACTIVE_TOL = 1e-3
 
-StopReason = Literal["max_iter", "tolerance", "stall", "interrupted"]
+#: Why a run stopped: the PSO's "max_iter", "tolerance" (gain below tol over the window),
+#: "stall" (no gain over the window), "interrupted" (Ctrl-C); SLSQP's "converged" or
+#: "not_converged" (scipy's success flag of the best start).
+StopReason = Literal["max_iter", "tolerance", "stall", "interrupted", "converged", "not_converged"]
 
 
 class PSOSettings(BaseModel):
@@ -87,6 +91,21 @@ class PSOSettings(BaseModel):
     tol: float = Field(1e-6, ge=0, description="minimum improvement of the global best over the window")
     window: int = Field(500, ge=1, description="iterations over which the improvement is measured")
     velocity_clamp: float = Field(0.5, gt=0, description="velocity limit as a fraction of each range")
+
+    def __init__(self, /, **data) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            msgs = []
+            for err in exc.errors():
+                name = str(err["loc"][0]) if err.get("loc") else ""
+                if err["type"] == "extra_forbidden":
+                    msgs.append(f"unknown field {name!r}; valid fields: {', '.join(type(self).model_fields)}")
+                else:
+                    info = type(self).model_fields.get(name)
+                    what = f" ({info.description})" if info is not None and info.description else ""
+                    msgs.append(f"{name}{what} = {err.get('input')!r}: {err['msg']}")
+            raise ParameterError("invalid PSOSettings: " + "; ".join(msgs)) from None
 
     def inertia(self, iteration: int) -> float:
         """Inertia weight at 0-based ``iteration``: linear over ``w_epochs``, then held."""
@@ -274,8 +293,18 @@ def _progress_bar(enabled: bool | None, total: int):
     return tqdm(total=total, desc="PSO", unit="it", leave=False)
 
 
+def _check_seed(seed) -> int | None:
+    """``seed`` as a non-negative int, or None; raise ParameterError otherwise."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ParameterError(f"seed = {seed!r} is invalid: give a whole number >= 0, or None for fresh entropy")
+    return int(seed)
+
+
 def _global_seed(seed: int | None):
     """The value given to ``np.random.seed`` for a run with ``seed`` (None: fresh entropy)."""
+    seed = _check_seed(seed)
     return np.random.SeedSequence(seed).generate_state(1)[0] if seed is not None else None
 
 
@@ -561,10 +590,15 @@ def solve_slsqp(
     lo, hi = problem.bounds_mm
     span = hi - lo
     if np.isscalar(starts):
-        rng = np.random.default_rng(seed)
+        if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
+            raise ParameterError(f"starts = {starts!r} is invalid: give a whole number >= 1 or an (n, 5) array [mm]")
+        rng = np.random.default_rng(_check_seed(seed))
         X0 = lo + rng.random((int(starts), len(VARIABLES))) * span
     else:
         X0 = np.atleast_2d(np.asarray(starts, dtype=float))
+        if X0.ndim != 2 or X0.shape[1] != len(VARIABLES) or X0.shape[0] == 0:
+            raise ParameterError(f"starts has shape {np.shape(starts)}; expected (n, 5) points [a, l1, t, r, w] in mm")
+        problem.evaluate(X0)  # the same checks as every evaluation (finite, > 0, beta domain)
     ineq = [i for i, n in enumerate(CONSTRAINTS) if n not in ("bounds", "l1_equals_a")]
 
     # Work in unit-cube coordinates for good scaling.
@@ -596,5 +630,5 @@ def solve_slsqp(
         viol = float(problem.violation(g)[0])
         key = (viol > FEASIBILITY_TOL, viol, float(f[0]))
         if best is None or key < best[0]:
-            best = (key, x)
-    return _result(problem, best[1], "tolerance", 0, seed, (), "slsqp")
+            best = (key, x, "converged" if sol.success else "not_converged")
+    return _result(problem, best[1], best[2], 0, seed, (), "slsqp")

@@ -49,7 +49,9 @@ class ParasiticTranslations(NamedTuple):
 
 def one_minus_cos_asin(u):
     """1 - cos(asin(u)) for |u| <= 1, without cancellation [-]."""
-    u = np.asarray(u, dtype=float)
+    u = v.finite("u (sine of the arm angle)", u, "")
+    if np.any(np.abs(u) > 1.0):
+        raise ParameterError(f"|u| = {float(np.max(np.abs(u)))!r} exceeds 1: asin(u) is undefined (Eqs. 12-14)")
     return u**2 / (1.0 + np.sqrt(1.0 - u**2))
 
 

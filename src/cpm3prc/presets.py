@@ -28,7 +28,7 @@ __all__ = ["TABLE1", "TABLE2", "P178_50"]
 P178_50 = {"stroke": 80.0, "pzt_resolution": 1.6, "k_pzt": 17.6}
 
 #: Mass-model constants identified by :func:`cpm3prc.identify.identify_mass_model`
-#: (tests/test_identify.py reruns it and checks these values).
+#: (tests/test_dynamics.py::test_identification_reruns_to_the_presets reruns it).
 MASS_MODEL = {
     "leg_depth_mm": 123.18770407684998,
     "platform_ratio_table1": 3.2563951702588274,

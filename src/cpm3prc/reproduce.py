@@ -47,6 +47,8 @@ class Row:
     printed: str | None = None
     #: absolute acceptance tolerance [row unit] where the printed digits do not set it
     tolerance: float | None = None
+    #: the paper's number was used to identify a constant: it matches by construction
+    identified: bool = False
 
     @property
     def rel_error(self) -> float | None:
@@ -73,7 +75,7 @@ class Row:
         return out
 
 
-def _row(id, quantity, where, printed, model, unit, kind, note="", tolerance=None) -> Row:
+def _row(id, quantity, where, printed, model, unit, kind, note="", tolerance=None, identified=False) -> Row:
     return Row(
         id=id,
         quantity=quantity,
@@ -85,6 +87,7 @@ def _row(id, quantity, where, printed, model, unit, kind, note="", tolerance=Non
         note=note,
         printed=printed,
         tolerance=tolerance,
+        identified=identified,
     )
 
 
@@ -154,7 +157,8 @@ def _dynamics() -> list[Row]:
     f2 = dynamics.natural_frequencies(TABLE2)
     return [
         _row("eq44_natural_frequency", "First natural frequency, Table 1", "Eq. 44", "12.6", f1[0], "Hz",
-             "analytic", "identification target of platform_ratio (Table 1): matches by construction"),
+             "analytic", "identification target of platform_ratio (Table 1): matches by construction",
+             identified=True),
         _row("fea_table1_natural_frequency", "First natural frequency vs FEA, Table 1", "Sec. 6.2",
              "12.4", f1[0], "Hz", "fea"),
         _row("fea_table2_natural_frequency", "First natural frequency vs FEA, Table 2", "Sec. 7.3",
@@ -211,9 +215,10 @@ def _compliance_model() -> list[Row]:
     """The paper's FEA numbers against the compliance-matrix model (cpm3prc.stage)."""
     from . import stage
 
-    t1, t2 = stage.analyse(TABLE1), stage.analyse(TABLE2)
+    lever2 = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)  # the lever ratio the FEA model had
+    t1, t2 = stage.analyse(TABLE1), stage.analyse(lever2)
     k1s = stage.analyse(TABLE1, hinge_state="plane_strain").actuation_stiffness[1]
-    k2s = stage.analyse(TABLE2, hinge_state="plane_strain").actuation_stiffness[1]
+    k2s = stage.analyse(lever2, hinge_state="plane_strain").actuation_stiffness[1]
     par = t2.parasitic_at_full_stroke(1)
     deg = 180.0 / np.pi
     how = "exact hinges (plane stress), w x w lever beams"
@@ -260,8 +265,8 @@ BUILDERS: tuple[Callable[[], list[Row]], ...] = (
 def rows(builders: Iterable[Callable[[], list[Row]]] = BUILDERS) -> list[Row]:
     """Compute every comparison row.
 
-    Formula-validity warnings raised while computing (e.g. Table 2's
-    t/(2r) = 0.2003 just above Eq. 20's 0.2) are kept in the row notes, not printed.
+    Warnings raised while computing a group of rows (formula validity,
+    geometry) are appended to that group's row notes instead of being printed.
     """
     out: list[Row] = []
     for build in builders:
@@ -289,13 +294,17 @@ def format_table(table: list[Row]) -> str:
         match = "-"
         if r.kind == "analytic" and r.paper is not None:
             match = "yes" if abs(r.model - r.paper) <= r.acceptance else "NO"
+            if r.identified:
+                match = "ident."  # fitted to this number: not evidence
         body.append((r.id, r.quantity, r.where, r.printed or "-", f"{r.model:.6g}", r.unit, rel, r.kind, match))
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
     line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()
     out = [line(head), line(["-" * w for w in widths])] + [line(b) for b in body]
     notes = [f"  {r.id}: {r.note}" for r in table if r.note]
     out += ["", "kind: analytic = the paper's own formula result; match = within half a unit of its last",
-            "      printed digit (optimisation rows: 1 % on a, l1, t, r; 0.05 mm on w; 3 % on the cost);",
+            "      printed digit (optimisation rows: 1 % on a, l1, t, r; 0.05 mm on w; 3 % on the cost;",
+            "      best of the 10 runs, each run is in docs/optimisation.md); ident. = a constant was",
+            "      identified from this number, so it matches by construction;",
             "      fea = the paper's ANSYS result, shown against the analytic model (a gap, not a bug).",
             "", "Notes:"] + notes
     return "\n".join(out)

@@ -26,9 +26,11 @@ is an assumption listed in :data:`ASSUMPTIONS` and in docs/theory/stage.md:
 * the **amplifier** (Fig. 6): two lever arms of length l1 along y, at
   x = x_c +- l3/2, pivoting on the base at y = -l1/2, their tips hinged to m1 at
   y = +l1/2; the input block m3 is hinged to the first arm at l2 from its pivot
-  and pushed along x by the PZT.  Five hinges, turning about z.  The input arm
-  is l2 = l1 / A_p, so that the lever amplifies by A_p (for Table 1, 24 mm as in
-  the table).
+  and pushed along x by the PZT.  Five hinges, turning about z.  The lever
+  amplifies by l1/l2; a :class:`~cpm3prc.errors.GeometryWarning` is issued when
+  that differs from the design's A_p (as for :data:`cpm3prc.TABLE2`, whose l2 =
+  24 mm is held from Table 1: pass ``TABLE2.replace(l2=TABLE2.l1 / 2)`` for the
+  lever the paper's FEA model evidently had, 141 um / 80 um ~ 2).
 
 With only the working-axis compliance of Eq. 27 (``hinge_model="prb"``) this
 network reproduces the PRB stiffness of Eq. 39 exactly (a test checks it), so
@@ -40,13 +42,14 @@ Eqs. 9-14); its parasitic motions are the linear cross-couplings.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from . import hinges
-from .errors import ParameterError
+from .errors import GeometryWarning, ParameterError
 from .network import Joint, Network
 from .params import CPMParameters
 
@@ -66,7 +69,7 @@ ASSUMPTIONS = {
     "order": "platform - P joint - D - R-R legs - m1 in series along the limb axis (the paper nests the "
     "P joint between the R joints, Fig. 3g: same working-axis stiffness, different lever arms)",
     "lever": "two arms of length l1 perpendicular to the limb axis, l3 apart along it, pivots and tips "
-    "symmetric about the axis; input on one arm at l2 = l1/A_p from its pivot",
+    "symmetric about the axis; input on one arm at l2 from its pivot (Table 2: pass l2 = l1/A_p)",
     "links": "rigid (the paper's PRB assumption); only the hinges deform",
     "PZT": "a spring of stiffness K_PZT along its axis, rigid across it (the preloaded stack's guide)",
 }
@@ -152,7 +155,7 @@ def _limb_joints(params: CPMParameters, Kh: np.ndarray, k_axial: float, bodies: 
     """Joints of limb 1 in its own coordinates (limb axis x)."""
     s = params.platform_ratio * params.w / 2.0
     l, a, l1, l3, b, r = params.l, params.a, params.l1, params.l3, params.b, params.r
-    l2 = l1 / params.amplification
+    l2 = params.l2
     platform, ground = 1, 0
     xc = -s - l - a
     joints = []
@@ -219,6 +222,14 @@ def build_network(
     input-block body of each limb, and each PZT's contact point [m].
     """
     _check_choice("links", links, ("rigid", "lever_beams"))
+    if not np.isclose(params.lever_ratio, params.amplification, rtol=1e-9):
+        warnings.warn(
+            f"the lever ratio l1/l2 = {params.lever_ratio:.4g} differs from the amplification "
+            f"A_p = {params.amplification:.4g}: the stage model builds the lever from l1 and l2, so "
+            f"it amplifies by {params.lever_ratio:.4g}; for A_p use l2 = l1/A_p = {params.l1 / params.amplification:.6g} m",
+            GeometryWarning,
+            stacklevel=3,
+        )
     Kh = _hinge_stiffness(params, hinge_model, hinge_state)
     bodies = _Bodies(first=2)
     all_joints, inputs, points = [], [], []

@@ -153,7 +153,10 @@ def actuation_force(
     _check_model(stiffness)
     F = v.finite("F (external force)", F, "N", shape_last=3)
     q = v.finite("q (PZT displacement)", q, "m", shape_last=3)
-    F, q = np.broadcast_arrays(F, q)
+    try:
+        F, q = np.broadcast_arrays(F, q)
+    except ValueError:
+        raise ParameterError(f"F has shape {F.shape} and q has shape {q.shape}: they must broadcast") from None
     p = kinematics.forward(params, params.amplification * q, within_stroke=False)
     jac = kinematics.jacobian(params, p)
     # J^{-T} F solved, not inverted: J^T x = F.

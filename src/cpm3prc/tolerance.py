@@ -193,7 +193,8 @@ class ToleranceResult:
         }
 
     def to_json(self) -> str:
-        return json.dumps(self.as_dict(), indent=2, allow_nan=True)
+        """The summary as strict JSON: non-finite numbers (no valid sample) become null."""
+        return json.dumps(_json_safe(self.as_dict()), indent=2, allow_nan=False)
 
     def format_table(self) -> str:
         """Plain-text report."""
@@ -496,3 +497,14 @@ def _run_dask(plan: _Plan, chunk_size: int, fn, *extra) -> list:
     parts = da.map_blocks(_block_task, starts, plan=plan, chunk_size=chunk_size, fn=fn, extra=extra,
                           dtype=object, meta=np.array([], dtype=object))
     return list(parts.compute())
+
+
+def _json_safe(obj):
+    """``obj`` with every non-finite float replaced by None (JSON null)."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj

@@ -90,6 +90,8 @@ def contains(params: CPMParameters, p) -> np.ndarray:
     Non-finite positions are reported as not contained.
     """
     p = np.asarray(p, dtype=float)
+    if p.ndim == 0 or p.shape[-1] != 3:
+        raise ParameterError(f"p has shape {p.shape}; expected (..., 3) positions in m")
     arg = params.l**2 - _others_sq(p)
     real = np.all(arg > 0, axis=-1) & np.all(np.isfinite(p), axis=-1)
     d = -p - params.l + np.sqrt(np.where(arg > 0, arg, params.l**2))
