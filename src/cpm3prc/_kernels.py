@@ -1,13 +1,12 @@
 r"""Fused, unchecked numpy kernels behind :meth:`Problem.evaluate`, :mod:`cpm3prc.sweep`
 and :mod:`cpm3prc.tolerance`.
 
-The public formula functions (:mod:`cpm3prc.flexure`, :mod:`cpm3prc.statics`,
-:mod:`cpm3prc.dynamics`) validate every argument on every call, which is right
-for a person calling them and costs ~36 array checks per :meth:`Problem.evaluate`
-call: at a swarm of 40 designs that is 80 % of the time.  Callers here validate
-their inputs once, then call these kernels, which repeat the **same expressions
-in the same order** (so the same floating-point results: tests/test_sweep.py
-checks them against the public functions) without any check.
+Each formula of the paper is written **once**, here, without checks.  The public
+formula functions (:mod:`cpm3prc.flexure`, :mod:`cpm3prc.statics`,
+:mod:`cpm3prc.dynamics`) validate their arguments and then call these kernels;
+:meth:`Problem.evaluate`, :mod:`cpm3prc.sweep` and :mod:`cpm3prc.tolerance`
+validate their inputs once and call the kernels directly (per-call checks would
+cost ~80 % of the time at a swarm of 40 designs).
 
 Everything is SI and broadcasts over leading axes; nothing here loops over designs.
 Not public: import the public functions instead.
@@ -17,14 +16,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .flexure import VALIDITY_LIMIT
-
-#: (2 + pi)/pi of Eqs. 18-19, as in :mod:`cpm3prc.flexure`.
-_PW = (2.0 + np.pi) / np.pi
+#: Upper limit of t/(2r) for the simplified compliances of Eqs. 18-19 (Eq. 20).
+VALIDITY_LIMIT = 0.2
+#: Coefficient (2 + pi)/pi of the simplified Paros-Weisbord compliances (Eqs. 18-19).
+PW = (2.0 + np.pi) / np.pi
 _UM = 1e6  # m -> um (Eq. 45 takes e_i in um)
 _MM2 = 1.0 / 1e-3**2  # m^2 -> mm^2 (Eq. 45 takes eps1 in mm^2)
-#: Factors of m0..m4 in Eq. 38 (as dynamics.MASS_COEFFICIENTS).
-_MASS = (4.0, 4.0, 8.0 / 3.0, 1.0, 40.0 / 3.0)
+#: Factors of m0..m4 in the effective mass of Eq. 38 (for A_p = 2).
+MASS_COEFFICIENTS = (4.0, 4.0, 8.0 / 3.0, 1.0, 40.0 / 3.0)
 
 
 def k_rot(E, w, t, r):
@@ -43,17 +42,26 @@ def stiffness_eq33(k, l, l1, a, ap):
     return ap * k * (4.0 / l**2 + 5.0 / l1**2 + 4.0 / a**2)
 
 
-def effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):
-    """Eq. 38 with the part masses of :func:`cpm3prc.dynamics.part_masses_from_dimensions` [kg]."""
+def part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):
+    """m0..m4 [kg] of :func:`cpm3prc.dynamics.part_masses_from_dimensions` (the solids of Fig. 6)."""
     bar = rho * w * w
-    parts = (
+    return (
         rho * (platform_ratio * w) ** 3,
         bar * l3,
         bar * l1,
         bar * l2,
         rho * a * w * leg_depth,
     )
-    return sum(c * m for c, m in zip(_MASS, parts))
+
+
+def mass_sum(parts):
+    """Eq. 38: 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 [kg]."""
+    return sum(c * m for c, m in zip(MASS_COEFFICIENTS, parts))
+
+
+def effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):
+    """Eq. 38 with the part masses of :func:`part_masses` [kg]."""
+    return mass_sum(part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio))
 
 
 def frequency(K, M):
@@ -68,18 +76,22 @@ def arm_error_um(L, d):
 
 def eps1(t, r):
     """Eq. 18 [m^2], as :func:`cpm3prc.flexure.eps1`."""
-    return t**2 / 9.0 * (2.0 - _PW * np.sqrt(t / r))
+    return t**2 / 9.0 * (2.0 - PW * np.sqrt(t / r))
+
+
+def f_beta(b):
+    """Smith's compliance factor f(beta) of Eq. 23 [-]."""
+    s = 2.0 * b + b**2
+    return (
+        (3.0 + 4.0 * b + 2.0 * b**2) / ((1.0 + b) * s)
+        + 6.0 * (1.0 + b) / s**1.5 * np.arctan(np.sqrt((2.0 + b) / b))
+    ) / s
 
 
 def stress_per_rad(E, t, r):
     """E (1+beta)^(9/20) / (beta^2 f(beta)) of Eq. 22 [Pa/rad], beta = t/(2r)."""
     b = t / (2.0 * r)
-    s = 2.0 * b + b**2
-    fb = (
-        (3.0 + 4.0 * b + 2.0 * b**2) / ((1.0 + b) * s)
-        + 6.0 * (1.0 + b) / s**1.5 * np.arctan(np.sqrt((2.0 + b) / b))
-    ) / s
-    return E * (1.0 + b) ** 0.45 / (b**2 * fb)
+    return E * (1.0 + b) ** 0.45 / (b**2 * f_beta(b))
 
 
 def alpha_max(E, sigma_y, t, r, n_a):

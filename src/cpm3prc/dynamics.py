@@ -26,6 +26,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from . import _kernels
 from . import _validate as v
 from . import statics
 from .params import CPMParameters
@@ -48,7 +49,7 @@ __all__ = [
 ]
 
 #: Factors of m0..m4 in the effective mass of Eq. 38 (for A_p = 2).
-MASS_COEFFICIENTS = (4.0, 4.0, 8.0 / 3.0, 1.0, 40.0 / 3.0)
+MASS_COEFFICIENTS = _kernels.MASS_COEFFICIENTS
 #: Factors of m0..m4 inside G = 2 (m0 + 3 m1 + 6 m2 + 3 m3 + 6 m4) g, Eq. 40.
 GRAVITY_COEFFICIENTS = (2.0, 6.0, 12.0, 6.0, 12.0)
 #: Standard gravity [m/s^2].
@@ -103,24 +104,17 @@ def part_masses_from_dimensions(rho, a, l1, l2, l3, w, leg_depth, platform_ratio
     )
     leg_depth = v.positive("leg_depth", leg_depth, "m")
     platform_ratio = v.positive("platform_ratio", platform_ratio, "")
-    bar = rho * w * w
-    return PartMasses(
-        m0=rho * (platform_ratio * w) ** 3,
-        m1=bar * l3,
-        m2=bar * l1,
-        m3=bar * l2,
-        m4=rho * a * w * leg_depth,
-    )
+    return PartMasses(*_kernels.part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio))
 
 
 def effective_mass(m: PartMasses) -> np.ndarray:
     """Effective mass M = 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4, Eq. 38 [kg]."""
-    return sum(c * mi for c, mi in zip(MASS_COEFFICIENTS, m))
+    return _kernels.mass_sum(m)
 
 
 def frequency(K, M):
     """Natural frequency sqrt(K/M) / (2 pi) [Hz] of Eq. 44; K [N/m], M [kg]."""
-    return np.sqrt(v.positive("K (stiffness)", K, "N/m") / v.positive("M (mass)", M, "kg")) / (2.0 * np.pi)
+    return _kernels.frequency(v.positive("K (stiffness)", K, "N/m"), v.positive("M (mass)", M, "kg"))
 
 
 # --- design-level functions ---------------------------------------------------------

@@ -19,6 +19,7 @@ import warnings
 
 import numpy as np
 
+from . import _kernels
 from . import _validate as v
 from .errors import FormulaValidityWarning
 from .params import CPMParameters
@@ -44,11 +45,11 @@ __all__ = [
 ]
 
 #: Upper limit of t/(2r) for the simplified compliances of Eqs. 18-19 (Eq. 20).
-VALIDITY_LIMIT = 0.2
+VALIDITY_LIMIT = _kernels.VALIDITY_LIMIT
 #: Upper limit of beta for Smith's stress formula, Eqs. 22-23.
 BETA_MAX = 2.3
 #: Coefficient (2 + pi)/pi of the simplified Paros-Weisbord compliances (Eqs. 18-19).
-_PW = (2.0 + np.pi) / np.pi
+_PW = _kernels.PW
 #: Largest t/(2r) at which Eqs. 18-19 stay positive: 2 - _PW sqrt(2 beta) > 0.
 EPS_BETA_MAX = 2.0 / _PW**2
 
@@ -85,7 +86,7 @@ def k_rot(E, w, t, r):
     w = v.positive("w (hinge width)", w, "m")
     t = v.positive("t (hinge thickness)", t, "m")
     r = v.positive("r (notch radius)", r, "m")
-    return 2.0 * E * w * t**2.5 / (9.0 * np.pi * np.sqrt(r))
+    return _kernels.k_rot(E, w, t, r)
 
 
 def eps1(t, r):
@@ -118,7 +119,7 @@ def eps1(t, r):
     r = v.positive("r (notch radius)", r, "m")
     # The bracket is positive only for sqrt(t/r) < 2/_PW, i.e. t/(2r) < 2/_PW^2 = 0.7467.
     v.in_open_interval("t/(2r)", t / (2.0 * r), 0.0, EPS_BETA_MAX, "", "Eqs. 18-19 (positive stiffness ratio)")
-    return t**2 / 9.0 * (2.0 - _PW * np.sqrt(t / r))
+    return _kernels.eps1(t, r)
 
 
 def eps2(t, r, w):
@@ -189,18 +190,15 @@ def f_beta(beta):
         Outside 0 < beta < 2.3 (the range stated with Eq. 22).
     """
     b = v.in_open_interval("beta", beta, 0.0, BETA_MAX, "", "Eqs. 22-23 (Smith's f(beta))")
-    s = 2.0 * b + b**2
-    return (
-        (3.0 + 4.0 * b + 2.0 * b**2) / ((1.0 + b) * s)
-        + 6.0 * (1.0 + b) / s**1.5 * np.arctan(np.sqrt((2.0 + b) / b))
-    ) / s
+    return _kernels.f_beta(b)
 
 
 def _stress_per_rad(E, t, r):
     """E (1+beta)^(9/20) / (beta^2 f(beta)) [Pa/rad], the factor of Eq. 22."""
     E = v.positive("E (Young's modulus)", E, "Pa")
     beta = validity_ratio(t, r)
-    return E * (1.0 + beta) ** 0.45 / (beta**2 * f_beta(beta))
+    f_beta(beta)  # domain check, 0 < beta < 2.3
+    return _kernels.stress_per_rad(E, t, r)
 
 
 def sigma_max(E, t, r, alpha):

@@ -52,7 +52,6 @@ PUBLISHED_COST = 0.061652
 _MM = 1e-3  # mm -> m
 #: Rows per block in :meth:`Problem.evaluate` (temporaries of 8192 floats stay in L2 cache).
 EVAL_BLOCK = 8192
-_UM = 1e6  # m -> um
 
 
 def _f(description: str, unit: str, default: float, display: str | None = None, **kw):
@@ -189,8 +188,8 @@ class Problem(BaseModel):
     def _terms(self, a, l1, t, r, w):
         stroke = self.base.amplification * self.base.stroke  # full output stroke 2Q [m]
 
-        def e(L):  # Eq. 45 uses 1 - cos(2Q/L) (the small-angle form of Eqs. 12-14)
-            return _UM * L * (1.0 - np.cos(stroke / L))
+        def e(L):  # Eq. 45 uses 1 - cos(2Q/L) (the small-angle form of Eqs. 12-14), in um
+            return _kernels.arm_error_um(L, stroke)
 
         mm2 = 1.0 / _MM**2
         return {

@@ -28,6 +28,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+from . import _kernels
 from . import _validate as v
 from . import flexure, kinematics
 from .errors import ParameterError
@@ -54,7 +55,7 @@ def stiffness_eq33(E, w, t, r, l, l1, a, amplification):
     """
     ap = v.positive("amplification", amplification, "")
     l, l1, a = (v.positive(n, x, "m") for n, x in zip(("l", "l1", "a"), (l, l1, a)))
-    return ap * flexure.k_rot(E, w, t, r) * (4.0 / l**2 + 5.0 / l1**2 + 4.0 / a**2)
+    return _kernels.stiffness_eq33(flexure.k_rot(E, w, t, r), l, l1, a, ap)
 
 
 def stiffness_eq39(E, w, t, r, l, l2, a, amplification):
@@ -63,9 +64,9 @@ def stiffness_eq39(E, w, t, r, l, l2, a, amplification):
     The paper's 16/l^2 + 5/l2^2 + 16/a^2 for A_p = 2.  E [Pa]; w, t, r, l, l2,
     a [m]; amplification A_p [-].
     """
-    ap2 = v.positive("amplification", amplification, "") ** 2
+    ap = v.positive("amplification", amplification, "")
     l, l2, a = (v.positive(n, x, "m") for n, x in zip(("l", "l2", "a"), (l, l2, a)))
-    return flexure.k_rot(E, w, t, r) * (4.0 * ap2 / l**2 + 5.0 / l2**2 + 4.0 * ap2 / a**2)
+    return _kernels.stiffness_eq39(flexure.k_rot(E, w, t, r), l, l2, a, ap)
 
 
 class LimbStiffness(NamedTuple):
