@@ -104,7 +104,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         print(res.to_json())
     else:
-        print(f"cpm3prc tolerance: {args.design.upper()} under manufacturing tolerances (SI units)\n")
+        print(f"cpm3prc tolerance: {args.design.upper()} under manufacturing tolerances (display units; --json gives SI)\n")
         print(res.format_table())
     return 0
 

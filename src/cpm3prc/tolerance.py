@@ -197,7 +197,7 @@ class ToleranceResult:
         return json.dumps(_json_safe(self.as_dict()), indent=2, allow_nan=False)
 
     def format_table(self) -> str:
-        """Plain-text report."""
+        """Plain-text report, in display units (mm, um, N/mm ...; the JSON stays SI)."""
         tol = ", ".join(f"{k}: {_describe(d, k)}" for k, d in self.tolerances.items())
         lines = [
             f"tolerances: {tol}",
@@ -207,8 +207,11 @@ class ToleranceResult:
         ]
         pcts = list(next(iter(self.stats.values())).percentiles) if self.stats else []
         head = ["output", "unit", "nominal", "mean", "std", *[f"p{p:g}" for p in pcts]]
-        body = [[k, self.units[k], *(f"{x:.6g}" for x in (s.nominal, s.mean, s.std, *s.percentiles.values()))]
-                for k, s in self.stats.items()]
+        body = []
+        for k, s in self.stats.items():
+            unit, factor = _DISPLAY.get(self.units[k], (self.units[k], 1.0))
+            values = (s.nominal, s.mean, s.std, *s.percentiles.values())
+            body.append([k, unit, *(f"{x * factor:.6g}" for x in values)])
         lines += _table(head, body)
         lines += ["", "constraint     g(nominal)    P(g > 0)"]
         for n in CONSTRAINTS:
@@ -228,11 +231,15 @@ def _table(head, body):
     return [line(head)] + [line(b) for b in body]
 
 
+#: SI unit of an output -> (display unit, factor from SI) for the text report.
+_DISPLAY = {"m": ("um", 1e6), "N/m": ("N/mm", 1e-3), "m^2": ("mm^2", 1e6), "Pa": ("MPa", 1e-6), "1": ("-", 1.0)}
+
+
 def _describe(d, name):
-    unit = CPMParameters.field_unit(name)
-    if isinstance(d, Uniform):
-        return f"uniform +-{d.half_width:g} {unit}"
-    return f"normal sigma {d.sigma:g} {unit}"
+    unit, factor = CPMParameters.display_unit(name)
+    value = d.half_width if isinstance(d, Uniform) else d.sigma
+    kind = "uniform +-" if isinstance(d, Uniform) else "normal sigma "
+    return f"{kind}{value / factor:g} {unit}".rstrip()
 
 
 # --- the study --------------------------------------------------------------------------------
