@@ -63,9 +63,14 @@ def domain_masks(cols: dict) -> dict[str, np.ndarray]:
     """
     arrays = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
     shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
-    bad_finite = np.zeros(shape, dtype=bool)
-    bad_pos = np.zeros(shape, dtype=bool)
+    # Scalar fields (the un-toleranced ones) are tested once, not broadcast per sample.
+    scalar_finite = all(np.isfinite(a) for a in arrays.values() if a.ndim == 0)
+    scalar_pos = all(a > 0 for n, a in arrays.items() if a.ndim == 0 and n != "nu")
+    bad_finite = np.full(shape, not scalar_finite)
+    bad_pos = np.full(shape, not scalar_pos)
     for name, a in arrays.items():
+        if a.ndim == 0:
+            continue
         bad_finite |= ~np.isfinite(a)
         if name != "nu":
             bad_pos |= ~(a > 0)
