@@ -74,6 +74,11 @@ def arm_error_um(L, d):
     return _UM * L * (1.0 - np.cos(d / L))
 
 
+def one_minus_cos_asin(u):
+    """1 - cos(asin(u)) = u^2 / (1 + sqrt(1 - u^2)), without cancellation [-] (Eqs. 9-14)."""
+    return u**2 / (1.0 + np.sqrt(1.0 - u**2))
+
+
 def eps1(t, r):
     """Eq. 18 [m^2], as :func:`cpm3prc.flexure.eps1`."""
     return t**2 / 9.0 * (2.0 - PW * np.sqrt(t / r))
@@ -139,84 +144,74 @@ def outputs(problem, c, names, x_mm=None) -> dict[str, np.ndarray]:
     def get(name):
         if name in memo:
             return memo[name]
-        memo[name] = val = _compute(name)
+        try:
+            formula = formulas[name]
+        except KeyError:
+            raise KeyError(name) from None
+        memo[name] = val = formula()
         return val
 
-    def _l2():
+    def l2():
         return l1 / ap if problem.l2_rule == "lever" else c["l2"]
 
-    def _compute(name):
-        if name == "k":
-            return k_rot(E, w, t, r)
-        if name == "K_eq39":
-            return stiffness_eq39(get("k"), l, _l2(), a, ap)
-        if name == "K_eq33":
-            return stiffness_eq33(get("k"), l, l1, a, ap)
-        if name == "mass":
-            return effective_mass(c["rho"], a, l1, _l2(), c["l3"], w, c["leg_depth"], c["platform_ratio"])
-        if name == "f_mech":
-            return frequency(get("K_eq39"), get("mass"))
-        if name in ("e1", "e2", "e3"):  # exact Eqs. 12-14 at the full output stroke, as parasitic.arm_error
-            L = {"e1": l, "e2": l1, "e3": a}[name]
-            u = get("d_out") / L
-            return L * (u**2 / (1.0 + np.sqrt(1.0 - u**2)))
-        if name == "d_out":
-            return ap * c["stroke"]
-        if name == "eps1":
-            return eps1(t, r)
-        if name == "eps2":
-            return 12.0 / w**2 * get("eps1")
-        if name == "alpha_allow":
-            return alpha_max(E, c["sigma_y"], t, r, problem.n_a)
-        if name == "d_eq24":
-            return c["stroke"] if problem.eq24_displacement == "stroke" else ap * c["stroke"]
-        if name == "L_min":
-            return get("d_eq24") / get("alpha_allow")
-        if name == "L_short":
-            return np.minimum(np.minimum(l, l1), a)
-        if name == "alpha_need":
-            return get("d_eq24") / get("L_short")
-        if name == "stress_ratio":
-            return get("L_short") / get("L_min")
-        if name == "stress_margin":
-            return get("stress_ratio") - 1.0
-        if name == "sigma_need":
-            return stress_per_rad(E, t, r) * get("alpha_need")
-        if name == "objective":
-            d = get("d_out")
-            terms = (
-                arm_error_um(l, d) ** 2,
-                arm_error_um(l1, d) ** 2,
-                arm_error_um(a, d) ** 2,
-                (get("eps1") * _MM2) ** 2,
-                get("eps2") ** 2,
-            )
-            return sum(terms)
-        if name == "g":
-            from .problem import CONSTRAINTS  # problem.py imports this module
+    def exact_arm(L):  # exact Eqs. 12-14 at the full output stroke, as parasitic.arm_error
+        return L * one_minus_cos_asin(get("d_out") / L)
 
-            return np.stack(np.broadcast_arrays(*(get(f"g_{n}") for n in CONSTRAINTS)), axis=-1)
-        if name == "g_stiffness":
-            return get("K_eq33") / (problem.eta * problem.k_pzt) - 1.0
-        if name == "g_freq_low":
-            return 1.0 - problem.eta * get("f_mech") / (2.0 * problem.f_ctrl)
-        if name == "g_freq_high":
-            return problem.eta * get("f_mech") / (problem.f_max / 15.0) - 1.0
-        if name == "g_l1_equals_a":
-            return np.abs(l1 - a) / a
-        if name == "g_elastic":
-            return get("L_min") / get("L_short") - 1.0
-        if name == "g_validity":
-            return t / (2.0 * r) / VALIDITY_LIMIT - 1.0
-        if name == "g_bounds":
-            X = x_mm
-            if X is None:
-                X = np.stack(np.broadcast_arrays(a, l1, t, r, w), axis=-1) / 1e-3
-            lo, hi = problem.bounds_mm
-            return np.max(np.maximum(lo - X, X - hi) / (hi - lo), axis=-1)
-        raise KeyError(name)
+    def objective():
+        d = get("d_out")
+        return (
+            arm_error_um(l, d) ** 2
+            + arm_error_um(l1, d) ** 2
+            + arm_error_um(a, d) ** 2
+            + (get("eps1") * _MM2) ** 2
+            + get("eps2") ** 2
+        )
+
+    def g_all():
+        from .problem import CONSTRAINTS  # problem.py imports this module
+
+        return np.stack(np.broadcast_arrays(*(get(f"g_{n}") for n in CONSTRAINTS)), axis=-1)
+
+    def g_bounds():
+        X = x_mm
+        if X is None:
+            X = np.stack(np.broadcast_arrays(a, l1, t, r, w), axis=-1) / 1e-3
+        lo, hi = problem.bounds_mm
+        return np.max(np.maximum(lo - X, X - hi) / (hi - lo), axis=-1)
+
+    # One entry per output: a dict lookup, not a chain of comparisons (this runs per PSO step).
+    formulas = {
+        "k": lambda: k_rot(E, w, t, r),
+        "K_eq39": lambda: stiffness_eq39(get("k"), l, l2(), a, ap),
+        "K_eq33": lambda: stiffness_eq33(get("k"), l, l1, a, ap),
+        "mass": lambda: effective_mass(c["rho"], a, l1, l2(), c["l3"], w, c["leg_depth"], c["platform_ratio"]),
+        "f_mech": lambda: frequency(get("K_eq39"), get("mass")),
+        "e1": lambda: exact_arm(l),
+        "e2": lambda: exact_arm(l1),
+        "e3": lambda: exact_arm(a),
+        "d_out": lambda: ap * c["stroke"],
+        "eps1": lambda: eps1(t, r),
+        "eps2": lambda: 12.0 / w**2 * get("eps1"),
+        "alpha_allow": lambda: alpha_max(E, c["sigma_y"], t, r, problem.n_a),
+        "d_eq24": lambda: c["stroke"] if problem.eq24_displacement == "stroke" else ap * c["stroke"],
+        "L_min": lambda: get("d_eq24") / get("alpha_allow"),
+        "L_short": lambda: np.minimum(np.minimum(l, l1), a),
+        "alpha_need": lambda: get("d_eq24") / get("L_short"),
+        "stress_ratio": lambda: get("L_short") / get("L_min"),
+        "stress_margin": lambda: get("stress_ratio") - 1.0,
+        "sigma_need": lambda: stress_per_rad(E, t, r) * get("alpha_need"),
+        "objective": objective,
+        "g": g_all,
+        "g_stiffness": lambda: get("K_eq33") / (problem.eta * problem.k_pzt) - 1.0,
+        "g_freq_low": lambda: 1.0 - problem.eta * get("f_mech") / (2.0 * problem.f_ctrl),
+        "g_freq_high": lambda: problem.eta * get("f_mech") / (problem.f_max / 15.0) - 1.0,
+        "g_l1_equals_a": lambda: np.abs(l1 - a) / a,
+        "g_elastic": lambda: get("L_min") / get("L_short") - 1.0,
+        "g_validity": lambda: t / (2.0 * r) / VALIDITY_LIMIT - 1.0,
+        "g_bounds": g_bounds,
+    }
 
     result = {n: get(n) for n in names}
-    memo.clear()  # get/_compute form a reference cycle: free the temporaries now, not at the next GC
+    memo.clear()  # get/formulas form a reference cycle: free the temporaries now, not at the next GC
     return result
 

@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import _kernels
 from . import _validate as v
 from .errors import ParameterError
 from .params import CPMParameters
@@ -52,7 +53,7 @@ def one_minus_cos_asin(u):
     u = v.finite("u (sine of the arm angle)", u, "")
     if np.any(np.abs(u) > 1.0):
         raise ParameterError(f"|u| = {float(np.max(np.abs(u)))!r} exceeds 1: asin(u) is undefined (Eqs. 12-14)")
-    return u**2 / (1.0 + np.sqrt(1.0 - u**2))
+    return _kernels.one_minus_cos_asin(u)
 
 
 def arm_error(length, d):
@@ -73,7 +74,7 @@ def arm_error(length, d):
             f"tip displacement |d| = {float(np.max(np.abs(d))):.6g} m exceeds an arm length "
             f"{float(np.min(length)):.6g} m: allowed range is |d| <= L (Eqs. 12-14)"
         )
-    return length * one_minus_cos_asin(u)
+    return length * _kernels.one_minus_cos_asin(u)
 
 
 def translations(params: CPMParameters, d2) -> ParasiticTranslations:
