@@ -197,10 +197,10 @@ def test_cli_out_is_atomic(tmp_path, monkeypatch):
     out = tmp_path / "runs.json"
     out.write_text("old")
 
-    def broken_dump(*args, **kwargs):
+    def broken_fsync(fd):  # the data is written, the disk fails before the rename
         raise OSError("disk full")
 
-    monkeypatch.setattr("cpm3prc.optimize.json.dump", broken_dump)
+    monkeypatch.setattr("cpm3prc._io.os.fsync", broken_fsync)
     with pytest.raises(OSError, match="disk full"):
         main(["optimize", "--out", str(out), "--set", "f_ctrl=25"])
     assert out.read_text() == "old"

@@ -120,3 +120,17 @@ def test_optimize_many_leaves_the_global_rng_alone():
     assert np.random.random() == before
     with pytest.raises(ParameterError, match="seeds is empty"):
         optimize_many(Problem(), [])
+
+
+def test_sweep_result_save_load_round_trip(tmp_path):
+    from cpm3prc import sweep
+
+    res = sweep.grid({"t": np.linspace(0.5e-3, 1.5e-3, 4), "w": [10e-3, 12e-3]}, outputs=("f_mech", "objective"))
+    path = tmp_path / "grid.npz"
+    res.save(path)
+    back = sweep.SweepResult.load(path)
+    assert back.names == res.names and back.dims == res.dims and back.units == res.units
+    assert np.array_equal(back.valid, res.valid)
+    for k in res.names:
+        assert np.array_equal(back[k], res[k], equal_nan=True)
+    assert not list(tmp_path.glob(".*.tmp"))

@@ -158,3 +158,15 @@ def test_cli_bad_input_exits_2(argv, message, capsys):
         _cli(["tolerance", *argv])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_tolerance_result_save_load_round_trip(tmp_path):
+    from cpm3prc import TABLE2, tolerance
+
+    res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=2000, seed=3)
+    path = tmp_path / "tol.json"
+    res.save(path)
+    back = tolerance.ToleranceResult.load(path)
+    assert back.p_violation == res.p_violation and back.n_valid == res.n_valid
+    assert back.stats["f_mech"] == res.stats["f_mech"] and back.tolerances == res.tolerances
+    assert back.design == res.design and back.sensitivities == res.sensitivities

@@ -36,7 +36,6 @@ import contextlib
 import json
 import os
 import sys
-import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Literal
@@ -44,6 +43,7 @@ from typing import Callable, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from ._io import write_json_atomic
 from .errors import ParameterError
 from .params import CPMParameters
 from .problem import CONSTRAINTS, VARIABLES, Problem
@@ -217,21 +217,6 @@ def _import_pyswarms():
         from pyswarms.backend.handlers import BoundaryHandler, VelocityHandler
         from pyswarms.backend.topology import Star
     return backend, BoundaryHandler, VelocityHandler, Star
-
-
-def write_json_atomic(path: str | os.PathLike, data) -> None:
-    """Write ``data`` as JSON to ``path`` so that no partial file is ever visible."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=2, allow_nan=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _repair(problem: Problem, X: np.ndarray) -> np.ndarray:

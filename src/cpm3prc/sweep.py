@@ -53,12 +53,14 @@ True
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
 
 from . import _chunks, _kernels
+from ._io import write_atomic
 from .errors import ParameterError
 from .params import CPMParameters
 from .problem import CONSTRAINTS, Problem
@@ -97,6 +99,29 @@ class SweepResult:
 
     def __getitem__(self, name: str):
         return self.outputs[name]
+
+    def save(self, path) -> None:
+        """Write the result as a NumPy ``.npz`` archive, atomically; see :meth:`load`."""
+        res = self.compute()
+        meta = {"names": list(res.names), "dims": list(res.dims), "units": res.units,
+                "inputs": list(res.inputs)}
+        arrays = {f"input:{k}": np.asarray(v) for k, v in res.inputs.items()}
+        arrays.update({f"output:{k}": np.asarray(v) for k, v in res.outputs.items()})
+        write_atomic(path, lambda fh: np.savez(fh, valid=res.valid, meta=np.array(json.dumps(meta)), **arrays))
+
+    @classmethod
+    def load(cls, path) -> "SweepResult":
+        """Read a result written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            return cls(
+                names=tuple(meta["names"]),
+                dims=tuple(meta["dims"]),
+                inputs={k: data[f"input:{k}"] for k in meta["inputs"]},
+                outputs={k: data[f"output:{k}"] for k in meta["names"]},
+                valid=data["valid"],
+                units=meta["units"],
+            )
 
     def compute(self, **kwargs) -> "SweepResult":
         """A numpy-backed copy (computes dask arrays; ``kwargs`` go to ``dask.compute``)."""

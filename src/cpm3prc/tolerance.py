@@ -51,12 +51,14 @@ from __future__ import annotations
 
 import json
 import numbers
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Literal, Mapping, Sequence
 
 import numpy as np
 
 from . import _chunks
+from ._io import write_json_atomic
 from .errors import ParameterError
 from .params import CPMParameters
 from .problem import CONSTRAINTS, Problem
@@ -195,6 +197,44 @@ class ToleranceResult:
     def to_json(self) -> str:
         """The summary as strict JSON: non-finite numbers (no valid sample) become null."""
         return json.dumps(_json_safe(self.as_dict()), indent=2, allow_nan=False)
+
+    def save(self, path) -> None:
+        """Write the result (summary, design and problem) as JSON, atomically; see :meth:`load`."""
+        data = {**self.as_dict(), "design": self.design.model_dump(), "problem": self.problem.model_dump(mode="json")}
+        write_json_atomic(path, _json_safe(data))
+
+    @classmethod
+    def load(cls, path) -> "ToleranceResult":
+        """Read a result written by :meth:`save` (null statistics come back as NaN)."""
+        data = json.loads(Path(path).read_text())
+        nan = float("nan")
+
+        def num(x):
+            return nan if x is None else x
+
+        kinds = {"Uniform": lambda v: Uniform(half_width=v), "Normal": lambda v: Normal(sigma=v)}
+        problem = data["problem"]
+        stats = {
+            k: Stats(**{a: num(s[a]) for a in ("mean", "std", "min", "max", "nominal", "resolution")},
+                     percentiles={float(p): num(v) for p, v in s["percentiles"].items()})
+            for k, s in data["stats"].items()
+        }
+        return cls(
+            design=CPMParameters(**data["design"]),
+            problem=Problem(**{**problem, "base": CPMParameters(**problem["base"])}),
+            tolerances={k: kinds[kind](value) for k, (kind, value) in data["tolerances"].items()},
+            seed=data["seed"],
+            n_samples=data["n_samples"],
+            n_valid=data["n_valid"],
+            n_invalid=data["n_invalid"],
+            invalid_reasons=data["invalid_reasons"],
+            stats=stats,
+            units={k: s["unit"] for k, s in data["stats"].items()},
+            p_violation={k: num(v) for k, v in data["p_violation"].items()},
+            p_any_violation=num(data["p_any_violation"]),
+            nominal_g=data["nominal_g"],
+            sensitivities={f: {o: num(v) for o, v in row.items()} for f, row in data["sensitivities"].items()},
+        )
 
     def format_table(self) -> str:
         """Plain-text report, in display units (mm, um, N/mm ...; the JSON stays SI)."""
