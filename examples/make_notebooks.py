@@ -257,6 +257,35 @@ print(f"PRB u_x = {ux_prb * 1e6:.4f} um; FEA u_x = 10.9 um; FEA / PRB = {10.9 / 
 assert abs(ux_prb * 1e6 - 0.1243) <= 0.0005  # PRB e1 = l(1 - cos(asin(2Q/l))), l = 103 mm
 assert 50 < 10.9 / (ux_prb * 1e6) < 150  # the ~100x gap to the paper's FEA u_x = 10.9 um (Fig. 17)"""),
     ],
+    "05_tolerance_analysis.ipynb": [
+        ("md", """\
+# Tolerance analysis (Section 7: wire EDM, t +- 0.01 mm)
+
+The paper sets t >= 0.3 mm because the wire-EDM process holds the hinge thickness to
++-0.01 mm. How much does that tolerance matter for the optimised design of Table 2?
+`cpm3prc.tolerance.study` samples the design (here a million times, seeded), evaluates
+every model in chunks, and reports the spread of the outputs, the probability of
+violating each constraint of Section 7, and local sensitivities."""),
+        ("code", SETUP + "\nfrom cpm3prc import tolerance\nfrom cpm3prc.problem import Problem"),
+        ("code", """\
+res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=1_000_000, seed=0)
+print(res.format_table())"""),
+        ("md", """\
+Table 2 sits on the lower frequency bound (eta f_mech = 2 f_ctrl, with f_ctrl = 18 Hz), so
+a thinner hinge violates it: about half the samples do. Table 2's printed r = 2.97 mm
+gives t/(2r) = 0.2003, just past Eq. 20's 0.2, so the validity constraint is violated at
+the nominal design already, and by the thicker half of the samples less so."""),
+        ("code", """\
+problem = Problem()
+f_nominal = res.stats["f_mech"].nominal  # [Hz]
+assert problem.eta * f_nominal >= 2 * 18  # paper: f_ctrl = 18 Hz, constraint (2) holds at Table 2
+assert abs(TABLE2.t * 1e3 - 1.19) < 1e-9  # paper, Table 2: t = 1.19 mm
+assert 0.4 < res.p_violation["freq_low"] < 0.6  # the active constraint: about half the samples
+# f ~ t^1.25 (K ~ t^2.5, M independent of t): d ln f / d ln t = 1.25
+assert abs(res.sensitivities["t"]["f_mech"] - 1.25) < 1e-6
+fig = plot.tolerance_study(res)
+fig"""),
+    ],
 }
 
 

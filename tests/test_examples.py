@@ -20,14 +20,14 @@ NOTEBOOKS = sorted(EXAMPLES.glob("*.ipynb"))
 #: Numbers printed in Li & Xu (2009) that an example may check.
 PAPER_NUMBERS = (
     468, 3.44, 27.55, 30.74, 12.6, 12.4, 113.5, 136.0, 128.6, 35.0, 0.061652,
-    120.0, 1.19, 2.97, 10.0, 160, 141, 2.8, 10.9, 0.6, 7.3, 2.7,
+    120.0, 1.19, 2.97, 10.0, 160, 141, 2.8, 10.9, 0.6, 7.3, 2.7, 18,
 )
 
 
 def test_there_are_examples():
     names = {p.name for p in NOTEBOOKS}
     assert {"01_reproduce_the_paper.ipynb", "02_design_space.ipynb", "03_optimisation.ipynb",
-            "04_parasitic_motion.ipynb"} <= names, names
+            "04_parasitic_motion.ipynb", "05_tolerance_analysis.ipynb"} <= names, names
 
 
 def _code(nb) -> str:

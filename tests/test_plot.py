@@ -145,3 +145,16 @@ def test_missing_matplotlib_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # makes the import fail
     with pytest.raises(ImportError, match=r"pip install \"cpm3prc\[plot\]\""):
         plot.parasitic_motion(TABLE1)
+
+
+def test_tolerance_study_figure():
+    from cpm3prc import TABLE2, tolerance
+
+    res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=5000, seed=1)
+    fig = plot.tolerance_study(res)
+    left, right = fig.axes[:2]
+    for ax in (left, right):
+        assert "[" in ax.get_xlabel() and "[" in ax.get_ylabel()
+        assert ax.get_legend() is not None
+    widths = [p.get_width() for p in left.patches]
+    assert widths[-1] == 100 * res.p_any_violation and widths[1] == 100 * res.p_violation["freq_low"]

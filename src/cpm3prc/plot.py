@@ -12,7 +12,9 @@ notebook, ``display(fig)`` or end a cell with ``fig``.
   l1 = a, r = 2.5 t, w = w_min, with the feasible region and Table 2 (Section 7);
 * :func:`convergence` -- global-best cost vs epoch of PSO runs (Fig. 15);
 * :func:`swarm_spread` -- the final designs of several PSO runs against Table 2;
-* :func:`paper_vs_model` -- relative errors of the ``cpm3prc reproduce`` rows.
+* :func:`paper_vs_model` -- relative errors of the ``cpm3prc reproduce`` rows;
+* :func:`tolerance_study` -- constraint-violation probabilities and local sensitivities of
+  a Monte-Carlo tolerance study (:func:`cpm3prc.tolerance.study`).
 
 :func:`write_figures` writes them all as PNG files.
 
@@ -412,6 +414,55 @@ def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
     ax.grid(alpha=0.3, axis="x", which="both")
     ax.set_ylim(-0.7, len(rows) + 0.9)  # a free row on top for the legend
     ax.legend(fontsize=8, loc="upper center", ncols=2)
+    return fig
+
+
+def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objective")) -> "Figure":
+    """Probability of violating each constraint, and d ln(output)/d ln(field), of a tolerance study.
+
+    Parameters
+    ----------
+    result : a :class:`cpm3prc.tolerance.ToleranceResult`.
+    outputs : outputs whose sensitivities are drawn (names of :data:`cpm3prc.sweep.OUTPUTS`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = _figure(figsize=(11.0, 4.2))
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=(1.0, 1.3))
+    names = list(CONSTRAINTS) + ["any"]
+    p = [100 * result.p_violation[c] for c in CONSTRAINTS] + [100 * result.p_any_violation]
+    nominal = ["violated" if result.nominal_g[c] > 0 else "satisfied" for c in CONSTRAINTS] + [""]
+    colors = ["tab:red" if n == "violated" else "tab:blue" for n in nominal[:-1]] + ["tab:gray"]
+    y = np.arange(len(names))[::-1]
+    ax1.barh(y, p, color=colors)
+    for yi, pi in zip(y, p):
+        ax1.annotate(f"{pi:.1f} %", (pi, yi), xytext=(4, 0), textcoords="offset points", va="center", fontsize=8)
+    ax1.set_yticks(y, names)
+    ax1.set_xlim(0, 115)
+    ax1.set_xlabel("probability of violation P(g > 0) [%]")
+    ax1.set_ylabel("constraint of Section 7 [-]")
+    from matplotlib.patches import Patch
+
+    ax1.legend(handles=[Patch(color="tab:blue", label="satisfied at the nominal design"),
+                        Patch(color="tab:red", label="violated at the nominal design"),
+                        Patch(color="tab:gray", label="any constraint")], fontsize=7, loc="upper right")
+    tol = ", ".join(result.tolerances)
+    ax1.set_title(f"{result.n_valid} valid samples, tolerances on {tol}", fontsize=9)
+    fields = list(result.sensitivities)
+    x = np.arange(len(fields))
+    width = 0.8 / max(len(outputs), 1)
+    for k, out in enumerate(outputs):
+        vals = [result.sensitivities[f][out] for f in fields]
+        ax2.bar(x + (k - (len(outputs) - 1) / 2) * width, vals, width, label=out)
+    ax2.axhline(0, color="k", lw=0.8)
+    ax2.set_xticks(x, fields)
+    ax2.set_xlabel("design field [-]")
+    ax2.set_ylabel("local sensitivity d ln(output) / d ln(field) [-]")
+    ax2.set_title("sensitivities at the nominal design", fontsize=9)
+    ax2.grid(alpha=0.3, axis="y")
+    ax2.legend(fontsize=8)
     return fig
 
 
