@@ -54,6 +54,16 @@ _PW = _kernels.PW
 EPS_BETA_MAX = 2.0 / _PW**2
 
 
+def _hinge_args(E, w, t, r):
+    """E [Pa], w, t, r [m] as float arrays, each finite and > 0 (else ParameterError)."""
+    return (
+        v.positive("E (Young's modulus)", E, "Pa"),
+        v.positive("w (hinge width)", w, "m"),
+        v.positive("t (hinge thickness)", t, "m"),
+        v.positive("r (notch radius)", r, "m"),
+    )
+
+
 def k_rot(E, w, t, r):
     r"""Rotational stiffness of a right-circular notch hinge about its working axis, Eq. 27.
 
@@ -82,11 +92,7 @@ def k_rot(E, w, t, r):
     >>> round(float(k_rot(113.8e9, 16e-3, 0.5e-3, 5e-3)), 3)
     10.182
     """
-    E = v.positive("E (Young's modulus)", E, "Pa")
-    w = v.positive("w (hinge width)", w, "m")
-    t = v.positive("t (hinge thickness)", t, "m")
-    r = v.positive("r (notch radius)", r, "m")
-    return _kernels.k_rot(E, w, t, r)
+    return _kernels.k_rot(*_hinge_args(E, w, t, r))
 
 
 def eps1(t, r):
@@ -267,10 +273,7 @@ def p_cr(E, w, t, r):
     >>> round(float(p_cr(113.8e9, 16e-3, 0.5e-3, 5e-3)), 1)
     468.0
     """
-    E = v.positive("E (Young's modulus)", E, "Pa")
-    w = v.positive("w (hinge width)", w, "m")
-    t = v.positive("t (hinge thickness)", t, "m")
-    r = v.positive("r (notch radius)", r, "m")
+    E, w, t, r = _hinge_args(E, w, t, r)
     i_min = w * t**3 / 12.0
     l_cr = 2.0 * (2.0 * r)  # fixed-free column: twice the hinge length 2r
     return np.pi**2 * E * i_min / l_cr**2
