@@ -52,6 +52,20 @@ def test_formula_domains():
     assert flexure.buckling_stroke(TABLE1, np.array([136e3, 113.5e3])).shape == (2,)
 
 
+def test_stress_functions_take_lists():
+    s = flexure.sigma_max(113.8e9, [0.5e-3, 1e-3], [5e-3, 5e-3], 0.01)
+    a = flexure.alpha_max(113.8e9, 880e6, [0.5e-3, 1e-3], [5e-3, 5e-3], 1.25)
+    assert s.shape == a.shape == (2,) and s[1] > s[0] and a[1] < a[0]
+
+
+def test_tolerance_plot_unknown_output():
+    from cpm3prc import plot, tolerance
+
+    res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=100, seed=0)
+    with pytest.raises(ParameterError, match="no sensitivity of 'sigma_need'.*available"):
+        plot.tolerance_study(res, outputs=("sigma_need",))
+
+
 def test_actuation_force_shapes_must_broadcast():
     with pytest.raises(ParameterError, match="must broadcast"):
         statics.actuation_force(TABLE1, np.zeros((2, 3)), np.zeros((3, 3)))

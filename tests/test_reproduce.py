@@ -94,6 +94,12 @@ def test_validation_page_lists_every_row(table):
     block = page.split("<!-- reproduce:begin -->", 1)[1].split("<!-- reproduce:end -->", 1)[0]
     missing = [r.id for r in table if f"\n{r.id} " not in block]
     assert not missing, f"rerun scripts/update_validation.py: rows missing from docs/validation.md: {missing}"
+    # Values too, for the rows that do not depend on the PSO's trajectory (machine-specific).
+    for r in table:
+        if r.id.startswith(("table2_", "fig15_")):
+            continue
+        line = next(x for x in block.splitlines() if x.startswith(r.id + " "))
+        assert f" {r.model:.6g} " in line, f"rerun scripts/update_validation.py: {r.id} is {r.model:.6g} now: {line}"
 
 
 def test_identified_row_is_marked_in_the_table(table):

@@ -71,9 +71,14 @@ def test_three_limbs_are_symmetric_and_platform_compliance_symmetric():
 
 
 def test_inconsistent_lever_warns_and_amplifies_by_l1_over_l2():
-    with pytest.warns(GeometryWarning, match=r"l1/l2 = 5 differs from the amplification A_p = 2"):
+    with pytest.warns(GeometryWarning, match=r"l1/l2 = 5 differs from the amplification A_p = 2") as caught:
         res = analyse(TABLE2, "prb", links="rigid")
+    geometry = [w for w in caught if issubclass(w.category, GeometryWarning)]
+    assert len(geometry) == 1 and geometry[0].filename == __file__  # once, at the caller's line
     assert np.allclose(res.amplification, 5.0, rtol=1e-6)
+    with pytest.warns(GeometryWarning) as caught:
+        build_network(TABLE2)
+    assert [w.filename for w in caught if issubclass(w.category, GeometryWarning)] == [__file__]
     with warnings.catch_warnings():
         warnings.simplefilter("error", GeometryWarning)
         analyse(TABLE1)

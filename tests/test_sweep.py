@@ -74,7 +74,10 @@ def test_grid_chunked_equals_unchunked_and_counts_invalid():
     for name in one.names:
         np.testing.assert_allclose(many[name], one[name], rtol=1e-12, atol=0, equal_nan=True)
     T, R = np.meshgrid(axes["t"], axes["r"], indexing="ij")
-    expected_invalid = 2 * int(np.count_nonzero(T >= 2 * R))
+    # outside the domain: t >= 2r, or t/(2r) >= 0.7467 where Eqs. 18-19 are undefined
+    from cpm3prc.flexure import EPS_BETA_MAX
+
+    expected_invalid = 2 * int(np.count_nonzero(T >= 2 * EPS_BETA_MAX * R))
     assert expected_invalid > 0 and one.n_invalid == expected_invalid
     assert np.all(np.isnan(one["f_mech"][~one.valid])) and np.all(np.isfinite(one["f_mech"][one.valid]))
 

@@ -90,9 +90,18 @@ def test_invalid_samples_are_counted_not_dropped():
     assert res.stats["f_mech"].min > 0
 
 
-def test_t_ge_2r_reason():
-    res = T.study(TABLE2, {"r": T.Uniform(2.5e-3)}, samples=5_000, seed=0)
-    assert res.invalid_reasons["t_ge_2r"] == res.n_invalid > 0  # r < 0.595 mm
+def test_t_ge_2r_and_eps_undefined_reasons():
+    """r = 2.97 +- 2.5 mm with t = 1.19 mm: t >= 2r for r <= 0.595 mm (2.5 % of the samples);
+    Eqs. 18-19 are undefined for t/(2r) >= 0.7467, i.e. 0.595 < r <= 0.797 mm (4.0 %)."""
+    res = T.study(TABLE2, {"r": T.Uniform(2.5e-3)}, samples=20_000, seed=0)
+    n_t, n_eps = res.invalid_reasons["t_ge_2r"], res.invalid_reasons["eps_undefined"]
+    assert n_t + n_eps == res.n_invalid
+    lo = 2.97e-3 - 2.5e-3
+    p_t = (1.19e-3 / 2 - lo) / 5e-3
+    p_eps = (1.19e-3 / (2 * 0.746679810018114) - 1.19e-3 / 2) / 5e-3
+    for n, p in ((n_t, p_t), (n_eps, p_eps)):
+        se = np.sqrt(p * (1 - p) / 20_000)
+        assert abs(n / 20_000 - p) < 5 * se, (n, p)
 
 
 @pytest.mark.parametrize(
@@ -158,6 +167,18 @@ def test_cli_bad_input_exits_2(argv, message, capsys):
         _cli(["tolerance", *argv])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_tolerance_save_load_with_no_valid_sample(tmp_path):
+    from cpm3prc import TABLE2, tolerance
+
+    res = tolerance.study(TABLE2, {"nu": tolerance.Uniform(100.0)}, samples=20, seed=0)
+    assert res.n_valid == 0 and np.isnan(res.stats["f_mech"].min) and np.isnan(res.stats["f_mech"].max)
+    path = tmp_path / "none.json"
+    res.save(path)
+    back = tolerance.ToleranceResult.load(path)
+    assert back.n_invalid == 20 and np.isnan(back.stats["f_mech"].mean) and np.isnan(back.p_any_violation)
+    assert back.nominal_g == res.nominal_g
 
 
 def test_tolerance_result_save_load_round_trip(tmp_path):

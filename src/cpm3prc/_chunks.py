@@ -13,6 +13,7 @@ from typing import Iterator
 import numpy as np
 
 from . import _kernels
+from .flexure import EPS_BETA_MAX
 from .errors import ParameterError
 from .params import CPMParameters
 
@@ -50,7 +51,7 @@ def check_fields(names, what: str) -> None:
 
 
 #: Reasons a design leaves the domain of the model, in the order they are tested.
-INVALID_REASONS = ("not_finite", "not_positive", "nu_out_of_range", "t_ge_2r")
+INVALID_REASONS = ("not_finite", "not_positive", "nu_out_of_range", "t_ge_2r", "eps_undefined")
 
 
 def domain_masks(cols: dict) -> dict[str, np.ndarray]:
@@ -58,8 +59,10 @@ def domain_masks(cols: dict) -> dict[str, np.ndarray]:
 
     The domain is that of :class:`CPMParameters`: every field finite, every field
     but ``nu`` > 0, -1 < nu < 0.5, and t < 2r (the notch exists; then
-    beta = t/(2r) < 1 is inside Smith's 0 < beta < 2.3).  A design counts once,
-    under the first reason it meets.
+    beta = t/(2r) < 1 is inside Smith's 0 < beta < 2.3); and, as
+    :func:`cpm3prc.flexure.eps1` requires, t/(2r) < 0.7467 where the stiffness
+    ratios of Eqs. 18-19 (and so the objective, Eq. 45) are defined
+    (``"eps_undefined"``).  A design counts once, under the first reason it meets.
     """
     arrays = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
     shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
@@ -77,9 +80,11 @@ def domain_masks(cols: dict) -> dict[str, np.ndarray]:
     nu = arrays["nu"]
     bad_nu = ~((nu > -1.0) & (nu < 0.5)) & np.ones(shape, dtype=bool)
     bad_t = ~(arrays["t"] < 2.0 * arrays["r"]) & np.ones(shape, dtype=bool)
+    bad_eps = ~(arrays["t"] < 2.0 * EPS_BETA_MAX * arrays["r"]) & np.ones(shape, dtype=bool)
     taken = bad_finite.copy()
     out = {"not_finite": bad_finite}
-    for reason, bad in (("not_positive", bad_pos), ("nu_out_of_range", bad_nu), ("t_ge_2r", bad_t)):
+    reasons = (("not_positive", bad_pos), ("nu_out_of_range", bad_nu), ("t_ge_2r", bad_t), ("eps_undefined", bad_eps))
+    for reason, bad in reasons:
         out[reason] = bad & ~taken
         taken |= bad
     return out

@@ -109,6 +109,12 @@ def eps1(t, r):
     -------
     eps1 : [m^2] (rotational over axial stiffness, N m/rad over N/m).
 
+    Raises
+    ------
+    FormulaDomainError
+        For t/(2r) >= 0.7467 (:data:`EPS_BETA_MAX`), where the bracket, and so the
+        ratio, is no longer positive.
+
     Notes
     -----
     The square root is lost in the PDF's text; it follows from the simplified
@@ -142,6 +148,11 @@ def eps2(t, r, w):
     Returns
     -------
     eps2 : [-] (ratio of two rotational stiffnesses).
+
+    Raises
+    ------
+    FormulaDomainError
+        For t/(2r) >= 0.7467, as :func:`eps1`.
 
     Examples
     --------
@@ -202,8 +213,9 @@ def f_beta(beta):
 def _stress_per_rad(E, t, r):
     """E (1+beta)^(9/20) / (beta^2 f(beta)) [Pa/rad], the factor of Eq. 22."""
     E = v.positive("E (Young's modulus)", E, "Pa")
-    beta = validity_ratio(t, r)
-    f_beta(beta)  # domain check, 0 < beta < 2.3
+    t = v.positive("t (hinge thickness)", t, "m")
+    r = v.positive("r (notch radius)", r, "m")
+    f_beta(t / (2.0 * r))  # domain check, 0 < beta < 2.3
     return _kernels.stress_per_rad(E, t, r)
 
 

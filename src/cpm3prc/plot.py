@@ -423,12 +423,26 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
     Parameters
     ----------
     result : a :class:`cpm3prc.tolerance.ToleranceResult`.
-    outputs : outputs whose sensitivities are drawn (names of :data:`cpm3prc.sweep.OUTPUTS`).
+    outputs : outputs whose sensitivities are drawn: names that ``result.sensitivities``
+        has (:data:`cpm3prc.tolerance.SENSITIVITY_OUTPUTS`).
+
+    Raises
+    ------
+    ParameterError
+        For an output the study has no sensitivity of.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    known = set(next(iter(result.sensitivities.values()), {}))
+    unknown = [o for o in outputs if o not in known]
+    if unknown:
+        from .errors import ParameterError
+
+        raise ParameterError(
+            f"no sensitivity of {', '.join(map(repr, unknown))} in this study; available: {', '.join(sorted(known))}"
+        )
     fig = _figure(figsize=(11.0, 4.2))
     ax1, ax2 = fig.subplots(1, 2, width_ratios=(1.0, 1.3))
     names = list(CONSTRAINTS) + ["any"]

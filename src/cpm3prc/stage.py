@@ -222,15 +222,24 @@ def build_network(
     input-block body of each limb, and each PZT's contact point [m].
     """
     _check_choice("links", links, ("rigid", "lever_beams"))
+    _check_lever(params)
+    return _build_network(params, _hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
+
+
+def _check_lever(params: CPMParameters, stacklevel: int = 3) -> None:
+    """Warn (GeometryWarning, pointing at the caller of the public function) if l1/l2 != A_p."""
     if not np.isclose(params.lever_ratio, params.amplification, rtol=1e-9):
         warnings.warn(
             f"the lever ratio l1/l2 = {params.lever_ratio:.4g} differs from the amplification "
             f"A_p = {params.amplification:.4g}: the stage model builds the lever from l1 and l2, so "
             f"it amplifies by {params.lever_ratio:.4g}; for A_p use l2 = l1/A_p = {params.l1 / params.amplification:.6g} m",
             GeometryWarning,
-            stacklevel=3,
+            stacklevel=stacklevel,
         )
-    Kh = _hinge_stiffness(params, hinge_model, hinge_state)
+
+
+def _build_network(params: CPMParameters, Kh: np.ndarray, links: str, free_pzt: int | None):
+    """:func:`build_network` without its checks, from the hinge stiffness ``Kh``."""
     bodies = _Bodies(first=2)
     all_joints, inputs, points = [], [], []
     R = np.eye(3)
@@ -311,17 +320,20 @@ def analyse(
     >>> round(float(prb.actuation_stiffness[1] / actuation_stiffness(TABLE1, "eq39")), 3)
     1.0
     """
+    _check_choice("links", links, ("rigid", "lever_beams"))
+    _check_lever(params)
+    Kh = _hinge_stiffness(params, hinge_model, hinge_state)  # once: one warning, one computation
     stiffness = np.empty(3)
     transmission = np.empty((6, 3))
     for limb in range(3):
-        net, inputs, points = build_network(params, hinge_model, hinge_state=hinge_state, links=links, free_pzt=limb)
+        net, inputs, points = _build_network(params, Kh, links, free_pzt=limb)
         axis = np.eye(3)[limb]
         q = net.solve({inputs[limb]: Network.force_at(points[limb], axis)})
         # The limb-1 PZT pushes along -x in the limb frame's sense of d; report magnitudes per unit input.
         delta = float(Network.motion_at(q[inputs[limb]], points[limb]) @ axis)
         stiffness[limb] = 1.0 / delta
         transmission[:, limb] = q[1] / delta
-    net, _, _ = build_network(params, hinge_model, hinge_state=hinge_state, links=links)
+    net, _, _ = _build_network(params, Kh, links, free_pzt=None)
     compliance = np.column_stack([net.solve({1: col})[1] for col in np.eye(6)])
     return StageResult(
         hinge_model=hinge_model,

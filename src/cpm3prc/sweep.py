@@ -13,7 +13,7 @@ arrays with names and units):
 
 Fields not swept come from ``base`` (default: ``problem.base``, i.e. TABLE2).
 Every value is in SI (metres, pascals ...); see :data:`OUTPUTS` for the outputs.
-Designs outside the model's domain (a field <= 0, t >= 2r, ...) are not
+Designs outside the model's domain (a field <= 0, t >= 2r, t/(2r) >= 0.7467 where Eqs. 18-19 are undefined, ...) are not
 evaluated: their outputs are NaN and ``valid`` is False there, ``n_invalid``
 counts them.
 

@@ -232,7 +232,7 @@ class ToleranceResult:
             units={k: s["unit"] for k, s in data["stats"].items()},
             p_violation={k: num(v) for k, v in data["p_violation"].items()},
             p_any_violation=num(data["p_any_violation"]),
-            nominal_g=data["nominal_g"],
+            nominal_g={k: num(v) for k, v in data["nominal_g"].items()},
             sensitivities={f: {o: num(v) for o, v in row.items()} for f, row in data["sensitivities"].items()},
         )
 
@@ -375,7 +375,8 @@ def study(
             mean = float(merged["mean"][j])
         else:
             pv, std, mean = {p: float("nan") for p in pcts}, float("nan"), float("nan")
-        stats[o] = Stats(mean=mean, std=std, min=float(lo[o]), max=float(hi[o]), nominal=float(nominal[o][0]),
+        vmin, vmax = (float(lo[o]), float(hi[o])) if n_valid else (float("nan"), float("nan"))  # not +-inf
+        stats[o] = Stats(mean=mean, std=std, min=vmin, max=vmax, nominal=float(nominal[o][0]),
                          percentiles=pv, resolution=float((hi[o] - lo[o]) / HIST_BINS) if n_valid else float("nan"))
     denom = n_valid if n_valid else float("nan")
     return ToleranceResult(
