@@ -79,13 +79,28 @@ def main(argv=None) -> int:
     # 2. one PSO run vs the same pyswarms loop on a sphere -----------------------------------
     iters = 300 if q else 3000
     fixed = PSOSettings(max_iter=iters, window=iters)  # window = max_iter: the stop rule never fires
-    t_pso, res = best_of(lambda: optimize(problem, seed=0, settings=fixed, progress=False), 1 if not q else 2)
+    t_pso, res = best_of(lambda: optimize(problem, seed=0, settings=fixed, progress=False), 3)
     sphere = lambda u: np.sum((u - 0.5) ** 2, axis=1)  # noqa: E731
-    t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 2)
+    t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 3)
     assert res.n_iter == len(hist) == iters
     row(f"one PSO run, {iters} iterations (paper settings)", f"{t_pso:.2f} s", "")
     row(f"same pyswarms loop, sphere, {iters} iterations", f"{t_sph:.2f} s", "")
-    row("PSO / sphere", f"{t_pso / t_sph:.2f}x", "<= 1.5x")
+    row("PSO / sphere", f"{t_pso / t_sph:.2f}x", "<= 1.5x", "numpy backend")
+    try:
+        from cpm3prc import _fast
+
+        t0 = time.perf_counter()
+        _fast.evaluator(problem)(np.array([[120.0, 120.0, 1.19, 2.975, 10.0]]))  # compile once
+        t_jit = time.perf_counter() - t0
+        t_nb, res_nb = best_of(
+            lambda: optimize(problem, seed=0, settings=fixed, progress=False, backend="numba"), 3
+        )
+        assert res_nb.n_iter == iters
+        row(f"one PSO run, {iters} iterations, backend='numba'", f"{t_nb:.2f} s", "",
+            f"compiled once beforehand in {t_jit:.1f} s (pip install cpm3prc[fast])")
+        row("PSO (numba) / sphere", f"{t_nb / t_sph:.2f}x", "<= 1.5x")
+    except ImportError:
+        row("PSO (numba) / sphere", "numba not installed", "<= 1.5x", "pip install cpm3prc[fast]")
 
     # 3. the 10-run protocol: sequential vs batched -----------------------------------------
     settings = PSOSettings(max_iter=300) if q else PSOSettings()

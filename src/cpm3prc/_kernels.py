@@ -55,8 +55,9 @@ def part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):
 
 
 def mass_sum(parts):
-    """Eq. 38: 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 [kg]."""
-    return sum(c * m for c, m in zip(MASS_COEFFICIENTS, parts))
+    """Eq. 38: 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 [kg] (written out, so numba compiles it too)."""
+    c = MASS_COEFFICIENTS
+    return c[0] * parts[0] + c[1] * parts[1] + c[2] * parts[2] + c[3] * parts[3] + c[4] * parts[4]
 
 
 def effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):

@@ -79,7 +79,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     results = []
     for i in range(args.runs):
         seed = args.seed + i
-        res = optimize(problem, seed=seed, polish=args.polish, progress=None if not args.json else False)
+        res = optimize(problem, seed=seed, polish=args.polish, progress=None if not args.json else False,
+                       backend=args.backend)
         results.append(res)
         if res.stop_reason == "interrupted":
             print("interrupted: returning the best design so far", file=sys.stderr)
@@ -141,6 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--set", action="append", metavar="NAME=VALUE",
                      help="change a problem field, in mm / Hz / N/um (e.g. f_ctrl=25, w_min=12)")
     opt.add_argument("--polish", action="store_true", help="refine each PSO result with SLSQP")
+    opt.add_argument("--backend", choices=("numpy", "numba"), default="numpy",
+                     help="evaluate the particles with numpy (default) or compiled by numba (cpm3prc[fast])")
     opt.add_argument("--json", action="store_true", help="print the runs as JSON")
     opt.add_argument("--out", metavar="FILE", help="write the full results (with histories) as JSON, atomically")
     opt.set_defaults(func=_cmd_optimize, parser=opt)

@@ -227,11 +227,31 @@ def _repair(problem: Problem, X: np.ndarray) -> np.ndarray:
     return X
 
 
-def fitness(problem: Problem, X) -> np.ndarray:
-    """Deb-rule fitness of designs X (n, 5) [mm]: cost if feasible, else offset + violation."""
-    f, g = problem.evaluate(X)
+def fitness(problem: Problem, X, evaluate=None) -> np.ndarray:
+    """Deb-rule fitness of designs X (n, 5) [mm]: cost if feasible, else offset + violation.
+
+    ``evaluate`` (default ``problem.evaluate``) maps X to ``(f, g)``.
+    """
+    f, g = (problem.evaluate if evaluate is None else evaluate)(X)
     viol = problem.violation(g)
     return np.where(viol > 0, INFEASIBLE_OFFSET + viol, f)
+
+
+BACKENDS = ("numpy", "numba")
+
+
+def _unit_cost(problem: Problem, backend: str):
+    """The PSO's cost of particles U (n, 5) in the unit cube [0, 1]^5: Deb-rule fitness of the
+    repaired designs, by numpy (default) or by the same kernels compiled with numba."""
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend = {backend!r} is not known: use 'numpy' or 'numba' (pip install cpm3prc[fast])")
+    if backend == "numba":
+        from . import _fast
+
+        return _fast.unit_fitness(problem, INFEASIBLE_OFFSET)
+    lo, hi = problem.bounds_mm
+    span = hi - lo
+    return lambda U: fitness(problem, _repair(problem, lo + U * span))
 
 
 def _active(problem: Problem, x: np.ndarray, g: np.ndarray) -> tuple[str, ...]:
@@ -361,6 +381,7 @@ def optimize(
     progress: bool | None = None,
     callback: Callable[[int, float], None] | None = None,
     polish: bool = False,
+    backend: Literal["numpy", "numba"] = "numpy",
 ) -> OptimizationResult:
     """Run the paper's PSO on ``problem`` and return the best design found.
 
@@ -378,6 +399,10 @@ def optimize(
         feasible and no worse (``method="pso+slsqp"``).  Not part of the paper's
         protocol: the cost valley along a = l1 is so flat (0.2 % in cost from
         a = 116 to 120 mm) that the PSO's stop rule ends runs anywhere in it.
+    backend : ``"numpy"`` (default) evaluates the particles with
+        :meth:`Problem.evaluate`; ``"numba"`` with the same kernels compiled
+        (:mod:`cpm3prc._fast`, ``pip install cpm3prc[fast]``): ~25x faster per
+        evaluation, equal to round-off, so a seeded run may follow another trajectory.
 
     Returns
     -------
@@ -387,6 +412,7 @@ def optimize(
         run and returns the best design so far (``stop_reason="interrupted"``).
     """
     problem = Problem() if problem is None else problem
+    cost = _unit_cost(problem, backend)
     settings = PSOSettings() if settings is None else settings
     lo, hi = problem.bounds_mm
     span = hi - lo
@@ -397,7 +423,7 @@ def optimize(
     bar = _progress_bar(progress, settings.max_iter)
     try:
         best_u, history, stop = _pso_loop(
-            lambda u: fitness(problem, to_x(u)), len(VARIABLES), settings, seed, bar, callback
+            cost, len(VARIABLES), settings, seed, bar, callback
         )
     finally:
         if bar is not None:
@@ -418,6 +444,7 @@ def optimize_many(
     *,
     settings: PSOSettings | None = None,
     polish: bool = False,
+    backend: Literal["numpy", "numba"] = "numpy",
 ) -> list[OptimizationResult]:
     """Independent PSO runs, one per seed, advanced together: the same results as
     ``[optimize(problem, seed=s, settings=settings, polish=polish) for s in seeds]``.
@@ -439,7 +466,7 @@ def optimize_many(
     problem : the design problem (default: the paper's Section 7 problem).
     seeds : one run per seed (int; None draws fresh entropy).
     settings : PSO settings (default: the paper's).
-    polish : as in :func:`optimize`.
+    polish, backend : as in :func:`optimize`.
 
     Returns
     -------
@@ -450,6 +477,7 @@ def optimize_many(
     from .errors import ParameterError
 
     problem = Problem() if problem is None else problem
+    unit_cost = _unit_cost(problem, backend)
     settings = PSOSettings() if settings is None else settings
     seeds = list(seeds)
     if not seeds:
@@ -487,7 +515,7 @@ def optimize_many(
                 break
             w = settings.inertia(it)
             P_ = pos[idx]
-            cost = fitness(problem, _repair(problem, lo + P_.reshape(-1, d) * span)).reshape(idx.size, n)
+            cost = unit_cost(P_.reshape(-1, d)).reshape(idx.size, n)
             # compute_pbest
             better = cost < pbest_cost[idx]
             pbest_pos[idx] = np.where(~better[:, :, None], pbest_pos[idx], P_)
