@@ -103,7 +103,7 @@ def test_best_of_ten_runs_is_table2(runs):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: with the paper's stop rule (gain < 1e-6 over 500 iterations) 10 seeded runs end "
+    reason="measured: with the paper's stop rule (|change| <= 1e-6 in 500 consecutive iterations) 10 seeded runs end "
     "anywhere along the flat valley a = l1 in 115.9..122.0 mm (-3.4 %..+1.7 %), t 1.170..1.200 mm, "
     "at costs 0.061581..0.061684 (0.17 % apart); see docs/optimisation.md",
 )
@@ -240,3 +240,16 @@ def test_pso_writes_no_report_log_and_leaves_logging_alone(tmp_path):
     )
     subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True)
     assert not (tmp_path / "report.log").exists()
+
+
+def test_stop_rule_is_psot_consecutive_epochs():
+    """PSOt (the paper's ref. [25]): stop once |change of gbest| <= ergrd in ergrdep consecutive epochs."""
+    from cpm3prc.optimize import _StopRule
+
+    rule = _StopRule(PSOSettings(tol=1e-6, window=3))
+    # 1.0 (first, no change) -> big change resets -> three small changes -> "tolerance"
+    assert [rule.update(b) for b in (1.0, 0.5, 0.5 - 5e-7, 0.5 - 1e-6, 0.5 - 1.5e-6)] == [None, None, None, None, "tolerance"]
+    rule = _StopRule(PSOSettings(tol=1e-6, window=2))
+    assert [rule.update(b) for b in (2.0, 2.0, 2.0)] == [None, None, "stall"]
+    rule = _StopRule(PSOSettings(tol=1e-6, window=2))
+    assert [rule.update(b) for b in (2.0, 2.0, 1.0, 1.0, 1.0)] == [None, None, None, None, "stall"]

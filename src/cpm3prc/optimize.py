@@ -2,12 +2,15 @@ r"""The paper's particle-swarm optimisation (Section 7.2) on the pyswarms backen
 
 Settings (:class:`PSOSettings`, defaults are the paper's): 40 particles; inertia
 weight 0.9 -> 0.4 linearly over the first 1000 epochs, then held; c1 = c2 = 2.0;
-velocity and position updates of Eqs. 46-47; stop at 3000 iterations, or when
-the global best has improved by less than 1e-6 over the last 500 iterations
-(the paper's "minimum global error gradient 1e-6" and "500 iterations without
-error change" are the ``ergrd``/``ergrdep`` pair of the PSOt toolbox it used:
-the gradient is measured over that window).  The stop reason distinguishes an
-unchanged best (``"stall"``) from a small change (``"tolerance"``).
+velocity and position updates of Eqs. 46-47; stop at 3000 iterations, or once
+the global best has changed by at most 1e-6 in each of 500 consecutive iterations.
+The paper's "minimum global error gradient (1.0E-6)" and "maximum number of
+iterations without error change (500)" are the ``ergrd``/``ergrdep`` pair of the
+PSOt toolbox it used (its ref. [25]), whose loop counts consecutive epochs with
+``abs(tr(i) - gbestval) <= ergrd`` and stops when the count reaches ``ergrdep``;
+:class:`_StopRule` does the same.  The stop reason distinguishes a best that did
+not move at all in that streak (``"stall"``) from one that moved by less than the
+tolerance each time (``"tolerance"``).
 
 pyswarms' own ``GlobalBestPSO.optimize`` cannot hold the inertia after 1000
 epochs and handles bounds its own way, so this module drives the pyswarms
@@ -70,8 +73,9 @@ FEASIBILITY_TOL = 1e-9
 #: A constraint counts as active where -ACTIVE_TOL <= g <= 0 (relative, as g is normalised).
 ACTIVE_TOL = 1e-3
 
-#: Why a run stopped: the PSO's "max_iter", "tolerance" (gain below tol over the window),
-#: "stall" (no gain over the window), "interrupted" (Ctrl-C); SLSQP's "converged" or
+#: Why a run stopped: the PSO's "max_iter", "tolerance" (the best changed by <= tol in each
+#: of `window` consecutive iterations), "stall" (it did not change at all in them),
+#: "interrupted" (Ctrl-C); SLSQP's "converged" or
 #: "not_converged" (scipy's success flag of the best start).
 StopReason = Literal["max_iter", "tolerance", "stall", "interrupted", "converged", "not_converged"]
 
@@ -88,8 +92,8 @@ class PSOSettings(BaseModel):
     c1: float = Field(2.0, ge=0, description="cognitive (local) acceleration constant")
     c2: float = Field(2.0, ge=0, description="social (global) acceleration constant")
     max_iter: int = Field(3000, ge=1, description="iteration limit")
-    tol: float = Field(1e-6, ge=0, description="minimum improvement of the global best over the window")
-    window: int = Field(500, ge=1, description="iterations over which the improvement is measured")
+    tol: float = Field(1e-6, ge=0, description="largest change of the global best counted as no change (PSOt ergrd)")
+    window: int = Field(500, ge=1, description="consecutive iterations without change that stop a run (PSOt ergrdep)")
     velocity_clamp: float = Field(0.5, gt=0, description="velocity limit as a fraction of each range")
 
     def __init__(self, /, **data) -> None:
@@ -313,6 +317,29 @@ def _global_seed(seed: int | None):
     return np.random.SeedSequence(seed).generate_state(1)[0] if seed is not None else None
 
 
+class _StopRule:
+    """PSOt's stop rule: the run ends once the global best has changed by at most ``tol``
+    in each of ``window`` consecutive iterations (the first iteration has no change)."""
+
+    def __init__(self, settings: PSOSettings) -> None:
+        self.tol, self.window = settings.tol, settings.window
+        self.count, self.moved, self.last = 0, False, None
+
+    def update(self, best: float) -> StopReason | None:
+        """Feed the global best after an iteration; the stop reason, or None to go on."""
+        if self.last is not None:
+            change = abs(self.last - best)
+            if change > self.tol:
+                self.count, self.moved = 0, False
+            else:
+                self.count += 1
+                self.moved = self.moved or change > 0.0
+        self.last = best
+        if self.count >= self.window:
+            return "tolerance" if self.moved else "stall"
+        return None
+
+
 def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None, callback=None):
     """The paper's PSO loop on the pyswarms backend, in the unit cube [0, 1]^ndim.
 
@@ -341,6 +368,7 @@ def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None
             vh = VelocityHandler(strategy="unmodified")
         history: list[float] = []
         stop: StopReason = "max_iter"
+        rule = _StopRule(settings)
         swarm.pbest_cost = np.full(settings.n_particles, np.inf)
         try:
             for it in range(settings.max_iter):
@@ -354,14 +382,10 @@ def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None
                 if bar is not None:
                     bar.update(1)
                     bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
-                if it >= settings.window:
-                    gain = history[-1 - settings.window] - history[-1]
-                    if gain == 0.0:
-                        stop = "stall"
-                        break
-                    if gain < settings.tol:
-                        stop = "tolerance"
-                        break
+                reason = rule.update(history[-1])
+                if reason is not None:
+                    stop = reason
+                    break
                 swarm.velocity = topology.compute_velocity(swarm, clamp, vh, unit_bounds)
                 swarm.position = topology.compute_position(swarm, unit_bounds, bh)
         except KeyboardInterrupt:
@@ -507,6 +531,7 @@ def optimize_many(
     best_pos, best_cost = np.zeros((S, d)), np.full(S, np.inf)
     histories: list[list[float]] = [[] for _ in range(S)]
     stops: list[StopReason] = ["max_iter"] * S
+    rules = [_StopRule(settings) for _ in range(S)]
     running = np.ones(S, dtype=bool)
     try:
         for it in range(settings.max_iter):
@@ -530,12 +555,11 @@ def optimize_many(
             for k, i in enumerate(idx):
                 h = histories[i]
                 h.append(float(best_cost[i]))
-                if it >= settings.window:
-                    gain = h[-1 - settings.window] - h[-1]
-                    if gain == 0.0 or gain < settings.tol:
-                        stops[i] = "stall" if gain == 0.0 else "tolerance"
-                        running[i] = False
-                        continue
+                reason = rules[i].update(h[-1])
+                if reason is not None:
+                    stops[i] = reason
+                    running[i] = False
+                    continue
                 moving.append(k)
             if not moving:
                 continue
