@@ -17,7 +17,7 @@ import tracemalloc
 
 import numpy as np
 
-from cpm3prc import TABLE2, sweep
+from cpm3prc import TABLE2
 from cpm3prc import tolerance as T
 from cpm3prc.optimize import PSOSettings, _pso_loop, optimize, optimize_many
 from cpm3prc.problem import Problem

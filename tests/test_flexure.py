@@ -2,7 +2,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from cpm3prc import TABLE1, TABLE2, FormulaDomainError, FormulaValidityWarning, ParameterError, flexure

@@ -1,12 +1,11 @@
 """The PSO of Section 7 and the problem behind it."""
 
 import json
-import signal
 
 import numpy as np
 import pytest
 
-from cpm3prc import ParameterError, TABLE2
+from cpm3prc import ParameterError
 from cpm3prc.cli import main
 from cpm3prc.optimize import (
     INFEASIBLE_OFFSET,

@@ -5,7 +5,7 @@ import pytest
 
 from cpm3prc import ParameterError, TABLE2, dynamics, flexure, parasitic, statics, sweep
 from cpm3prc.optimize import PSOSettings, optimize, optimize_many
-from cpm3prc.problem import CONSTRAINTS, VARIABLES, Problem
+from cpm3prc.problem import CONSTRAINTS, Problem
 
 
 def _random_designs(rng, n):
