@@ -23,6 +23,7 @@ from typing import Callable, Iterable, Literal
 import numpy as np
 
 from . import dynamics, flexure, parasitic, statics, workspace
+from ._text import text_table
 from .presets import TABLE1, TABLE2
 from .problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
@@ -297,9 +298,7 @@ def format_table(table: list[Row]) -> str:
             if r.identified:
                 match = "ident."  # fitted to this number: not evidence
         body.append((r.id, r.quantity, r.where, r.printed or "-", f"{r.model:.6g}", r.unit, rel, r.kind, match))
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
-    line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()
-    out = [line(head), line(["-" * w for w in widths])] + [line(b) for b in body]
+    out = text_table(head, body, rule=True)
     notes = [f"  {r.id}: {r.note}" for r in table if r.note]
     out += ["", "kind: analytic = the paper's own formula result; match = within half a unit of its last",
             "      printed digit (optimisation rows: 1 % on a, l1, t, r; 0.05 mm on w; 3 % on the cost;",

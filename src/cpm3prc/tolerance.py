@@ -59,6 +59,7 @@ import numpy as np
 
 from . import _chunks
 from ._io import write_json_atomic
+from ._text import text_table
 from .errors import ParameterError
 from .params import CPMParameters
 from .problem import CONSTRAINTS, Problem
@@ -252,7 +253,7 @@ class ToleranceResult:
             unit, factor = _DISPLAY.get(self.units[k], (self.units[k], 1.0))
             values = (s.nominal, s.mean, s.std, *s.percentiles.values())
             body.append([k, unit, *(f"{x * factor:.6g}" for x in values)])
-        lines += _table(head, body)
+        lines += text_table(head, body, align="right")
         lines += ["", "constraint     g(nominal)    P(g > 0)"]
         for n in CONSTRAINTS:
             lines.append(f"{n:<14} {self.nominal_g[n]:>+11.4g}   {self.p_violation[n]:.6f}")
@@ -260,15 +261,9 @@ class ToleranceResult:
         if self.sensitivities:
             outs = list(next(iter(self.sensitivities.values())))
             lines += ["", "sensitivities d ln(output) / d ln(field) at the nominal design"]
-            lines += _table(["field", *outs], [[f, *(f"{v:+.4g}" for v in row.values())]
-                                                for f, row in self.sensitivities.items()])
+            lines += text_table(["field", *outs], [[f, *(f"{v:+.4g}" for v in row.values())]
+                                                   for f, row in self.sensitivities.items()], align="right")
         return "\n".join(lines)
-
-
-def _table(head, body):
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
-    line = lambda cells: "  ".join(str(c).rjust(w) for c, w in zip(cells, widths))
-    return [line(head)] + [line(b) for b in body]
 
 
 #: SI unit of an output -> (display unit, factor from SI) for the text report.
