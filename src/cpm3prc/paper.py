@@ -1,0 +1,91 @@
+"""The numbers Li & Xu (2009) publish, in one place, as printed (display units).
+
+Nothing here is computed: each entry is a number printed in the paper, with where it
+is printed and its unit.  Models compare against these; no constant of the library
+is tuned to them (the identified mass constants of :mod:`cpm3prc.identify` say which
+published number fixes which constant).
+
+>>> TABLE2_OPTIMUM["t"], FIG15_COST
+(1.19, 0.061652)
+>>> PUBLISHED["fea_table2_actuation_stiffness"].value, PUBLISHED["fea_table2_actuation_stiffness"].unit
+(128.6, 'N/mm')
+>>> round(PUBLISHED["fea_table2_actuation_stiffness"].si)
+128600
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .units import to_si
+
+__all__ = ["Number", "PUBLISHED", "TABLE2_OPTIMUM", "FIG15_COST", "get"]
+
+
+@dataclass(frozen=True)
+class Number:
+    """One published number: ``value`` as printed, in display ``unit``."""
+
+    id: str
+    quantity: str
+    value: float
+    unit: str  #: display unit, a key of :data:`cpm3prc.units.FACTOR`
+    where: str  #: section, equation, table or figure of the paper
+    printed: str  #: the digits as printed (their count gives the rounding)
+    kind: str = "analytic"  #: "analytic" (the paper's own model) or "fea" (its ANSYS results)
+
+    @property
+    def si(self) -> float:
+        """The value in SI."""
+        return float(to_si(self.value, self.unit))
+
+
+def _n(id, quantity, printed, unit, where, kind="analytic") -> Number:
+    return Number(id, quantity, float(printed), unit, where, printed, kind)
+
+
+_NUMBERS = [
+    # Section 7 optimum (Table 2) and the PSO's final cost (Fig. 15)
+    _n("table2_a", "Optimum a (Table 2)", "120.00", "mm", "Table 2"),
+    _n("table2_l1", "Optimum l1 (Table 2)", "120.00", "mm", "Table 2"),
+    _n("table2_t", "Optimum t (Table 2)", "1.19", "mm", "Table 2"),
+    _n("table2_r", "Optimum r (Table 2)", "2.97", "mm", "Table 2"),
+    _n("table2_w", "Optimum w (Table 2)", "10.00", "mm", "Table 2"),
+    _n("fig15_cost", "Final global-best cost of Eq. 45", "0.061652", "", "Fig. 15"),
+    # analytic results of the paper's own models
+    _n("eq1_buckling_load", "Buckling load of a notch hinge (Table 1)", "468", "N", "Eq. 1, Sec. 3.2"),
+    _n("eq1_buckling_stroke", "Actuation stroke at buckling, P_cr / 136.0 N/mm", "3.44", "mm", "Sec. 3.2"),
+    _n("eq35_actuation_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm (Table 1)", "27.55", "N",
+       "Eq. 35, Sec. 5.2"),
+    _n("workspace_edge", "Workspace cube edge 2Q, Q = 80 um", "160", "um", "Sec. 4.4"),
+    _n("eq44_natural_frequency", "First natural frequency, Table 1", "12.6", "Hz", "Eq. 44"),
+    # the paper's FEA (ANSYS) results
+    _n("fea_eq35_actuation_force", "Actuation force f_y (Table 1)", "30.74", "N", "Sec. 5.2", "fea"),
+    _n("fea_table1_output_ratio", "Output ratio modified/original CPM (Table 1)", "1.99", "-", "Fig. 7", "fea"),
+    _n("fea_table1_actuation_stiffness", "Actuation stiffness, Table 1", "136.0", "N/mm", "Sec. 3.2, Fig. 8", "fea"),
+    _n("fea_table1_natural_frequency", "First natural frequency, Table 1", "12.4", "Hz", "Sec. 6.2", "fea"),
+    _n("fea_table2_actuation_stiffness", "Actuation stiffness, Table 2", "128.6", "N/mm", "Sec. 7.3", "fea"),
+    _n("fea_table2_natural_frequency", "First natural frequency, Table 2", "35.0", "Hz", "Sec. 7.3", "fea"),
+    _n("fea_table2_workspace_edge", "Workspace edge, Table 2", "141", "um", "Sec. 7.3", "fea"),
+    _n("fea_table2_resolution", "Platform resolution, Table 2", "2.8", "nm", "Sec. 7.3", "fea"),
+    _n("fea_table2_parasitic_ux", "Max parasitic u_x at full stroke, Table 2", "10.9", "um", "Fig. 17", "fea"),
+    _n("fea_table2_parasitic_uz", "Max parasitic u_z at full stroke, Table 2", "0.6", "um", "Fig. 17", "fea"),
+]
+
+#: Every published number by id.
+PUBLISHED: dict[str, Number] = {n.id: n for n in _NUMBERS}
+
+#: Table 2, the paper's optimum [mm], keyed by design variable.
+TABLE2_OPTIMUM: dict[str, float] = {k: PUBLISHED[f"table2_{k}"].value for k in ("a", "l1", "t", "r", "w")}
+#: The final global-best cost of Fig. 15 (Eq. 45, dimensionless in the paper's units).
+FIG15_COST: float = PUBLISHED["fig15_cost"].value
+
+
+def get(id: str) -> Number:
+    """The published number ``id``; raises ParameterError listing the ids if unknown."""
+    try:
+        return PUBLISHED[id]
+    except KeyError:
+        from .errors import ParameterError
+
+        raise ParameterError(f"no published number {id!r}; known: {', '.join(PUBLISHED)}") from None
