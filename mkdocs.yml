@@ -7,6 +7,8 @@ strict: true
 
 theme:
   name: material
+  # No web fonts: the site must read the same offline (system fonts instead of Google Fonts).
+  font: false
   features:
     - navigation.sections
     - navigation.top
@@ -53,10 +55,13 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
 
-# MathJax 3 typesets the \( \) and \[ \] that arithmatex (generic) writes.  The script is
-# loaded by the reader's browser; building the site needs no network.
-extra_javascript:
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+# The \( \) and \[ \] that arithmatex (generic) writes are typeset at build time as MathML
+# by docs/hooks/offline_math.py (latex2mathml): no script, no CDN, pages read offline.
+hooks:
+  - docs/hooks/offline_math.py
+
+extra_css:
+  - stylesheets/math.css
 
 plugins:
   - search
