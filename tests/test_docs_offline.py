@@ -140,4 +140,6 @@ def test_hook_converts_and_leaves_code_alone() -> None:
     assert '<code>re.compile(r"\\(x\\)")</code>' in out
     assert 'aria-label="t \\(y\\)"' in out
     with pytest.raises(RuntimeError, match="cannot typeset"):
-        mod.typeset('<span class="arithmatex">\\(\\frac{1}\\)</span>', "bad.md")
+        mod.typeset('<span class="arithmatex">\\(x^\\)</span>', "bad.md")
+    with pytest.raises(RuntimeError, match="unknown command"):
+        mod.typeset('<span class="arithmatex">\\(\\notacommand x\\)</span>', "bad.md")

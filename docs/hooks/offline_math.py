@@ -9,7 +9,7 @@ TeX.  This hook converts the TeX to MathML with the pure-Python ``latex2mathml``
 that mkdocstrings writes.  Browsers render MathML natively (MathML Core: Chromium 109+,
 Firefox, Safari); no script and no font is fetched.
 
-A formula that ``latex2mathml`` cannot convert fails the build (strict), naming the page
+A formula that ``latex2mathml`` cannot convert (or whose command it does not know) fails the build (strict), naming the page
 and the TeX, rather than shipping raw TeX silently.
 """
 
@@ -21,6 +21,7 @@ import re
 from latex2mathml.converter import convert
 
 _INLINE = re.compile(r'<span class="arithmatex">\\\((.*?)\\\)</span>', re.S)
+_UNKNOWN = re.compile(r">(\\[A-Za-z]+)")
 _DISPLAY = re.compile(r'<div class="arithmatex">\\\[(.*?)\\\]</div>', re.S)
 
 
@@ -30,6 +31,9 @@ def _mathml(tex: str, display: str, where: str) -> str:
         out = convert(source, display=display)
     except Exception as exc:  # latex2mathml raises several exception types
         raise RuntimeError(f"{where}: cannot typeset {source!r}: {exc}") from exc
+    unknown = _UNKNOWN.findall(out)  # latex2mathml passes unknown commands through as text
+    if unknown:
+        raise RuntimeError(f"{where}: cannot typeset {source!r}: unknown command(s) {unknown}")
     cls = "arithmatex arithmatex-display" if display == "block" else "arithmatex"
     tag = "div" if display == "block" else "span"
     return f'<{tag} class="{cls}">{out}</{tag}>'
