@@ -131,6 +131,36 @@ class CPMParameters(BaseModel):
         """
         return type(self)(**{**self.model_dump(), **changes})
 
+    def with_material(self, name: str) -> "CPMParameters":
+        """This design made of catalogue material ``name`` (sets E, nu, rho, sigma_y).
+
+        ``name`` is a :mod:`cpm3prc.materials` entry, e.g. ``"ti6al4v"`` or
+        ``"Al 7075-T6"``; geometry and actuator are unchanged.
+
+        Raises
+        ------
+        ParameterError
+            For a name not in the catalogue (the message lists it).
+        """
+        from .materials import get
+
+        return self.replace(**get(name).as_fields())
+
+    def with_actuator(self, name: str) -> "CPMParameters":
+        """This design driven by catalogue actuator ``name`` (sets stroke, k_pzt and,
+        where the maker gives it, pzt_resolution; otherwise pzt_resolution is kept).
+
+        ``name`` is a :mod:`cpm3prc.actuators` entry, e.g. ``"p178_50"``.
+
+        Raises
+        ------
+        ParameterError
+            For a name not in the catalogue (the message lists it).
+        """
+        from .actuators import get
+
+        return self.replace(**get(name).as_fields())
+
     @classmethod
     def field_unit(cls, name: str) -> str:
         """SI unit of field ``name``."""
