@@ -26,6 +26,7 @@ __all__ = [
     "FormulaDomainError",
     "UnreachablePositionError",
     "ConvergenceError",
+    "GeometryError",
     "FormulaValidityWarning",
     "GeometryWarning",
 ]
@@ -45,6 +46,11 @@ class FormulaDomainError(CPMValueError):
 
 class UnreachablePositionError(CPMValueError):
     """A platform position or joint displacement lies outside the reachable set."""
+
+
+class GeometryError(CPMValueError):
+    """A stage geometry is physically wrong: parts overlap, a notch does not fit its body,
+    a wall is too thin or an arm is shorter than its stroke (:mod:`cpm3prc.geometry`)."""
 
 
 class ConvergenceError(RuntimeError):
