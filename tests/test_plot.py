@@ -35,19 +35,48 @@ def main_axes(fig):
     return [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
 
 
-def check_figure(fig, *, min_entries=2):
+def legend_of(ax):
+    """The axes' legend, or the figure's when the axes is its only main axes (a legend
+    placed outside the axes, below or above it)."""
+    if ax.get_legend() is not None:
+        return ax.get_legend()
+    fig = ax.figure
+    return fig.legends[0] if fig.legends and len(main_axes(fig)) == 1 else None
+
+
+def legend_texts(ax):
+    return [t.get_text() for t in legend_of(ax).get_texts()]
+
+
+def check_figure(fig, *, min_entries=2, categorical=()):
+    """Labels name a unit, except the categorical axes (names of constraints, fields,
+    quantities), which must not carry a dummy unit such as "[-]"."""
     assert isinstance(fig, Figure), type(fig)
     axes = main_axes(fig)
     assert axes, "figure has no axes"
     for ax in axes:
         for what, text in (("xlabel", ax.get_xlabel()), ("ylabel", ax.get_ylabel())):
             assert text.strip(), f"{what} of {ax.get_title()!r} is empty"
-            assert UNIT.search(text), f"{what} {text!r} has no unit in [] or ()"
-        legend = ax.get_legend()
+            if text in categorical:
+                assert "[-]" not in text, f"categorical {what} {text!r} has a unit"
+            else:
+                assert UNIT.search(text), f"{what} {text!r} has no unit in [] or ()"
+        legend = legend_of(ax)
         assert legend is not None, f"axes {ax.get_title()!r} has several series but no legend"
         labels = [t.get_text() for t in legend.get_texts()]
         assert len(labels) >= min_entries and all(labels), labels
     return axes
+
+
+def inside_axes(fig, legend):
+    """Whether the legend's box overlaps the main axes' box (drawn, in display units)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)  # the figures are built without pyplot: give one a canvas
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    box = legend.get_window_extent(renderer)
+    return any(box.overlaps(ax.get_window_extent(renderer)) for ax in main_axes(fig))
 
 
 @pytest.mark.parametrize("params, fea", [(TABLE1, None), (TABLE2, plot.FEA_PARASITIC_TABLE2)])
@@ -72,7 +101,8 @@ def test_parasitic_motion(params, fea):
 def test_design_space_marks_table2_and_feasible_region():
     fig = plot.design_space(n=41)
     (ax,) = check_figure(fig, min_entries=4)
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    labels = legend_texts(ax)
+    assert not inside_axes(fig, legend_of(ax)), "the legend covers the map (and its contour labels)"
     assert any("feasible" in s for s in labels)
     assert any("2 f_{ctrl}" in s for s in labels)  # the active frequency bound is drawn
     star = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
@@ -85,7 +115,7 @@ def test_design_space_marks_table2_and_feasible_region():
 def test_design_space_fixed_r_draws_validity_limit():
     fig = plot.design_space(r=2.97, n=41)
     (ax,) = check_figure(fig, min_entries=4)
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    labels = legend_texts(ax)
     assert any("t/(2r)" in s for s in labels)
     assert "r = 2.97 mm" in ax.get_title()
 
@@ -100,6 +130,9 @@ def test_convergence(runs):
         h = np.asarray(runs[0].history)
         np.testing.assert_array_equal(lines[0].get_ydata()[h < 1e3], h[h < 1e3])
         assert ax.get_yscale() == ("log" if logy else "linear")
+        assert ax.get_xscale() == "log"  # the flat tail of the runs is compressed
+        assert not inside_axes(fig, ax.get_legend()), "the legend covers the curves"
+    assert plot.convergence(runs, logx=False).axes[0].get_xscale() == "linear"
 
 
 def test_swarm_spread(runs):
@@ -108,6 +141,12 @@ def test_swarm_spread(runs):
     assert len(axes) == 2
     offsets = axes[0].collections[0].get_offsets()
     np.testing.assert_allclose(offsets, [[r.x[0], r.x[2]] for r in runs])  # (a, t) of each run
+    w = sorted({f"{r.x[4]:.3f}" for r in runs})
+    title = axes[0].get_title()
+    if len(w) == 1:
+        assert f"w = {w[0]} mm in every run" in title and " to " not in title
+    else:
+        assert f"w = {w[0]} to {w[-1]} mm" in title
 
 
 def test_empty_results_raise():
@@ -119,6 +158,10 @@ def test_paper_vs_model(table):
     fig = plot.paper_vs_model(table)
     (ax,) = check_figure(fig)
     with_paper = [r for r in table if r.rel_error is not None]
+    ticks = [t.get_text() for t in ax.get_yticklabels()]
+    for r in with_paper:  # quantity names, not the internal row ids
+        assert any(t.startswith(r.quantity) for t in ticks), r.quantity
+        assert r.id not in ticks and not any(t.startswith(r.id + " ") for t in ticks)
     points = [x for ln in ax.get_lines() if ln.get_marker() == "o" for x in ln.get_xdata()]
     assert sorted(points) == pytest.approx(sorted(100 * r.rel_error for r in with_paper))
     assert len(ax.get_yticklabels()) == len(with_paper)
@@ -153,8 +196,8 @@ def test_tolerance_study_figure():
     res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=5000, seed=1)
     fig = plot.tolerance_study(res)
     left, right = fig.axes[:2]
-    for ax in (left, right):
-        assert "[" in ax.get_xlabel() and "[" in ax.get_ylabel()
-        assert ax.get_legend() is not None
+    check_figure(fig, categorical=("constraint of Section 7", "design field"))
+    assert left.get_ylabel() == "constraint of Section 7" and right.get_xlabel() == "design field"
+    assert "[%]" in left.get_xlabel() and "[-]" in right.get_ylabel()  # numeric axes keep units
     widths = [p.get_width() for p in left.patches]
     assert widths[-1] == 100 * res.p_any_violation and widths[1] == 100 * res.p_violation["freq_low"]

@@ -222,7 +222,7 @@ def design_space(
     g = g.reshape(*A.shape, len(CONSTRAINTS))
     feasible = np.all(g <= FEASIBILITY_TOL, axis=-1)
 
-    fig = _figure(figsize=(8.4, 6.0))
+    fig = _figure(figsize=(8.4, 7.2))
     ax = fig.subplots()
     levels = np.geomspace(max(float(f.min()), 1e-4), float(f.max()), 14)
     cs = ax.contour(A, T, f, levels=levels, cmap="viridis", linewidths=1.0)
@@ -263,7 +263,8 @@ def design_space(
     ax.plot(PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["t"], "*", color="gold", ms=18, mec="k")
     handles.append(Line2D([], [], marker="*", color="gold", mec="k", ms=14, ls="",
                           label=f"Table 2 (a = {PUBLISHED_OPTIMUM['a']:.0f}, t = {PUBLISHED_OPTIMUM['t']} mm)"))
-    ax.legend(handles=handles, fontsize=8, loc="upper right", framealpha=0.9)
+    # Below the map, outside the axes: inside, it covered the contour labels.
+    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncols=2, frameon=False)
     ax.set_xlabel("limb distance $a = l_1$ [mm]")
     ax.set_ylabel("hinge thickness $t$ [mm]")
     r_text = "r = 2.5 t (Eq. 20 limit active)" if r is None else f"r = {float(r):g} mm"
@@ -276,15 +277,20 @@ def design_space(
 # --- Fig. 15 and the spread of the runs ------------------------------------------------------
 
 
-def convergence(results: Sequence["OptimizationResult"], *, logy: bool = False) -> "Figure":
+def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
+                logy: bool = False) -> "Figure":
     """Global-best cost vs epoch of PSO runs, overlaid (Fig. 15).
 
     Iterations at which a run had not yet found a feasible design (fitness at
-    or above :data:`cpm3prc.optimize.INFEASIBLE_OFFSET`) are not drawn.
+    or above :data:`cpm3prc.optimize.INFEASIBLE_OFFSET`) are not drawn.  The epoch
+    axis is logarithmic by default: the runs settle within about 200 epochs and then
+    stay flat until the stop rule fires (500 epochs without change), which a linear
+    axis spends most of its width on.  The legend sits to the right of the axes.
 
     Parameters
     ----------
     results : :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+    logx : logarithmic epoch axis.
     logy : logarithmic cost axis.
 
     Returns
@@ -294,7 +300,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logy: bool = False) 
     from .optimize import INFEASIBLE_OFFSET
 
     results = _check_results(results)
-    fig = _figure(figsize=(7.4, 4.8))
+    fig = _figure(figsize=(9.6, 4.8))
     ax = fig.subplots()
     for res in results:
         h = np.asarray(res.history, dtype=float)
@@ -302,14 +308,17 @@ def convergence(results: Sequence["OptimizationResult"], *, logy: bool = False) 
         ax.plot(np.arange(1, h.size + 1), h, lw=1.3,
                 label=f"seed {res.seed}: {res.n_iter} epochs, f = {res.cost:.6f}")
     ax.axhline(PUBLISHED_COST, color="k", ls="--", lw=1.2, label=f"Fig. 15 final cost {PUBLISHED_COST}")
+    if logx:
+        ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
-    ax.set_xlabel("epoch (PSO iteration) [-]")
+    ax.set_xlabel("epoch (PSO iteration" + (", log scale)" if logx else ")"))
     ax.set_ylabel("global-best cost gBest, Eq. 45 [-]")
     ax.set_title(f"PSO convergence ({len(results)} run{'s' if len(results) > 1 else ''}, "
                  f"{results[0].problem.l2_rule!r} reading of l2; cf. Fig. 15)", fontsize=10)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, ncol=2 if len(results) > 5 else 1, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              ncols=2 if len(results) > 12 else 1)
     return fig
 
 
@@ -349,7 +358,9 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
     ax1.set_ylabel("hinge thickness $t$ [mm]")
     ax2.set_xlabel("hinge thickness $t$ [mm]")
     ax2.set_ylabel("notch radius $r$ [mm]")
-    w_text = f"w = {X[:, iw].min():.3f} to {X[:, iw].max():.3f} mm in all runs (Table 2: 10.00)"
+    w_lo, w_hi = f"{X[:, iw].min():.3f}", f"{X[:, iw].max():.3f}"
+    w_text = (f"w = {w_lo} mm in every run" if w_lo == w_hi else f"w = {w_lo} to {w_hi} mm over the runs")
+    w_text += f" (Table 2: {PUBLISHED_OPTIMUM['w']:.2f} mm)"
     ax1.set_title("Final designs vs Table 2\n" + w_text, fontsize=10)
     ax2.set_title("Notch radius vs thickness", fontsize=10)
     for ax in (ax1, ax2):
@@ -388,7 +399,7 @@ def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
     rows = [r for r in rows if r.rel_error is not None]
     if not rows:
         raise ValueError("no row has a paper value: pass the rows of cpm3prc.reproduce.rows()")
-    fig = _figure(figsize=(8.6, 0.30 * len(rows) + 1.6))
+    fig = _figure(figsize=(13.0, 0.30 * len(rows) + 1.8))
     ax = fig.subplots()
     y = np.arange(len(rows))[::-1]
     colors = {"analytic": "tab:blue", "fea": "tab:red"}
@@ -407,14 +418,21 @@ def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
     ax.axvline(0, color="k", lw=0.8)
     ax.set_xscale("symlog", linthresh=1.0)
     ax.set_xlim(-3000, 10000)  # room for the labels of the largest gaps (-100 %, +300 %)
-    ax.set_yticks(y, [f"{r.id} ({r.unit})" for r in rows], fontsize=8)
-    ax.set_xlabel("relative error (model - paper) / paper [%] (symmetric log scale, linear within ±1 %)")
-    ax.set_ylabel("row of cpm3prc reproduce (unit)")
+    ax.set_yticks(y, [_row_label(r) for r in rows], fontsize=8)
+    ax.set_xlabel("relative error (model - paper) / paper [%]\n(symmetric log scale, linear within ±1 %)")
+    ax.set_ylabel("quantity of Li & Xu (2009), where it is printed")
     ax.set_title("Paper vs library: Li & Xu (2009) numbers against cpm3prc", fontsize=10)
     ax.grid(alpha=0.3, axis="x", which="both")
-    ax.set_ylim(-0.7, len(rows) + 0.9)  # a free row on top for the legend
-    ax.legend(fontsize=8, loc="upper center", ncols=2)
+    ax.set_ylim(-0.7, len(rows) - 0.3)
+    fig.legend(fontsize=8, loc="outside upper center", ncols=2, frameon=False)
     return fig
+
+
+def _row_label(row: "Row") -> str:
+    """A reproduce row as a reader names it: quantity, where the paper prints it, unit."""
+    unit = "" if row.unit in ("", "-", "1") else f" [{row.unit}]"
+    where = f" ({row.where})" if row.where else ""
+    return f"{row.quantity}{where}{unit}"
 
 
 def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objective")) -> "Figure":
@@ -456,7 +474,7 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
     ax1.set_yticks(y, names)
     ax1.set_xlim(0, 115)
     ax1.set_xlabel("probability of violation P(g > 0) [%]")
-    ax1.set_ylabel("constraint of Section 7 [-]")
+    ax1.set_ylabel("constraint of Section 7")
     from matplotlib.patches import Patch
 
     ax1.legend(handles=[Patch(color="tab:blue", label="satisfied at the nominal design"),
@@ -472,7 +490,7 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
         ax2.bar(x + (k - (len(outputs) - 1) / 2) * width, vals, width, label=out)
     ax2.axhline(0, color="k", lw=0.8)
     ax2.set_xticks(x, fields)
-    ax2.set_xlabel("design field [-]")
+    ax2.set_xlabel("design field")
     ax2.set_ylabel("local sensitivity d ln(output) / d ln(field) [-]")
     ax2.set_title("sensitivities at the nominal design", fontsize=9)
     ax2.grid(alpha=0.3, axis="y")
