@@ -58,8 +58,8 @@ def test_fitness_orders_feasible_before_infeasible():
 
 
 def test_problem_bad_input():
-    with pytest.raises(ParameterError, match=r"expected \(n, 5\)"):
-        Problem().evaluate(np.ones(5))
+    with pytest.raises(ParameterError, match=r"expected \(\.\.\., 5\)"):
+        Problem().evaluate(np.ones(4))
     with pytest.raises(ParameterError, match=r"X\[0, 2\] \(t\) = -1.0 mm is invalid"):
         Problem().evaluate(np.array([[100, 100, -1.0, 3, 10]]))
     with pytest.raises(ParameterError, match="not finite"):
@@ -209,7 +209,7 @@ def test_cli_out_is_atomic(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     "item, message",
     [("fctrl=20", "unknown field 'fctrl'"), ("f_ctrl=abc", "is not a number"), ("f_ctrl=-3", "greater than 0"),
-     ("l2_rule=both", "'fixed' or 'lever'"), ("f_ctrl", "unknown field")],
+     ("l2_rule=both", "'fixed' or 'lever'"), ("f_ctrl", "f_ctrl")],
 )
 def test_cli_bad_set_exits_2_listing_fields(capsys, item, message):
     with pytest.raises(SystemExit) as exc:

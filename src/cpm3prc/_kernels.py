@@ -1,5 +1,5 @@
-r"""Fused, unchecked numpy kernels behind :meth:`Problem.evaluate`, :mod:`cpm3prc.sweep`
-and :mod:`cpm3prc.tolerance`.
+r"""Fused, unchecked kernels behind :meth:`Problem.evaluate`, :mod:`cpm3prc.sweep`,
+:mod:`cpm3prc.tolerance` and the compiled path :mod:`cpm3prc._fast`.
 
 Each formula of the paper is written **once**, here, without checks.  The public
 formula functions (:mod:`cpm3prc.flexure`, :mod:`cpm3prc.statics`,
@@ -9,7 +9,10 @@ validate their inputs once and call the kernels directly (per-call checks would
 cost ~80 % of the time at a swarm of 40 designs).
 
 Everything is SI and broadcasts over leading axes; nothing here loops over designs.
-Not public: import the public functions instead.
+The functions are plain arithmetic on scalars or arrays, so that numba can compile
+the very same code (:mod:`cpm3prc._fast`): numpy calls them with columns of designs,
+the compiled path with one design's scalars.  This module imports nothing of the
+package (tests/test_imports.py checks it).  Not public: import the public functions instead.
 """
 
 from __future__ import annotations
@@ -105,7 +108,149 @@ def alpha_max(E, sigma_y, t, r, n_a):
     return sigma_y / n_a / stress_per_rad(E, t, r)
 
 
-# --- the model outputs of one Problem, from field columns -----------------------------------
+# --- the Section 7 problem, assembled once ---------------------------------------------------
+#
+# The problem's outputs are assembled here, and only here: Problem.evaluate (numpy, columns of
+# designs), the named outputs of sweep/tolerance, and the numba path (one design's scalars)
+# all call :func:`assemble`.  A *model* supplies the three model-dependent numbers
+# (l2, the hinge stiffness k, the effective mass M); :func:`paper_model` is the paper's.
+
+
+def l2_rule(l1, ap, l2_fixed, lever):
+    """The input arm l2 [m]: l1 / A_p where ``lever`` (the lever keeps the ratio A_p), else
+    ``l2_fixed`` (the paper's reading of Table 2: l2 held at Table 1's 24 mm)."""
+    return l1 / ap if lever else l2_fixed
+
+
+def eq24_displacement(stroke, ap, output):
+    """The displacement in Eq. 24 [m]: the stroke Q as printed, or the output A_p Q (``output``)."""
+    return ap * stroke if output else stroke
+
+
+def l_min(d, alpha_allow):
+    """Eq. 24: shortest arm L_min = d / alpha_max that keeps the hinge elastic [m]."""
+    return d / alpha_allow
+
+
+def shortest_arm(l, l1, a):
+    """min(l, l1, a) [m], the arm constraint (4) compares with L_min."""
+    return np.minimum(np.minimum(l, l1), a)
+
+
+def eps2(eps_1, w):
+    """Eq. 19 from Eq. 18: eps2 = 12 eps1 / w^2 [-]."""
+    return 12.0 / w**2 * eps_1
+
+
+def objective_terms(l, l1, a, t, r, w, d):
+    """The five terms of Eq. 45: e1^2, e2^2, e3^2 [um^2], eps1^2 [mm^4], eps2^2 [-].
+
+    e_i = L_i (1 - cos(d / L_i)) in um at the output stroke d = A_p Q [m] (the small-angle
+    form of Eqs. 12-14), eps1 of Eq. 18 in mm^2, eps2 of Eq. 19 (the units that give the
+    cost 0.061652 of Fig. 15 at Table 2).
+    """
+    ep1 = eps1(t, r)
+    return (
+        arm_error_um(l, d) ** 2,
+        arm_error_um(l1, d) ** 2,
+        arm_error_um(a, d) ** 2,
+        (ep1 * _MM2) ** 2,
+        eps2(ep1, w) ** 2,
+    )
+
+
+def objective(l, l1, a, t, r, w, d):
+    """Eq. 45: the sum of :func:`objective_terms`, in their order [-]."""
+    e1, e2, e3, p1, p2 = objective_terms(l, l1, a, t, r, w, d)
+    return e1 + e2 + e3 + p1 + p2
+
+
+#: Names of the inequality constraints G <= 0, in the order :func:`assemble` returns them.
+INEQUALITIES = ("stiffness", "freq_low", "freq_high", "elastic", "validity")
+
+
+def assemble(a, l1, t, r, w, l, l2, ap, stroke, E, sigma_y, k, M, k_pzt, eta, f_ctrl, f_max, n_a, eq24_output):
+    """The Section 7 problem at designs (a, l1, t, r, w) [m] given the model's l2 [m], k [N m/rad], M [kg].
+
+    Returns ``(f, g_stiffness, g_freq_low, g_freq_high, g_elastic, g_validity, K39, K33, f_mech,
+    alpha_allow, L_min, L_short)``: the objective of Eq. 45, the five normalised inequalities
+    (feasible where <= 0, :data:`INEQUALITIES`) and the intermediates they are made of.
+
+    ========================  =======================================  =======
+    g                         constraint                               paper
+    ========================  =======================================  =======
+    stiffness                 K_q (Eq. 33) / eta <= K_PZT               (1)
+    freq_low                  2 f_ctrl <= eta f_mech (Eqs. 39, 38, 44)  (2)
+    freq_high                 eta f_mech <= f_max / 15                  (2)
+    elastic                   min(l, l1, a) >= L_min (Eq. 24)           (4)
+    validity                  t / (2 r) <= 0.2 (Eq. 20)                 (5)
+    ========================  =======================================  =======
+    """
+    K39 = stiffness_eq39(k, l, l2, a, ap)
+    K33 = stiffness_eq33(k, l, l1, a, ap)
+    fm = frequency(K39, M)
+    f = objective(l, l1, a, t, r, w, ap * stroke)
+    aa = alpha_max(E, sigma_y, t, r, n_a)
+    lmin = l_min(eq24_displacement(stroke, ap, eq24_output), aa)
+    short = shortest_arm(l, l1, a)
+    return (
+        f,
+        K33 / (eta * k_pzt) - 1.0,
+        1.0 - eta * fm / (2.0 * f_ctrl),
+        eta * fm / (f_max / 15.0) - 1.0,
+        lmin / short - 1.0,
+        t / (2.0 * r) / VALIDITY_LIMIT - 1.0,
+        K39, K33, fm, aa, lmin, short,
+    )
+
+
+#: Order of the problem's scalars in the constants vector ``c`` of :func:`paper_outputs`.
+CONSTANTS = ("E", "rho", "sigma_y", "l", "l2", "l3", "amplification", "stroke", "leg_depth",
+             "platform_ratio", "k_pzt", "lever", "eq24_output", "eta", "f_ctrl", "f_max", "n_a")
+
+
+def paper_model(a, l1, t, r, w, E, rho, l2_fixed, l3, ap, leg_depth, platform_ratio, lever):
+    """The paper's model of Section 7: (l2 [m], k of Eq. 27 [N m/rad], M of Eq. 38 [kg]) with the
+    part masses of Fig. 6 (:func:`part_masses`; leg_depth and platform_ratio identified)."""
+    l2 = l2_rule(l1, ap, l2_fixed, lever)
+    return l2, k_rot(E, w, t, r), effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio)
+
+
+def paper_outputs(a, l1, t, r, w, c):
+    """:func:`assemble` under :func:`paper_model`, the scalars in ``c`` (order :data:`CONSTANTS`)."""
+    E, rho, sy, l, l2f, l3, ap, stroke, hL, n0 = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9]
+    kpzt, lever, out24, eta, fctrl, fmax, na = c[10], c[11], c[12], c[13], c[14], c[15], c[16]
+    l2, k, M = paper_model(a, l1, t, r, w, E, rho, l2f, l3, ap, hL, n0, lever)
+    return assemble(a, l1, t, r, w, l, l2, ap, stroke, E, sy, k, M, kpzt, eta, fctrl, fmax, na, out24)
+
+
+# --- repair and Deb's feasibility rules (the PSO's cost), once -------------------------------
+
+
+def repair(X, l1_lo, l1_hi):
+    """Designs X (n, 5) [mm] with l1 := a clipped to l1's bounds [mm] and a := l1: the
+    equality l1 = a (constraint 3) holds exactly.  Returns a new array."""
+    Y = X.copy()
+    v = np.minimum(np.maximum(X[:, 0], l1_lo), l1_hi)
+    Y[:, 0] = v
+    Y[:, 1] = v
+    return Y
+
+
+def violation(G):
+    """Total violation sum(max(G, 0)) of rows G (n, m) [-]; a NaN anywhere counts as +inf."""
+    return np.fmin(np.maximum(G, 0.0).sum(axis=1), np.inf)
+
+
+def deb_fitness(f, G, offset):
+    """Deb's rules as one comparable number per row: a feasible design scores f, an infeasible
+    one ``offset + violation`` (any feasible beats any infeasible; the smaller violation wins);
+    NaN anywhere (f or G) scores +inf, behind everything."""
+    v = violation(G)
+    return np.where(v > 0.0, offset + v, np.fmin(f, np.inf))
+
+
+# --- named outputs (sweep, tolerance) ------------------------------------------------------------
 
 #: Names of the outputs :func:`outputs` can compute, with their units.
 OUTPUT_UNITS: dict[str, str] = {
@@ -120,6 +265,7 @@ OUTPUT_UNITS: dict[str, str] = {
     "eps2": "1",
     "alpha_allow": "rad",
     "alpha_need": "rad",
+    "L_min": "m",
     "stress_ratio": "1",
     "stress_margin": "1",
     "sigma_need": "Pa",
@@ -127,92 +273,11 @@ OUTPUT_UNITS: dict[str, str] = {
 }
 
 
-def outputs(problem, c, names, x_mm=None) -> dict[str, np.ndarray]:
-    """Compute the outputs ``names`` of designs with field columns ``c`` under ``problem``.
+def outputs(problem, c, names) -> dict:
+    """The outputs ``names`` of designs with field columns ``c`` [SI] under ``problem``.
 
-    ``c`` maps every :class:`~cpm3prc.params.CPMParameters` field to an array or
-    scalar in SI (broadcastable; the caller has validated them).  ``problem`` is a
-    :class:`~cpm3prc.problem.Problem` (its eta, f_ctrl, bounds, l2_rule ...).
-    ``x_mm`` (..., 5) are the design variables [mm] for the ``bounds`` constraint;
-    if omitted they are ``c[a, l1, t, r, w] / 1 mm``.  Constraint columns are
-    named ``"g_<constraint>"``; ``"g"`` gives all of them stacked on the last axis.
-    Each result has the broadcast shape of the inputs (except scalars that stay scalar).
+    ``problem`` is a :class:`~cpm3prc.problem.Problem` (duck-typed: this module imports
+    nothing above it); the assembly is :meth:`Problem.outputs`, which calls :func:`assemble`.
+    Constraint columns are named ``"g_<constraint>"``; ``"g"`` gives them stacked on the last axis.
     """
-    memo: dict[str, np.ndarray] = {}
-    ap, a, l1, t, r, w, E = c["amplification"], c["a"], c["l1"], c["t"], c["r"], c["w"], c["E"]
-    l = c["l"]
-
-    def get(name):
-        if name in memo:
-            return memo[name]
-        try:
-            formula = formulas[name]
-        except KeyError:
-            raise KeyError(name) from None
-        memo[name] = val = formula()
-        return val
-
-    def l2():
-        return l1 / ap if problem.l2_rule == "lever" else c["l2"]
-
-    def exact_arm(L):  # exact Eqs. 12-14 at the full output stroke, as parasitic.arm_error
-        return L * one_minus_cos_asin(get("d_out") / L)
-
-    def objective():
-        d = get("d_out")
-        return (
-            arm_error_um(l, d) ** 2
-            + arm_error_um(l1, d) ** 2
-            + arm_error_um(a, d) ** 2
-            + (get("eps1") * _MM2) ** 2
-            + get("eps2") ** 2
-        )
-
-    def g_all():
-        from .problem import CONSTRAINTS  # problem.py imports this module
-
-        return np.stack(np.broadcast_arrays(*(get(f"g_{n}") for n in CONSTRAINTS)), axis=-1)
-
-    def g_bounds():
-        X = x_mm
-        if X is None:
-            X = np.stack(np.broadcast_arrays(a, l1, t, r, w), axis=-1) / 1e-3
-        lo, hi = problem.bounds_mm
-        return np.max(np.maximum(lo - X, X - hi) / (hi - lo), axis=-1)
-
-    # One entry per output: a dict lookup, not a chain of comparisons (this runs per PSO step).
-    formulas = {
-        "k": lambda: k_rot(E, w, t, r),
-        "K_eq39": lambda: stiffness_eq39(get("k"), l, l2(), a, ap),
-        "K_eq33": lambda: stiffness_eq33(get("k"), l, l1, a, ap),
-        "mass": lambda: effective_mass(c["rho"], a, l1, l2(), c["l3"], w, c["leg_depth"], c["platform_ratio"]),
-        "f_mech": lambda: frequency(get("K_eq39"), get("mass")),
-        "e1": lambda: exact_arm(l),
-        "e2": lambda: exact_arm(l1),
-        "e3": lambda: exact_arm(a),
-        "d_out": lambda: ap * c["stroke"],
-        "eps1": lambda: eps1(t, r),
-        "eps2": lambda: 12.0 / w**2 * get("eps1"),
-        "alpha_allow": lambda: alpha_max(E, c["sigma_y"], t, r, problem.n_a),
-        "d_eq24": lambda: c["stroke"] if problem.eq24_displacement == "stroke" else ap * c["stroke"],
-        "L_min": lambda: get("d_eq24") / get("alpha_allow"),
-        "L_short": lambda: np.minimum(np.minimum(l, l1), a),
-        "alpha_need": lambda: get("d_eq24") / get("L_short"),
-        "stress_ratio": lambda: get("L_short") / get("L_min"),
-        "stress_margin": lambda: get("stress_ratio") - 1.0,
-        "sigma_need": lambda: stress_per_rad(E, t, r) * get("alpha_need"),
-        "objective": objective,
-        "g": g_all,
-        "g_stiffness": lambda: get("K_eq33") / (problem.eta * problem.k_pzt) - 1.0,
-        "g_freq_low": lambda: 1.0 - problem.eta * get("f_mech") / (2.0 * problem.f_ctrl),
-        "g_freq_high": lambda: problem.eta * get("f_mech") / (problem.f_max / 15.0) - 1.0,
-        "g_l1_equals_a": lambda: np.abs(l1 - a) / a,
-        "g_elastic": lambda: get("L_min") / get("L_short") - 1.0,
-        "g_validity": lambda: t / (2.0 * r) / VALIDITY_LIMIT - 1.0,
-        "g_bounds": g_bounds,
-    }
-
-    result = {n: get(n) for n in names}
-    memo.clear()  # get/formulas form a reference cycle: free the temporaries now, not at the next GC
-    return result
-
+    return problem.outputs(c, names)

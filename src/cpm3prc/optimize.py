@@ -49,6 +49,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ._io import write_json_atomic
 from .errors import ParameterError
 from .params import CPMParameters
+from . import _kernels
 from .problem import CONSTRAINTS, VARIABLES, Problem
 
 __all__ = [
@@ -224,21 +225,22 @@ def _import_pyswarms():
 
 
 def _repair(problem: Problem, X: np.ndarray) -> np.ndarray:
-    """Enforce l1 = a (constraint 3) exactly, keeping l1 inside its own bounds."""
-    X = X.copy()
-    X[:, 1] = np.clip(X[:, 0], problem.l1_min * 1e3, problem.l1_max * 1e3)
-    X[:, 0] = X[:, 1]
-    return X
+    """Enforce l1 = a (constraint 3) exactly, keeping l1 inside its own bounds
+    (:func:`cpm3prc._kernels.repair`)."""
+    return _kernels.repair(np.asarray(X, dtype=float), *problem.l1_bounds_mm)
 
 
 def fitness(problem: Problem, X, evaluate=None) -> np.ndarray:
     """Deb-rule fitness of designs X (n, 5) [mm]: cost if feasible, else offset + violation.
 
-    ``evaluate`` (default ``problem.evaluate``) maps X to ``(f, g)``.
+    Every constraint counts: G, the equality l1 = a (as |l1 - a| / a) and the bounds
+    (:meth:`Problem.ranking_columns`); a NaN anywhere ranks behind every design
+    (:func:`cpm3prc._kernels.deb_fitness`).  ``evaluate`` maps X to ``(f, C)``
+    (default ``problem.ranking_columns``).
     """
-    f, g = (problem.evaluate if evaluate is None else evaluate)(X)
-    viol = problem.violation(g)
-    return np.where(viol > 0, INFEASIBLE_OFFSET + viol, f)
+    f, C = (problem.ranking_columns if evaluate is None else evaluate)(X)
+    f, C = np.atleast_1d(f), np.atleast_2d(C)
+    return _kernels.deb_fitness(f, C, INFEASIBLE_OFFSET)
 
 
 BACKENDS = ("numpy", "numba")
@@ -253,14 +255,12 @@ def _unit_cost(problem: Problem, backend: str):
         from . import _fast
 
         return _fast.unit_fitness(problem, INFEASIBLE_OFFSET)
-    lo, hi = problem.bounds_mm
-    span = hi - lo
-    return lambda U: fitness(problem, _repair(problem, lo + U * span))
+    return problem.unit_fitness(INFEASIBLE_OFFSET)
 
 
 def _active(problem: Problem, x: np.ndarray, g: np.ndarray) -> tuple[str, ...]:
-    names = [n for n, gi in zip(CONSTRAINTS, g) if n not in ("bounds", "l1_equals_a") and -ACTIVE_TOL <= gi <= FEASIBILITY_TOL]
-    if g[CONSTRAINTS.index("l1_equals_a")] == 0:
+    names = [n for n, gi in zip(CONSTRAINTS, g) if -ACTIVE_TOL <= gi <= FEASIBILITY_TOL]
+    if x[1] == x[0]:
         names.append("l1_equals_a")
     lo, hi = problem.bounds_mm
     span = hi - lo
@@ -273,19 +273,20 @@ def _active(problem: Problem, x: np.ndarray, g: np.ndarray) -> tuple[str, ...]:
 
 
 def _result(problem, x, stop_reason, n_iter, seed, history, method) -> OptimizationResult:
-    f, g = problem.evaluate(x[None, :])
-    g = g[0]
-    viol = np.maximum(g, 0.0)
+    x = np.asarray(x, dtype=float)
+    f, C = problem.ranking_columns(x[None, :])
+    g = C[0, : len(CONSTRAINTS)]
+    viol = np.where(np.isnan(C[0]), np.inf, np.maximum(C[0], 0.0))  # G, |l1 - a|/a, bounds
     return OptimizationResult(
         x=tuple(float(v) for v in x),
         cost=float(f[0]),
         g=tuple(float(v) for v in g),
-        feasible=bool(np.all(viol <= FEASIBILITY_TOL)),
+        feasible=bool(np.all(viol <= FEASIBILITY_TOL)) and bool(np.isfinite(f[0])),
         max_violation=float(viol.max()),
         active=_active(problem, x, g),
         stop_reason=stop_reason,
         n_iter=n_iter,
-        seed=seed,
+        seed=None if seed is None else int(seed),
         history=tuple(float(h) for h in history),
         problem=problem,
         method=method,
@@ -608,8 +609,7 @@ def solve_slsqp(
     """Deterministic constrained solve of the same :class:`Problem` with SciPy's SLSQP.
 
     Used to check the PSO: multi-start SLSQP on the cost of Eq. 45 with the
-    inequality constraints g <= 0 (except ``bounds``, passed as bounds, and
-    ``l1_equals_a``, passed as the equality l1 - a = 0).
+    inequality constraints G <= 0, the equality l1 - a = 0 and the bounds.
 
     Parameters
     ----------
@@ -636,8 +636,6 @@ def solve_slsqp(
         if X0.ndim != 2 or X0.shape[1] != len(VARIABLES) or X0.shape[0] == 0:
             raise ParameterError(f"starts has shape {np.shape(starts)}; expected (n, 5) points [a, l1, t, r, w] in mm")
         problem.evaluate(X0)  # the same checks as every evaluation (finite, > 0, beta domain)
-    ineq = [i for i, n in enumerate(CONSTRAINTS) if n not in ("bounds", "l1_equals_a")]
-
     # Work in unit-cube coordinates for good scaling.
     def x_of(u):
         return lo + u * span
@@ -646,7 +644,7 @@ def solve_slsqp(
         return float(problem.evaluate(x_of(u)[None, :])[0][0])
 
     def cons(u):
-        return -problem.evaluate(x_of(u)[None, :])[1][0, ineq]
+        return -problem.evaluate(x_of(u)[None, :])[1][0]
 
     best = None
     for x0 in X0:
@@ -663,9 +661,10 @@ def solve_slsqp(
             options={"maxiter": 500, "ftol": 1e-12},
         )
         x = _repair(problem, np.clip(x_of(sol.x), lo, hi)[None, :])[0]
-        f, g = problem.evaluate(x[None, :])
-        viol = float(problem.violation(g)[0])
-        key = (viol > FEASIBILITY_TOL, viol, float(f[0]))
+        f, C = problem.ranking_columns(x[None, :])
+        viol = float(problem.violation(C)[0])
+        cost_ = float(f[0]) if np.isfinite(f[0]) else np.inf
+        key = (not viol <= FEASIBILITY_TOL, viol, cost_)
         if best is None or key < best[0]:
             best = (key, x, "converged" if sol.success else "not_converged")
     return _result(problem, best[1], best[2], 0, seed, (), "slsqp")

@@ -1,29 +1,36 @@
 r"""The Section 7 design problem as data: variables, objective Eq. 45, constraints.
 
-Variables ``x = [a, l1, t, r, w]`` in the paper's millimetres (rows of ``X``,
-shape (n, 5)); everything else of the design comes from ``base``, a
-:class:`~cpm3prc.params.CPMParameters` (material, PZT, l, l2, l3, mass model).
+Variables ``x = [a, l1, t, r, w]`` in the paper's millimetres (a row of ``X``,
+shape (5,) or (n, 5)); everything else of the design comes from ``base``, a
+:class:`~cpm3prc.params.CPMParameters` (material, PZT, l, l2, l3, mass model).  The
+problem itself holds only its own data: bounds, targets, factors and the model.
 
-Objective (Eq. 45), with the parasitic translations at the full output
-stroke A_p Q in micrometres and t, r, w in millimetres (the units that give the
-cost 0.061652 of Fig. 15 at Table 2):
+The contract is pymoo's (:meth:`Problem.evaluate_all`):
 
-.. math:: f = e_1^2 + e_2^2 + e_3^2 + \varepsilon_1^2 + \varepsilon_2^2,\quad
-          e_i = L_i\,(1 - \cos(A_p Q / L_i)),\ L = (l, l_1, a)
+* **F** -- the objective, Eq. 45, with the parasitic translations at the full output
+  stroke A_p Q in micrometres and t, r, w in millimetres (the units that give the
+  cost 0.061652 of Fig. 15 at Table 2):
 
-Constraints, each normalised so that the design is feasible where g <= 0:
+  .. math:: f = e_1^2 + e_2^2 + e_3^2 + \varepsilon_1^2 + \varepsilon_2^2,\quad
+            e_i = L_i\,(1 - \cos(A_p Q / L_i)),\ L = (l, l_1, a)
 
-==================  ==================================================  =======
-name                constraint                                          paper
-==================  ==================================================  =======
-``stiffness``       K_q / eta <= K_PZT  (K_q of Eq. 33)                  (1)
-``freq_low``        2 f_ctrl <= eta f_mech  (f_mech of Eq. 44)           (2)
-``freq_high``       eta f_mech <= f_max / 15                             (2)
-``l1_equals_a``     |l1 - a| / a <= 0                                    (3), Eq. 15
-``elastic``         min(l, l1, a) >= L_min of Eq. 24                     (4)
-``validity``        t / (2r) <= 0.2                                      (5), Eq. 20
-``bounds``          lower <= x <= upper                                  (6)
-==================  ==================================================  =======
+* **G <= 0** -- the inequalities only, each normalised (:data:`INEQUALITIES`):
+
+  ==================  ==================================================  =======
+  name                constraint                                          paper
+  ==================  ==================================================  =======
+  ``stiffness``       K_q / eta <= K_PZT  (K_q of Eq. 33)                  (1)
+  ``freq_low``        2 f_ctrl <= eta f_mech  (f_mech of Eq. 44)           (2)
+  ``freq_high``       eta f_mech <= f_max / 15                             (2)
+  ``elastic``         min(l, l1, a) >= L_min of Eq. 24                     (4)
+  ``validity``        t / (2r) <= 0.2                                      (5), Eq. 20
+  ==================  ==================================================  =======
+
+* **H = 0** -- the equality l1 - a [mm] (constraint (3), Eq. 15);
+* **bounds** -- ``xl <= x <= xu`` [mm] (constraint (6)), given separately.
+
+The outputs are assembled once, by :func:`cpm3prc._kernels.assemble`; a *model*
+supplies l2, the hinge stiffness and the effective mass (:data:`MODELS`).
 """
 
 from __future__ import annotations
@@ -31,25 +38,44 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
+from . import _kernels as K
 from . import _validate as v
-from . import _kernels, dynamics, flexure, statics
+from . import dynamics, flexure, statics
 from .errors import ParameterError
+from .paper import FIG15_COST, TABLE2_OPTIMUM
 from .params import CPMParameters
+from .units import MM
 
-__all__ = ["Problem", "VARIABLES", "CONSTRAINTS", "PUBLISHED_OPTIMUM", "PUBLISHED_COST"]
+__all__ = [
+    "Problem",
+    "VARIABLES",
+    "INEQUALITIES",
+    "EQUALITIES",
+    "CONSTRAINTS",
+    "MODELS",
+    "PUBLISHED_OPTIMUM",
+    "PUBLISHED_COST",
+]
 
 #: Names of the design variables, in the column order of X.
 VARIABLES = ("a", "l1", "t", "r", "w")
-#: Names of the constraint columns of g.
-CONSTRAINTS = ("stiffness", "freq_low", "freq_high", "l1_equals_a", "elastic", "validity", "bounds")
-#: Table 2, the paper's optimum [mm].
-PUBLISHED_OPTIMUM = {"a": 120.00, "l1": 120.00, "t": 1.19, "r": 2.97, "w": 10.00}
-#: The final global-best cost of Fig. 15.
-PUBLISHED_COST = 0.061652
+#: Names of the inequality constraints, the columns of G.
+INEQUALITIES = K.INEQUALITIES
+#: Names of the equality constraints, the columns of H (l1 - a [mm]).
+EQUALITIES = ("l1_minus_a",)
+#: The columns of g returned by :meth:`Problem.evaluate`: the inequalities (kept under its old
+#: name; it no longer holds the equality l1 = a nor the bounds, which are given separately).
+CONSTRAINTS = INEQUALITIES
+#: The models of the problem (see :class:`Problem`).
+MODELS = ("paper", "geometric")
+#: Table 2, the paper's optimum [mm] (:data:`cpm3prc.paper.TABLE2_OPTIMUM`).
+PUBLISHED_OPTIMUM = TABLE2_OPTIMUM
+#: The final global-best cost of Fig. 15 (:data:`cpm3prc.paper.FIG15_COST`).
+PUBLISHED_COST = FIG15_COST
 
-_MM = 1e-3  # mm -> m
+_MM = MM  # mm -> m
 #: Rows per block in :meth:`Problem.evaluate` (temporaries of 8192 floats stay in L2 cache).
 EVAL_BLOCK = 8192
 
@@ -67,24 +93,35 @@ class Problem(BaseModel):
     """The constrained design problem of Section 7 (frozen; fields in SI).
 
     The defaults are the paper's.  ``base`` supplies every non-optimised
-    parameter; the default is :data:`cpm3prc.TABLE2`.
+    parameter, the material and the actuator (its ``k_pzt`` is the stiffness
+    constraint's K_PZT); the default is :data:`cpm3prc.TABLE2`.
 
-    ``l2_rule`` chooses the reading of the amplifier's input arm l2, which the
-    paper does not state for the optimised design:
+    ``model`` chooses how l2, the hinge stiffness and the mass follow from a design:
+
+    * ``"paper"`` (default) -- the paper's reading: the PRB stiffness of Eq. 39 with
+      the simplified hinge of Eq. 27, l2 by ``l2_rule``, the part masses of Fig. 6
+      with the identified ``leg_depth`` and ``platform_ratio`` (Eq. 38).  Table 2 is
+      its optimum.
+    * ``"geometric"`` -- the consistent reading: l2 = l1 / A_p, Eq. 39 with the exact
+      (Euler-Bernoulli) hinge stiffness, the masses of the parametric geometry with
+      Eq. 38 for any A_p; no identified constant (docs/optimisation.md).
+
+    ``l2_rule`` chooses the reading of the input arm l2 under ``model="paper"``:
 
     * ``"fixed"`` (default) -- l2 stays at ``base.l2`` (24 mm from Table 1);
       this is the reading under which Table 2 is the optimum;
-    * ``"lever"`` -- l2 = l1 / A_p, keeping the lever ratio at A_p = 2
-      (physically consistent, optimum elsewhere; see docs/optimisation.md).
+    * ``"lever"`` -- l2 = l1 / A_p, keeping the lever ratio at A_p.
+
+    ``model="geometric"`` always uses ``"lever"``.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    base: CPMParameters = Field(description="non-optimised parameters (default: TABLE2)")
+    base: CPMParameters = Field(description="non-optimised parameters, material and actuator (default: TABLE2)")
+    model: str = Field("paper", description="model of l2, hinge stiffness and mass: " + " | ".join(MODELS))
     eta: float = _f("compensation factor on the analytic stiffness and frequency", "1", 0.85, gt=0, le=1)
     f_ctrl: float = _f("control frequency f_ctrl", "Hz", 18.0, gt=0)
     f_max: float = _f("maximum sampling rate f_max of the controller", "Hz", 1000.0, gt=0)
-    k_pzt: float = _f("PZT stiffness K_PZT", "N/m", 17.6e6, display="N/m_pzt", gt=0)
     n_a: float = _f("safety factor of Eq. 24", "1", 1.25, gt=0)
     a_min: float = _f("lower bound of a", "m", 60e-3, gt=0)
     a_max: float = _f("upper bound of a", "m", 160e-3, gt=0)
@@ -101,7 +138,24 @@ class Problem(BaseModel):
         "stroke", description="displacement in Eq. 24: 'stroke' Q as printed, or 'output' A_p Q"
     )
 
+    _c: tuple = PrivateAttr(default=())
+
     def __init__(self, /, **data):
+        if "k_pzt" in data:
+            raise ParameterError(
+                f"k_pzt = {data['k_pzt']!r} N/m is not a field of Problem: the actuator lives in the "
+                "design, e.g. Problem(base=TABLE2.replace(k_pzt=...)) (one home for each field)"
+            )
+        model = data.get("model", "paper")
+        if model not in MODELS:
+            raise ParameterError(f"model = {model!r} is not known: the models are {', '.join(map(repr, MODELS))}")
+        if model == "geometric":
+            if data.get("l2_rule", "lever") != "lever":
+                raise ParameterError(
+                    f"l2_rule = {data['l2_rule']!r} with model='geometric': the geometric model "
+                    "always has l2 = l1 / A_p (l2_rule='lever')"
+                )
+            data["l2_rule"] = "lever"
         if "base" not in data:
             from .presets import TABLE2  # presets sit above this module
 
@@ -116,11 +170,19 @@ class Problem(BaseModel):
                 raise ParameterError(
                     f"bounds of {name}: lower {lo / _MM:g} mm must be below upper {hi / _MM:g} mm"
                 )
+        b = self.base
+        self._c = tuple(float(x) for x in (
+            b.E, b.rho, b.sigma_y, b.l, b.l2, b.l3, b.amplification, b.stroke, b.leg_depth, b.platform_ratio,
+            b.k_pzt, 1.0 if self.l2_rule == "lever" else 0.0, 1.0 if self.eq24_displacement == "output" else 0.0,
+            self.eta, self.f_ctrl, self.f_max, self.n_a,
+        ))
 
     # --- variants ----------------------------------------------------------------------
     def replace(self, **changes) -> "Problem":
         """A new, validated problem with some fields changed (SI units)."""
         data = {k: getattr(self, k) for k in type(self).model_fields}
+        if changes.get("model") == "geometric" and "l2_rule" not in changes:
+            data.pop("l2_rule")
         return type(self)(**{**data, **changes})
 
     @classmethod
@@ -128,7 +190,7 @@ class Problem(BaseModel):
         """Numeric and choice fields settable from the CLI, with (display unit, factor to SI)."""
         out = {}
         for name, info in cls.model_fields.items():
-            if name == "base":
+            if name in ("base", "model"):  # the model has its own CLI option (--model)
                 continue
             extra = info.json_schema_extra or {}
             display = extra.get("display")
@@ -143,6 +205,21 @@ class Problem(BaseModel):
         hi = np.array([getattr(self, f"{n}_max") for n in VARIABLES]) / _MM
         return lo, hi
 
+    @property
+    def l1_bounds_mm(self) -> tuple[float, float]:
+        """(lower, upper) bound of l1 [mm], the interval the repair l1 := a clips to."""
+        return self.l1_min * 1e3, self.l1_max * 1e3
+
+    @property
+    def xl(self) -> np.ndarray:
+        """Lower bounds of ``[a, l1, t, r, w]`` [mm] (pymoo's name)."""
+        return self.bounds_mm[0]
+
+    @property
+    def xu(self) -> np.ndarray:
+        """Upper bounds of ``[a, l1, t, r, w]`` [mm] (pymoo's name)."""
+        return self.bounds_mm[1]
+
     def design(self, x_mm) -> CPMParameters:
         """The full :class:`CPMParameters` of one design vector ``x = [a, l1, t, r, w]`` [mm]."""
         x = v.finite("x (design vector)", x_mm, "mm", shape_last=5)
@@ -150,110 +227,267 @@ class Problem(BaseModel):
             raise ParameterError(f"x has shape {x.shape}; expected (5,) for one design")
         changes = dict(zip(VARIABLES, (float(xi) * _MM for xi in x)))
         if self.l2_rule == "lever":
-            changes["l2"] = changes["l1"] / self.base.amplification
+            changes["l2"] = float(K.l2_rule(changes["l1"], self.base.amplification, self.base.l2, True))
         return self.base.replace(**changes)
+
+    # --- the model -----------------------------------------------------------------------
+    def model_terms(self, a, l1, t, r, w, cols: dict | None = None):
+        """(l2 [m], hinge stiffness k [N m/rad], effective mass M [kg]) of designs (lengths in m).
+
+        ``cols`` (field -> column, SI) overrides fields of ``base`` (sweeps, tolerance studies).
+        """
+        c = self._cols() if cols is None else cols
+        if self.model == "paper":
+            return K.paper_model(a, l1, t, r, w, c["E"], c["rho"], c["l2"], c["l3"], c["amplification"],
+                                 c["leg_depth"], c["platform_ratio"], self.l2_rule == "lever")
+        ap = c["amplification"]
+        l2 = K.l2_rule(l1, ap, c["l2"], True)
+        from . import hinges
+
+        k = c["E"] * w / (12.0 * hinges.notch_integrals(t, r).I3)  # exact C_thx-Mx (hinges.compliance)
+        return l2, k, geometric_effective_mass(c, a, l1, l2, t, r, w)
+
+    def _cols(self) -> dict:
+        c = self._c
+        return dict(zip(K.CONSTANTS, c)) | {"nu": self.base.nu}
+
+    def _assembled(self, a, l1, t, r, w, cols: dict | None = None):
+        """:func:`cpm3prc._kernels.assemble` at designs (lengths in m) under this problem's model."""
+        if self.model == "paper" and cols is None:
+            return K.paper_outputs(a, l1, t, r, w, self._c)
+        c = self._cols() if cols is None else cols
+        l2, k, M = self.model_terms(a, l1, t, r, w, cols)
+        return K.assemble(a, l1, t, r, w, c["l"], l2, c["amplification"], c["stroke"], c["E"], c["sigma_y"],
+                          k, M, c["k_pzt"], self.eta, self.f_ctrl, self.f_max, self.n_a,
+                          self.eq24_displacement == "output")
 
     # --- evaluation --------------------------------------------------------------------------
     def _columns(self, X):
-        X = v.finite("X (designs)", X, "mm", shape_last=5)
-        if X.ndim == 1:
-            raise ParameterError(f"X has shape {X.shape}; expected (n, 5) designs [a, l1, t, r, w] in mm")
-        bad = ~(X > 0)
-        if bad.any():
-            i, j = (int(k) for k in np.argwhere(bad)[0])
-            raise ParameterError(
-                f"X[{i}, {j}] ({VARIABLES[j]}) = {float(X[i, j])!r} mm is invalid: every variable must be > 0 mm"
-            )
+        X = self._checked(X)
         a, l1, t, r, w = (X[..., j] * _MM for j in range(5))
-        b = self.base
-        l2 = l1 / b.amplification if self.l2_rule == "lever" else np.full_like(l1, b.l2)
-        return X, a, l1, t, r, w, l2
+        return X, a, l1, t, r, w
 
     def frequency(self, X) -> np.ndarray:
-        """Natural frequency f_mech of Eq. 44 for designs X (n, 5) [mm] -> [Hz], shape (n,)."""
-        X, a, l1, t, r, w, l2 = self._columns(X)
-        return self._frequency(a, l1, t, r, w, l2)
-
-    def _frequency(self, a, l1, t, r, w, l2):
-        b = self.base
-        K = statics.stiffness_eq39(b.E, w, t, r, b.l, l2, a, b.amplification)
-        masses = dynamics.part_masses_from_dimensions(b.rho, a, l1, l2, b.l3, w, b.leg_depth, b.platform_ratio)
-        return dynamics.frequency(K, dynamics.effective_mass(masses))
+        """Natural frequency f_mech of Eq. 44 for designs X (5,) or (n, 5) [mm] -> [Hz], shape X.shape[:-1]."""
+        X, a, l1, t, r, w = self._columns(X)
+        if self.model == "paper":  # through the public formula functions (a check of the fused path)
+            b = self.base
+            l2 = K.l2_rule(l1, b.amplification, np.full_like(l1, b.l2), self.l2_rule == "lever")
+            Kq = statics.stiffness_eq39(b.E, w, t, r, b.l, l2, a, b.amplification)
+            masses = dynamics.part_masses_from_dimensions(b.rho, a, l1, l2, b.l3, w, b.leg_depth, b.platform_ratio)
+            return dynamics.frequency(Kq, dynamics.effective_mass(masses))
+        return self._assembled(a, l1, t, r, w)[8]
 
     def objective_terms(self, X) -> dict[str, np.ndarray]:
-        """The five terms of Eq. 45 for designs X (n, 5) [mm]: e1^2..e3^2 [um^2], eps1^2 [mm^4], eps2^2 [-]."""
-        X, a, l1, t, r, w, l2 = self._columns(X)
-        return self._terms(a, l1, t, r, w)
-
-    def _terms(self, a, l1, t, r, w):
-        stroke = self.base.amplification * self.base.stroke  # full output stroke 2Q [m]
-
-        def e(L):  # Eq. 45 uses 1 - cos(2Q/L) (the small-angle form of Eqs. 12-14), in um
-            return _kernels.arm_error_um(L, stroke)
-
-        mm2 = 1.0 / _MM**2
-        return {
-            "e1^2": e(np.full_like(a, self.base.l)) ** 2,
-            "e2^2": e(l1) ** 2,
-            "e3^2": e(a) ** 2,
-            "eps1^2": (flexure.eps1(t, r) * mm2) ** 2,
-            "eps2^2": flexure.eps2(t, r, w) ** 2,
-        }
+        """The five terms of Eq. 45 for designs X (5,) or (n, 5) [mm]: e1^2..e3^2 [um^2], eps1^2 [mm^4], eps2^2 [-]."""
+        X, a, l1, t, r, w = self._columns(X)
+        b = self.base
+        terms = K.objective_terms(np.full_like(a, b.l), l1, a, t, r, w, b.amplification * b.stroke)
+        return dict(zip(("e1^2", "e2^2", "e3^2", "eps1^2", "eps2^2"), terms))
 
     def evaluate(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Objective and constraints for designs X, shape (n, 5) [mm].
+        """Objective and inequality constraints for designs X, shape (5,) or (..., 5) [mm].
 
         Returns
         -------
-        f : Eq. 45 cost, shape (n,).
-        g : constraint values, shape (n, 7), columns :data:`CONSTRAINTS`;
-            a design is feasible where every g <= 0.
+        f : Eq. 45 cost, shape X.shape[:-1].
+        g : inequality constraints G, shape X.shape[:-1] + (5,), columns :data:`INEQUALITIES`;
+            feasible where every g <= 0 (and H = 0, and within the bounds).
 
         Notes
         -----
         One broadcasting numpy pass, no Python loop over designs.  X is checked
-        once (finite, > 0, beta = t/(2r) < 2.3) and the fused kernels of
-        :mod:`cpm3prc._kernels` (the same expressions as the public formula
-        functions, without their per-call checks) run over blocks of
-        :data:`EVAL_BLOCK` rows, so that the temporaries stay in cache.
+        once (finite, > 0, beta = t/(2r) < 2.3) and :func:`cpm3prc._kernels.assemble`
+        runs over blocks of :data:`EVAL_BLOCK` rows, so that the temporaries stay in cache.
         """
         X = self._checked(X)
         lead = X.shape[:-1]
         X = X.reshape(-1, len(VARIABLES))
         n = X.shape[0]
         f = np.empty(n)
-        g = np.empty((n, len(CONSTRAINTS)))
-        cols = self._base_columns()
+        g = np.empty((n, len(INEQUALITIES)))
         for start in range(0, n, EVAL_BLOCK):
-            Xb = X[start : start + EVAL_BLOCK]
-            for j, name in enumerate(VARIABLES):
-                cols[name] = Xb[:, j] * _MM
-            out = _kernels.outputs(self, cols, ("objective", "g"), x_mm=Xb)
-            f[start : start + EVAL_BLOCK] = out["objective"]
-            g[start : start + EVAL_BLOCK] = out["g"]
-        return f.reshape(lead), g.reshape(lead + (len(CONSTRAINTS),))
+            Xb = X[start : start + EVAL_BLOCK] * _MM
+            out = self._assembled(Xb[:, 0], Xb[:, 1], Xb[:, 2], Xb[:, 3], Xb[:, 4])
+            f[start : start + EVAL_BLOCK] = out[0]
+            gb = g[start : start + EVAL_BLOCK]
+            for j in range(len(INEQUALITIES)):
+                gb[:, j] = out[j + 1]
+        return f.reshape(lead), g.reshape(lead + (len(INEQUALITIES),))
 
-    def _base_columns(self) -> dict:
-        """Every field of ``base`` as a float (SI), the columns the kernels read."""
-        return {name: getattr(self.base, name) for name in type(self.base).model_fields}
+    def equality(self, X) -> np.ndarray:
+        """H = l1 - a [mm] of designs X (5,) or (..., 5) [mm], shape X.shape[:-1] + (1,)."""
+        X = np.asarray(X, dtype=float)
+        return (X[..., 1] - X[..., 0])[..., None]
+
+    def evaluate_all(self, X) -> dict[str, np.ndarray]:
+        """pymoo's contract: ``{"F": f, "G": g, "H": h}`` for designs X (5,) or (..., 5) [mm]
+        (F shape X.shape[:-1], G (..., 5) columns :data:`INEQUALITIES`, H (..., 1) = l1 - a [mm])."""
+        f, g = self.evaluate(X)
+        return {"F": f, "G": g, "H": self.equality(X)}
+
+    def bound_violation(self, X) -> np.ndarray:
+        """Largest normalised distance outside the bounds max((xl - x, x - xu) / (xu - xl)) [-], shape X.shape[:-1]."""
+        X = np.asarray(X, dtype=float)
+        lo, hi = self.bounds_mm
+        return np.max(np.maximum(lo - X, X - hi) / (hi - lo), axis=-1)
+
+    def ranking_columns(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """(f, C) for ranking any designs X [mm]: C = [G, |l1 - a| / a, bound violation], shape (..., 7).
+
+        Every constraint of the problem as a column feasible where <= 0, for rankings of
+        designs that were not repaired (Deb's rules in :func:`cpm3prc.optimize.fitness`).
+        """
+        X = self._checked(X)
+        f, g = self.evaluate(X)
+        eq = np.abs(X[..., 1] - X[..., 0]) / X[..., 0]
+        return f, np.concatenate([g, eq[..., None], self.bound_violation(X)[..., None]], axis=-1)
+
+    def violation(self, g) -> np.ndarray:
+        """Total violation sum(max(g, 0)) of constraint values g, shape (..., m); NaN counts as +inf."""
+        g = np.asarray(g, dtype=float)
+        return K.violation(g.reshape(-1, g.shape[-1])).reshape(g.shape[:-1])
+
+    def is_feasible(self, X, tol: float = 0.0) -> np.ndarray:
+        """True where a design X [mm] satisfies G <= tol, H = 0 (|l1 - a| <= tol a) and the bounds
+        (to tol of each range); NaN is never feasible.  Shape X.shape[:-1]."""
+        _, C = self.ranking_columns(X)
+        return np.all(C <= tol, axis=-1)
+
+    def unit_fitness(self, offset: float):
+        """The PSO's cost of particles U (n, 5) in the unit cube: Deb-rule fitness
+        (:func:`cpm3prc._kernels.deb_fitness`) of the repaired designs
+        (:func:`cpm3prc._kernels.repair`) -- the lean path for small swarms: no per-call checks
+        (the unit cube maps into the bounds, which :meth:`_checked_bounds` checks once)."""
+        lo, hi = self.bounds_mm
+        span = hi - lo
+        l1_lo, l1_hi = self.l1_bounds_mm
+        self._checked_bounds()
+        if self.model != "paper":
+            def cost_model(U):
+                X = K.repair(lo + U * span, l1_lo, l1_hi) * _MM
+                out = self._assembled(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4])
+                return K.deb_fitness(out[0], np.stack(out[1:6], axis=1), offset)
+
+            return cost_model
+        c = self._c
+        assemble = K.paper_outputs
+        repair, deb = K.repair, K.deb_fitness
+
+        def cost(U):
+            X = repair(lo + U * span, l1_lo, l1_hi) * _MM
+            out = assemble(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4], c)
+            G = np.empty((U.shape[0], 5))
+            G[:, 0], G[:, 1], G[:, 2], G[:, 3], G[:, 4] = out[1], out[2], out[3], out[4], out[5]
+            return deb(out[0], G, offset)
+
+        return cost
+
+    def _checked_bounds(self) -> None:
+        """Every design inside the bounds must be in the formulas' domain (beta < 2.3)."""
+        if not self.t_max < flexure.BETA_MAX * 2.0 * self.r_min:
+            lo, hi = self.bounds_mm
+            self._checked(np.array([[lo[0], lo[1], hi[2], lo[3], lo[4]]]))
 
     def _checked(self, X) -> np.ndarray:
-        """X as a float array (..., 5), finite, > 0, with beta = t/(2r) < 2.3 (else raise)."""
+        """X as a float array (5,) or (..., 5), finite, > 0, with beta = t/(2r) < 2.3 (else raise)."""
         X = np.asarray(X, dtype=float)
-        if X.ndim >= 2 and X.shape[-1] == len(VARIABLES):
+        if X.ndim >= 1 and X.shape[-1] == len(VARIABLES):
             # one pass for the common, valid case; the exact messages below otherwise
             if np.all((X > 0) & (X < np.inf)) and np.all(X[..., 2] < flexure.BETA_MAX * 2.0 * X[..., 3]):
                 return X
-        X = self._columns(X)[0]
+        X = v.finite("X (designs)", X, "mm", shape_last=5)
+        bad = ~(X > 0)
+        if bad.any():
+            idx = tuple(int(k) for k in np.argwhere(bad)[0])
+            j = idx[-1]
+            raise ParameterError(
+                f"X[{', '.join(map(str, idx))}] ({VARIABLES[j]}) = {float(X[idx])!r} mm is invalid: "
+                "every variable must be > 0 mm"
+            )
         flexure.f_beta(X[..., 2] / (2.0 * X[..., 3]))  # raises FormulaDomainError (Eqs. 22-23)
         return X
 
-    def violation(self, g) -> np.ndarray:
-        """Total constraint violation sum(max(g, 0)) of constraint values g, shape (..., 7)."""
-        return np.sum(np.maximum(np.asarray(g), 0.0), axis=-1)
+    # --- named outputs (sweep, tolerance) ------------------------------------------------------
+    def outputs(self, c: dict, names) -> dict[str, np.ndarray]:
+        """The outputs ``names`` (:data:`cpm3prc._kernels.OUTPUT_UNITS`, ``g_<constraint>``, ``g``)
+        of designs whose every :class:`CPMParameters` field is a column (or scalar) of ``c`` [SI].
+
+        The caller has validated ``c``; each result has the broadcast shape of the inputs.
+        """
+        a, l1, t, r, w = c["a"], c["l1"], c["t"], c["r"], c["w"]
+        out = self._assembled(a, l1, t, r, w, cols=c)
+        f, g = out[0], out[1:6]
+        K39, K33, fm, aa, lmin, short = out[6:12]
+        named = {"objective": f, "K_eq39": K39, "K_eq33": K33, "f_mech": fm, "alpha_allow": aa, "L_min": lmin}
+        named.update({f"g_{n}": gi for n, gi in zip(INEQUALITIES, g)})
+        result = {}
+        for name in names:
+            if name in named:
+                result[name] = named[name]
+            elif name == "g":
+                result[name] = np.stack(np.broadcast_arrays(*g), axis=-1)
+            elif name == "mass":
+                result[name] = self.model_terms(a, l1, t, r, w, c)[2]
+            elif name in ("e1", "e2", "e3"):  # exact Eqs. 12-14 at the full output stroke
+                L = {"e1": c["l"], "e2": l1, "e3": a}[name]
+                result[name] = L * K.one_minus_cos_asin(c["amplification"] * c["stroke"] / L)
+            elif name in ("eps1", "eps2"):
+                e1 = K.eps1(t, r)
+                result[name] = e1 if name == "eps1" else K.eps2(e1, w)
+            elif name in ("alpha_need", "stress_ratio", "stress_margin", "sigma_need"):
+                d24 = K.eq24_displacement(c["stroke"], c["amplification"], self.eq24_displacement == "output")
+                need = d24 / short
+                result[name] = {
+                    "alpha_need": need,
+                    "stress_ratio": short / lmin,
+                    "stress_margin": short / lmin - 1.0,
+                    "sigma_need": K.stress_per_rad(c["E"], t, r) * need,
+                }[name]
+            else:
+                raise KeyError(name)
+        return result
+
+    # --- adapters for third-party optimisers -------------------------------------------------
+    def to_pymoo(self, *, reduce: bool = False):
+        """This problem as a pymoo ``Problem`` (``pip install cpm3prc[moo]``); see :mod:`cpm3prc.adapters`."""
+        from .adapters import to_pymoo
+
+        return to_pymoo(self, reduce=reduce)
+
+    def pymoo_repair(self):
+        """A pymoo ``Repair`` enforcing l1 = a (as the PSO does); see :mod:`cpm3prc.adapters`."""
+        from .adapters import pymoo_repair
+
+        return pymoo_repair(self)
+
+    def to_scipy(self):
+        """SLSQP / differential-evolution inputs (:class:`cpm3prc.adapters.ScipyProblem`)."""
+        from .adapters import to_scipy
+
+        return to_scipy(self)
+
+    def pyswarms_objective(self):
+        """An objective for pyswarms' ``GlobalBestPSO`` with the repair built in; see :mod:`cpm3prc.adapters`."""
+        from .adapters import pyswarms_objective
+
+        return pyswarms_objective(self)
 
 
-_DISPLAY = {"m": ("mm", 1e-3), "Hz": ("Hz", 1.0), "1": ("", 1.0), "N/m_pzt": ("N/um", 1e6)}
+def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
+    """Effective mass M of Eq. 38 for any A_p from the parametric geometry [kg] (lengths in m).
+
+    PLACEHOLDER: waits for the lead's vectorised geometric part masses and Eq. 38
+    generalised to any A_p (issue 11, "masses from the geometry").
+    """
+    raise NotImplementedError(
+        "model='geometric' needs the geometric mass model (part masses of the parametric geometry and "
+        "Eq. 38 for any A_p), not yet available"
+    )
+
+
+_DISPLAY = {"m": ("mm", 1e-3), "Hz": ("Hz", 1.0), "1": ("", 1.0)}
+
 
 def _format(exc: ValidationError) -> str:
     msgs = []
