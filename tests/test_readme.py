@@ -1,18 +1,76 @@
-"""The README's example is executed, and its two commands are the ones CI runs."""
+"""The README's example is executed, its comments match what it prints, and its two
+commands are the ones CI runs."""
 
+import ast
+import contextlib
+import io
 import re
+import tokenize
+from decimal import Decimal
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 
 
-def test_readme_example_runs_and_reproduces_paper_numbers():
+def _example() -> str:
     text = (ROOT / "README.md").read_text()
-    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    section = text[text.index("## Example"):]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+
+
+def _comments(code: str) -> dict[int, str]:
+    return {tok.start[0]: tok.string.lstrip("#").strip()
+            for tok in tokenize.generate_tokens(io.StringIO(code).readline)
+            if tok.type == tokenize.COMMENT}
+
+
+def _run(code: str) -> list[tuple[int, str, str]]:
+    """Run the example statement by statement; for each ``print(...)  # comment`` line,
+    (line number, what it printed, its comment)."""
+    comments = _comments(code)
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    out = []
+    for node in ast.parse(code).body:
+        stmt = compile(ast.Module([node], []), "README.md", "exec")
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            exec(stmt, namespace)
+        is_print = (isinstance(node, ast.Expr) and isinstance(node.value, ast.Call)
+                    and getattr(node.value.func, "id", "") == "print")
+        if is_print:
+            out.append((node.lineno, buf.getvalue().strip(), comments.get(node.lineno, "")))
+    return out
+
+
+def _half_unit(literal: str) -> float:
+    """Half a unit of the last digit of a number as written (1.2e-4 -> 0.05e-4)."""
+    d = Decimal(literal)
+    return 0.5 * 10.0 ** d.as_tuple().exponent
+
+
+def test_readme_example_comments_match_what_it_prints():
+    printed = _run(_example())
+    assert len(printed) >= 5, printed
+    for line, shown, comment in printed:
+        assert comment, f"README example line {line}: print without a comment saying what it shows"
+        got = [float(x) for x in NUMBER.findall(shown)]
+        if not got:  # a boolean or a name: the comment starts with exactly what is printed
+            assert comment.split()[0].rstrip(":,") == shown, (line, shown, comment)
+            continue
+        expected = NUMBER.findall(comment)[: len(got)]
+        assert len(expected) == len(got), f"line {line}: prints {shown!r}, comment {comment!r}"
+        for g, e in zip(got, expected):
+            assert abs(g - float(e)) <= _half_unit(e) * 1.0000001, (
+                f"README example line {line}: printed {g!r}, comment says {e}: {comment!r}")
+
+
+def test_readme_example_numbers_are_the_papers():
+    namespace: dict = {}
+    exec(compile(_example(), "README.md", "exec"), namespace)
     assert abs(namespace["flexure"].buckling_load(namespace["TABLE1"]) - 468) <= 0.5
     assert namespace["result"].feasible
+    assert namespace["ti"].E == 113.8e9
 
 
 def test_readme_commands_match_ci():
