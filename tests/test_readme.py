@@ -9,13 +9,19 @@ import tokenize
 from decimal import Decimal
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 
 
-def _example() -> str:
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Example"):]
+#: The example blocks whose comments say what they print: (file, heading above the block).
+EXAMPLES = [("README.md", "## Example"), ("docs/getting_started.md", "## A first session")]
+
+
+def _example(path: str = "README.md", heading: str = "## Example") -> str:
+    text = (ROOT / path).read_text()
+    section = text[text.index(heading):]
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
@@ -49,11 +55,12 @@ def _half_unit(literal: str) -> float:
     return 0.5 * 10.0 ** d.as_tuple().exponent
 
 
-def test_readme_example_comments_match_what_it_prints():
-    printed = _run(_example())
+@pytest.mark.parametrize("path, heading", EXAMPLES, ids=[p for p, _ in EXAMPLES])
+def test_example_comments_match_what_it_prints(path, heading):
+    printed = _run(_example(path, heading))
     assert len(printed) >= 5, printed
     for line, shown, comment in printed:
-        assert comment, f"README example line {line}: print without a comment saying what it shows"
+        assert comment, f"{path} example line {line}: print without a comment saying what it shows"
         got = [float(x) for x in NUMBER.findall(shown)]
         if not got:  # a boolean or a name: the comment starts with exactly what is printed
             assert comment.split()[0].rstrip(":,") == shown, (line, shown, comment)
@@ -62,7 +69,7 @@ def test_readme_example_comments_match_what_it_prints():
         assert len(expected) == len(got), f"line {line}: prints {shown!r}, comment {comment!r}"
         for g, e in zip(got, expected):
             assert abs(g - float(e)) <= _half_unit(e) * 1.0000001, (
-                f"README example line {line}: printed {g!r}, comment says {e}: {comment!r}")
+                f"{path} example line {line}: printed {g!r}, comment says {e}: {comment!r}")
 
 
 def test_readme_example_numbers_are_the_papers():
