@@ -53,7 +53,7 @@ from .errors import GeometryWarning, ParameterError
 from .network import Joint, Network
 from .params import CPMParameters
 
-__all__ = ["StageResult", "analyse", "build_network", "ASSUMPTIONS", "HINGE_MODELS"]
+__all__ = ["StageResult", "ModalResult", "Assembly", "analyse", "modes", "build_network", "ASSUMPTIONS", "HINGE_MODELS"]
 
 HingeModelName = Literal["exact_euler_bernoulli", "prb"]
 HINGE_MODELS = ("exact_euler_bernoulli", "prb")
@@ -135,76 +135,130 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
     return np.linalg.inv(C)
 
 
-def _frame(working, across, along) -> np.ndarray:
-    """Hinge axes as columns: x = working axis, y = across the notch, z = along the hinge."""
-    return np.column_stack([working, across, along])
+class Assembly:
+    """The network of a :class:`~cpm3prc.geometry.StageGeometry` and how its nodes map
+    back to the solids: ``node`` (body or arm-segment name -> network body index; the
+    fixing blocks are node 0, the platform node 1), ``inputs`` (each limb's input-block
+    node), ``contacts`` (each PZT's contact point [m]) and ``axes`` (each PZT's unit axis)."""
+
+    def __init__(self, network: Network, node: dict[str, int], inputs: list[int],
+                 contacts: list[np.ndarray], axes: list[np.ndarray], geometry) -> None:
+        self.network = network
+        self.node = node
+        self.inputs = inputs
+        self.contacts = contacts
+        self.axes = axes
+        self.geometry = geometry
+
+    def mass_matrix(self) -> np.ndarray:
+        """Global 6n x 6n rigid-body mass matrix on the network's coordinates [kg, kg m, kg m^2].
+
+        Each body contributes its exact 6x6 mass matrix (boxes, holes; :meth:`Body.mass_matrix`);
+        a lever arm modelled as beams gives each of its three nodes half of each adjacent
+        segment; each hinge gives half its mass, as a point mass at its centre, to each body
+        it joins.  The fixing blocks (node 0) are fixed and carry no mass.
+        """
+        from .geometry import _rigid_mass_matrix
+
+        g = self.geometry
+        n = self.network.n_bodies
+        M = np.zeros((6 * n, 6 * n))
+
+        def add(node: int, Mb: np.ndarray) -> None:
+            if node:
+                M[6 * node:6 * node + 6, 6 * node:6 * node + 6] += Mb
+
+        for b in g.bodies:
+            if b.kind == "ground":
+                continue
+            if b.name in self.node:
+                add(self.node[b.name], b.mass_matrix())
+                continue
+            # a lever arm split into beam nodes: low, mid, up; boxes (pivot side, tip side)
+            lo, mid, up = (self.node[f"{b.name}@{k}"] for k in ("low", "mid", "up"))
+            for box, ends in zip(b.boxes, ((lo, mid), (mid, up))):
+                m = b.rho * box.volume
+                Mb = _rigid_mass_matrix(m, box.centre, box.inertia(m))
+                for e in ends:
+                    add(e, 0.5 * Mb)
+        for h in g.hinges:
+            Mp = _rigid_mass_matrix(0.5 * h.mass, h.centre, np.zeros((3, 3)))
+            for name in h.bodies:
+                add(self._hinge_node(h, name), Mp)
+        return M
+
+    def _hinge_node(self, h, name: str) -> int:
+        if name in self.node:
+            return self.node[name]
+        if name.endswith("arm_outer") or name.endswith("arm_inner"):
+            if "pivot" in h.name:
+                return self.node[f"{name}@low"]
+            if "tip" in h.name:
+                return self.node[f"{name}@up"]
+            return self.node[f"{name}@mid"]
+        return 0  # a fixing block
 
 
-class _Bodies:
-    """Hands out body numbers."""
+def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring") -> Assembly:
+    """Assemble the network of a geometry.
 
-    def __init__(self, first: int) -> None:
-        self.next = first
-
-    def new(self) -> int:
-        self.next += 1
-        return self.next - 1
-
-
-def _limb_joints(params: CPMParameters, Kh: np.ndarray, k_axial: float, bodies: _Bodies, links: str):
-    """Joints of limb 1 in its own coordinates (limb axis x)."""
-    s = params.platform_ratio * params.w / 2.0
-    l, a, l1, l3, b, r = params.l, params.a, params.l1, params.l3, params.b, params.r
-    l2 = params.l2
-    platform, ground = 1, 0
-    xc = -s - l - a
-    joints = []
-    # Passive P joint: legs along x at y = +-s, turning about z (across: y).
-    D = bodies.new()
-    for y in (s, -s):
-        leg = bodies.new()
-        frame = _frame(_EZ, _EY, _EX)
-        joints.append(Joint(platform, leg, np.array([-s, y, 0.0]), frame, Kh, "P joint, platform end"))
-        joints.append(Joint(leg, D, np.array([-s - l, y, 0.0]), frame, Kh, "P joint, D end"))
-    # R-R legs: along x at z = +-b/2, turning about y (across: z).
-    m1 = bodies.new()
-    for z in (b / 2, -b / 2):
-        leg = bodies.new()
-        frame = _frame(_EY, _EZ, _EX)
-        joints.append(Joint(D, leg, np.array([-s - l, 0.0, z]), frame, Kh, "R-R leg, D end"))
-        joints.append(Joint(leg, m1, np.array([xc, 0.0, z]), frame, Kh, "R-R leg, m1 end"))
-    # Amplifier: arms along y at x = xc -+ l3/2, turning about z (across: x).
-    arm_frame = _frame(_EZ, _EX, _EY)
-    y_in = -l1 / 2 + l2
-    input_node = None
-    for k, x in enumerate((xc - l3 / 2, xc + l3 / 2)):
-        low = bodies.new()
-        joints.append(Joint(ground, low, np.array([x, -l1 / 2, 0.0]), arm_frame, Kh, "lever pivot"))
-        if links == "rigid":
-            up = node = low
-        else:  # the arm as two w x w beams, pivot -> input height -> tip, between the hinges
-            node, up = bodies.new(), bodies.new()
-            for a_body, b_body, y0, y1 in ((low, node, -l1 / 2 + r, y_in), (node, up, y_in, l1 / 2 - r)):
-                Kb = beam_stiffness(params.E, params.nu, y1 - y0, params.w, params.w)
-                joints.append(Joint(a_body, b_body, np.array([x, (y0 + y1) / 2, 0.0]), arm_frame, Kb, "lever arm beam"))
-        joints.append(Joint(up, m1, np.array([x, l1 / 2, 0.0]), arm_frame, Kh, "lever tip"))
-        if k == 0:
-            input_node = node
-    # Input hinge: m3 pushes arm A along x at l2 from its pivot (hinge along x, across y).
-    m3 = bodies.new()
-    x_in = xc - l3 / 2
-    point = np.array([x_in, y_in, 0.0])
-    joints.append(Joint(m3, input_node, point, _frame(_EZ, _EY, _EX), Kh, "lever input"))
-    # PZT: ground -> m3, axial stiffness k_axial along x, rigid across (the stack's guide).
-    rigid = _RIGID * params.k_pzt
-    arm2 = (l1 / 4) ** 2  # rotational scale of the guide [m^2]
-    K_pzt = np.diag([rigid * arm2] * 3 + [k_axial, rigid, rigid])
-    joints.append(Joint(ground, m3, point, np.eye(3), K_pzt, "PZT"))
-    return joints, m3, point
-
-
-def _rotate(joint: Joint, R: np.ndarray) -> Joint:
-    return Joint(joint.a, joint.b, R @ joint.point, R @ joint.axes, joint.stiffness, joint.name)
+    Each rigid body of the geometry is one network body (the fixing blocks are the
+    ground, 0; the platform is 1); each notch hinge is a joint of stiffness ``Kh``
+    (in the hinge frame) at its centre; with ``links="lever_beams"`` each lever arm is
+    three nodes (pivot end, input height, tip end) joined by two beams of the arm's
+    section; each PZT is a spring of K_PZT along its axis at its contact point, rigid
+    across it (the stack's guide).  PZT ``free_pzt`` (an int, or ``"all"``) gets no
+    axial stiffness; ``pzt="free"`` frees them all.
+    """
+    p, d = geom.params, geom.dims
+    node: dict[str, int] = {}
+    count = 2
+    for b in geom.bodies:
+        if b.kind == "ground":
+            node[b.name] = 0
+        elif b.kind == "platform":
+            node[b.name] = 1
+        elif links == "lever_beams" and b.name.rsplit(".", 1)[1] in ("arm_outer", "arm_inner"):
+            for k in ("low", "mid", "up"):
+                node[f"{b.name}@{k}"] = count
+                count += 1
+        else:
+            node[b.name] = count
+            count += 1
+    net = Network(n_bodies=count)
+    tmp = Assembly(net, node, [], [], [], geom)
+    for h in geom.hinges:
+        a, b = (tmp._hinge_node(h, n) for n in h.bodies)
+        net.add(Joint(a, b, h.centre, h.frame(), Kh, h.name))
+    if links == "lever_beams":
+        zp, ztip, zin, r = d["zpiv"], d["ztip"], d["zin"], p.r
+        for b in geom.bodies:
+            if b.name not in node and b.kind == "link":
+                limb = b.limb
+                R = np.linalg.matrix_power(_CYCLE, limb)
+                x = d["xarm_out"] if b.name.endswith("outer") else d["xarm_in"]
+                axes = R @ np.column_stack([_EY, _EX, _EZ])  # width (w), depth (arm), along the arm
+                for (z0, z1), (ka, kb) in (((zp + r, zin), ("low", "mid")), ((zin, ztip - r), ("mid", "up"))):
+                    Kb = beam_stiffness(p.E, p.nu, z1 - z0, p.w, d["ad"])
+                    net.add(Joint(node[f"{b.name}@{ka}"], node[f"{b.name}@{kb}"],
+                                  R @ np.array([x, 0.0, 0.5 * (z0 + z1)]), axes, Kb, f"{b.name} beam {ka}-{kb}"))
+    inputs, contacts, axes_out = [], [], []
+    rigid = _RIGID * p.k_pzt
+    arm2 = (p.l1 / 4) ** 2  # rotational scale of the guide [m^2]
+    for seat in geom.pzt:
+        free = pzt == "free" or free_pzt == seat.limb or free_pzt == "all"
+        k_axial = 0.0 if free else p.k_pzt
+        R = np.linalg.matrix_power(_CYCLE, seat.limb)
+        # axis: K_PZT; out of the lever's plane and in rotation: held by the preloaded stack's
+        # end fixture (rigid); in the lever's plane, across the axis: free, because the input
+        # hinge sits beside the arm and moves by theta (ad/2 + r) across the axis to first order
+        K_pzt = np.diag([rigid * arm2] * 3 + [k_axial, rigid, 0.0])
+        m3 = node[seat.input_body]
+        net.add(Joint(0, m3, seat.contact, R, K_pzt, f"limb{seat.limb}.PZT"))
+        inputs.append(m3)
+        contacts.append(seat.contact)
+        axes_out.append(seat.axis)
+    return Assembly(net, node, inputs, contacts, axes_out, geom)
 
 
 def build_network(
@@ -214,46 +268,21 @@ def build_network(
     hinge_state: HingeState = "plane_stress",
     links: Links = "rigid",
     free_pzt: int | None = None,
+    layout=None,
 ) -> tuple[Network, list[int], list[np.ndarray]]:
-    """Assemble the stage (body 0: ground, body 1: platform).
+    """Assemble the stage from its geometry (:func:`cpm3prc.geometry.build`; body 0:
+    the fixing blocks, body 1: the platform).
 
     PZT ``free_pzt`` (0, 1, 2) gets no axial stiffness (it is the one loaded); the
-    others are springs of stiffness ``params.k_pzt``.  Returns the network, the
+    others are springs of stiffness ``params.k_pzt`` [N/m].  Returns the network, the
     input-block body of each limb, and each PZT's contact point [m].
     """
+    from . import geometry
+
     _check_choice("links", links, ("rigid", "lever_beams"))
-    _check_lever(params)
-    return _build_network(params, _hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
-
-
-def _check_lever(params: CPMParameters, stacklevel: int = 3) -> None:
-    """Warn (GeometryWarning, pointing at the caller of the public function) if l1/l2 != A_p."""
-    if not np.isclose(params.lever_ratio, params.amplification, rtol=1e-9):
-        warnings.warn(
-            f"the lever ratio l1/l2 = {params.lever_ratio:.4g} differs from the amplification "
-            f"A_p = {params.amplification:.4g}: the stage model builds the lever from l1 and l2, so "
-            f"it amplifies by {params.lever_ratio:.4g}; for A_p use l2 = l1/A_p = {params.l1 / params.amplification:.6g} m",
-            GeometryWarning,
-            stacklevel=stacklevel,
-        )
-
-
-def _build_network(params: CPMParameters, Kh: np.ndarray, links: str, free_pzt: int | None):
-    """:func:`build_network` without its checks, from the hinge stiffness ``Kh``."""
-    bodies = _Bodies(first=2)
-    all_joints, inputs, points = [], [], []
-    R = np.eye(3)
-    for limb in range(3):
-        k_axial = 0.0 if free_pzt == limb else params.k_pzt
-        joints, m3, point = _limb_joints(params, Kh, k_axial, bodies, links)
-        all_joints += [_rotate(j, R) for j in joints]
-        inputs.append(m3)
-        points.append(R @ point)
-        R = _CYCLE @ R
-    net = Network(n_bodies=bodies.next)
-    for j in all_joints:
-        net.add(j)
-    return net, inputs, points
+    geom = geometry.build(params, layout)
+    asm = _assemble(geom, _hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
+    return asm.network, asm.inputs, asm.contacts
 
 
 @dataclass(frozen=True)
@@ -295,22 +324,33 @@ def analyse(
     *,
     hinge_state: HingeState = "plane_stress",
     links: Links = "lever_beams",
+    layout=None,
+    geometry=None,
 ) -> StageResult:
-    """Run the compliance model of the whole stage.
+    """Run the compliance model of the whole stage, built from its geometry.
 
     Parameters
     ----------
-    params : the design (uses every geometric field, the hinge, the material, the
-        PZT stiffness and stroke, and ``platform_ratio`` for the platform size).
-    hinge_model : ``"exact_euler_bernoulli"`` (default; full 6x6 compliance of
+    params : CPMParameters
+        The design (SI): the hinge t, r, w [m], E [Pa], nu [-], k_pzt [N/m], stroke [m].
+        Every position, axis and link section comes from
+        :func:`cpm3prc.geometry.build` ``(params, layout)``.
+    hinge_model : str
+        ``"exact_euler_bernoulli"`` (default; full 6x6 compliance of
         :mod:`cpm3prc.hinges`) or ``"prb"`` (only the working-axis compliance of
         Eq. 27, every other direction rigid: the PRB model of the paper).
-    hinge_state : ``"plane_stress"`` (default; E, as the paper's formulas) or
+    hinge_state : str
+        ``"plane_stress"`` (default; E, as the paper's formulas) or
         ``"plane_strain"`` (E / (1 - nu^2): a wide hinge, w >> t, bends as a plate).
         The two bracket the three-dimensional hinge (docs/theory/hinges.md).
-    links : ``"lever_beams"`` (default: the amplifier's lever arms as w x w
-        Euler-Bernoulli beams between their hinges, the cross-section of the mass
-        model's bars; every other link rigid) or ``"rigid"`` (the PRB assumption).
+    links : str
+        ``"lever_beams"`` (default: the amplifier's lever arms as Euler-Bernoulli /
+        Timoshenko beams of the geometry's arm section between their hinges; every
+        other link rigid) or ``"rigid"`` (the PRB assumption).
+    layout : cpm3prc.geometry.Layout, optional
+        The dimensions the paper does not give (default ``Layout()``).
+    geometry : cpm3prc.geometry.StageGeometry, optional
+        A geometry already built (then ``layout`` must be None).
 
     Examples
     --------
@@ -321,20 +361,19 @@ def analyse(
     1.0
     """
     _check_choice("links", links, ("rigid", "lever_beams"))
-    _check_lever(params)
-    Kh = _hinge_stiffness(params, hinge_model, hinge_state)  # once: one warning, one computation
+    geom = _geometry(params, layout, geometry, stacklevel=3)
+    Kh = _hinge_stiffness(geom.params, hinge_model, hinge_state)  # once: one warning, one computation
     stiffness = np.empty(3)
     transmission = np.empty((6, 3))
     for limb in range(3):
-        net, inputs, points = _build_network(params, Kh, links, free_pzt=limb)
-        axis = np.eye(3)[limb]
-        q = net.solve({inputs[limb]: Network.force_at(points[limb], axis)})
-        # The limb-1 PZT pushes along -x in the limb frame's sense of d; report magnitudes per unit input.
-        delta = float(Network.motion_at(q[inputs[limb]], points[limb]) @ axis)
+        asm = _assemble(geom, Kh, links, free_pzt=limb)
+        axis = asm.axes[limb]
+        q = asm.network.solve({asm.inputs[limb]: Network.force_at(asm.contacts[limb], axis)})
+        delta = float(Network.motion_at(q[asm.inputs[limb]], asm.contacts[limb]) @ axis)
         stiffness[limb] = 1.0 / delta
         transmission[:, limb] = q[1] / delta
-    net, _, _ = _build_network(params, Kh, links, free_pzt=None)
-    compliance = np.column_stack([net.solve({1: col})[1] for col in np.eye(6)])
+    asm = _assemble(geom, Kh, links, free_pzt=None)
+    compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
     return StageResult(
         hinge_model=hinge_model,
         hinge_state=hinge_state,
@@ -342,5 +381,96 @@ def analyse(
         actuation_stiffness=stiffness,
         transmission=transmission,
         platform_compliance=compliance,
-        stroke=params.stroke,
+        stroke=geom.params.stroke,
     )
+
+
+def _geometry(params, layout, geometry, stacklevel: int = 3):
+    from . import geometry as _g
+
+    if geometry is not None:
+        if not isinstance(geometry, _g.StageGeometry):
+            raise ParameterError(f"geometry must be a StageGeometry, got {type(geometry).__name__}")
+        if layout is not None:
+            raise ParameterError("give either layout or geometry, not both")
+        return geometry
+    if not isinstance(params, CPMParameters):
+        raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", GeometryWarning)
+        geom = _g.build(params, layout)
+    for w in caught:  # re-issue at the caller of the public function
+        warnings.warn(w.message, w.category, stacklevel=stacklevel)
+    return geom
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """Lowest natural frequencies [Hz] and mode shapes of the stage's network.
+
+    ``shapes`` (6, n): the platform's [theta (rad); u (m)] in each mass-normalised mode;
+    ``participation`` (n, 6): the share of each mode's kinetic energy in the platform's
+    rotations and translations is not given; ``kinds`` names each mode by the platform's
+    dominant motion (e.g. "u_y", "theta_z", or "internal" when the platform barely moves).
+    """
+
+    frequencies: np.ndarray
+    shapes: np.ndarray
+    kinds: tuple[str, ...]
+    pzt: str
+    total_mass: float  #: moving mass in the model [kg]
+
+    def to_dict(self) -> dict:
+        return {"frequencies_Hz": self.frequencies.tolist(), "kinds": list(self.kinds),
+                "platform_shapes": self.shapes.tolist(), "pzt": self.pzt, "moving_mass_kg": self.total_mass}
+
+
+def modes(
+    params: CPMParameters,
+    n_modes: int = 6,
+    *,
+    hinge_model: HingeModelName = "exact_euler_bernoulli",
+    hinge_state: HingeState = "plane_stress",
+    links: Links = "lever_beams",
+    pzt: str = "free",
+    layout=None,
+    geometry=None,
+) -> ModalResult:
+    """The lowest ``n_modes`` natural frequencies [Hz] of the stage from its geometry.
+
+    Stiffness: the compliance network (:func:`analyse`'s options); mass: each body's
+    6-DOF rigid-body mass matrix from the solids (:meth:`Assembly.mass_matrix`);
+    solved as K phi = omega^2 M phi with :func:`scipy.linalg.eigh`.  ``pzt="free"``
+    (default: the mechanism alone, as Eq. 44 and, by its frequencies, the paper's FEA)
+    or ``"spring"`` (each PZT a spring of K_PZT along its axis).
+    """
+    import scipy.linalg
+
+    _check_choice("pzt", pzt, ("free", "spring"))
+    _check_choice("links", links, ("rigid", "lever_beams"))
+    n_modes = int(n_modes)
+    if n_modes < 1:
+        raise ParameterError(f"n_modes = {n_modes} must be a whole number >= 1")
+    geom = _geometry(params, layout, geometry, stacklevel=3)
+    Kh = _hinge_stiffness(geom.params, hinge_model, hinge_state)
+    asm = _assemble(geom, Kh, links, free_pzt=None, pzt=pzt)
+    K = asm.network.stiffness()[6:, 6:]
+    M = asm.mass_matrix()[6:, 6:]
+    # a node with no mass (e.g. a massless beam node) would make M singular: it has none here,
+    # every node carries half a segment or a body; check anyway for a clear error
+    if np.any(np.diag(M) <= 0):
+        raise ParameterError("the mass matrix has a node without mass; the geometry is degenerate")
+    n = min(n_modes, K.shape[0])
+    lam, phi = scipy.linalg.eigh(K, M, subset_by_index=[0, n - 1])
+    freqs = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
+    shapes = phi[:6, :]  # network body 1 (the platform) is the first block after the ground
+    names = ("theta_x", "theta_y", "theta_z", "u_x", "u_y", "u_z")
+    L = geom.dims["s"]  # compare rotations and translations on the platform's half side
+    kinds = []
+    for k in range(n):
+        col = shapes[:, k] * np.array([L, L, L, 1.0, 1.0, 1.0])
+        energy = float(phi[:, k] @ M @ phi[:, k])
+        plat = float(shapes[:, k] @ M[:6, :6] @ shapes[:, k]) / energy
+        kinds.append(names[int(np.argmax(np.abs(col)))] if plat > 0.05 else "internal")
+    moving = float(sum(M[6 * i + 3, 6 * i + 3] for i in range(M.shape[0] // 6)))
+    return ModalResult(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
