@@ -16,6 +16,7 @@ with no network by headless Chromium (Debian's ``chromium`` package)::
 
 from __future__ import annotations
 
+import html
 import html.parser
 import importlib.util
 import os
@@ -143,3 +144,28 @@ def test_hook_converts_and_leaves_code_alone() -> None:
         mod.typeset('<span class="arithmatex">\\(x^\\)</span>', "bad.md")
     with pytest.raises(RuntimeError, match="unknown command"):
         mod.typeset('<span class="arithmatex">\\(\\notacommand x\\)</span>', "bad.md")
+
+
+@pytest.mark.parametrize("page, model", [
+    ("api/parameters", "cpm3prc.params:CPMParameters"),
+    ("api/optimisation", "cpm3prc.problem:Problem"),
+    ("api/optimisation", "cpm3prc.optimize:PSOSettings"),
+])
+def test_api_reference_lists_every_model_field(site: Path, page: str, model: str) -> None:
+    """Each pydantic field has a row with its unit and its description (docs/hooks/rst_docstrings.py)."""
+    import importlib
+
+    module, name = model.split(":")
+    cls = getattr(importlib.import_module(module), name)
+    out = (site / page / "index.html").read_text(encoding="utf-8")
+    rows = re.findall(r"<tr>(.*?)</tr>", out, re.S)
+    missing = []
+    for field, info in cls.model_fields.items():
+        row = next((r for r in rows if f"<td><code>{field}</code></td>" in r), None)
+        description = (info.description or "").rsplit(" [", 1)[0]
+        unit = (info.json_schema_extra or {}).get("unit") if isinstance(info.json_schema_extra, dict) else None
+        if row is None or html.escape(description, quote=False).split("(")[0].strip()[:25] not in row:
+            missing.append(field)
+        elif unit and unit != "1" and f"<td>{html.escape(unit, quote=False)}</td>" not in row:
+            missing.append(f"{field} (unit {unit})")
+    assert not missing, f"{page}: {name} fields without a complete row: {missing}"

@@ -76,9 +76,74 @@ def convert(text: str) -> str:
     return _ROLE.sub(_role, text)
 
 
+_SECTION = re.compile(r"^(\w[\w ]*)\n-{3,}\s*$", re.M)
+_BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+
+
+def _runtime(path: str) -> object | None:
+    """The live object at dotted ``path`` (module attribute), or None."""
+    import importlib
+
+    module, _, name = path.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module), name, None)
+    except Exception:  # not importable at build time: leave the docstring as written
+        return None
+
+
+def _type_name(annotation: object) -> str:
+    text = getattr(annotation, "__name__", None) or str(annotation)
+    return text.replace("typing.", "")
+
+
+def fields_table(model: type) -> str:
+    """A Markdown table of every field of pydantic ``model``: name, type, SI unit,
+    default, allowed range and description (the unit's ``[...]`` removed from it).
+    The type and default columns are left out when they are the same for every field."""
+    fields = model.model_fields  # type: ignore[attr-defined]
+    # Columns that say the same for every field (all float, all required) are left out.
+    show_type = len({_type_name(i.annotation) for i in fields.values()}) > 1
+    show_default = any(not i.is_required() for i in fields.values())
+    head = ["field"] + ["type"] * show_type + ["unit"] + ["default"] * show_default + ["allowed", "description"]
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, info in fields.items():
+        extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+        description = info.description or ""
+        unit = str(extra.get("unit", ""))
+        m = re.search(r"\s*\[([^\]]+)\]$", description)
+        if m:
+            unit = unit or m.group(1)
+            description = description[: m.start()]
+        unit = "–" if unit in ("", "1") else unit
+        default = "required" if info.is_required() else f"`{info.default!r}`"
+        limits = [f"{sym} {getattr(meta, attr):g}" for meta in info.metadata
+                  for attr, sym in _BOUNDS if getattr(meta, attr, None) is not None]
+        cells = [f"`{name}`"] + [f"`{_type_name(info.annotation)}`"] * show_type + [unit]
+        cells += [default] * show_default + [", ".join(limits) or "–", description.replace("|", "/")]
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def _with_fields(text: str, model: type) -> str:
+    """Insert the fields table before the first numpy section (Examples, Raises, ...)."""
+    table = "**Fields** (SI units; generated from the model at build time):\n\n" + fields_table(model)
+    m = _SECTION.search(text)
+    if m is None:
+        return f"{text.rstrip()}\n\n{table}\n"
+    return f"{text[:m.start()].rstrip()}\n\n{table}\n\n{text[m.start():]}"
+
+
 class RstDocstrings(Extension):
-    """Rewrite every docstring with :func:`convert` once the object tree is loaded."""
+    """Rewrite every docstring with :func:`convert` once the object tree is loaded; give
+    every pydantic model's docstring the table of its fields (name, type, unit, default,
+    range, description), so that the API reference lists all of them."""
 
     def on_object(self, *, obj: Object, **kwargs) -> None:
-        if obj.docstring is not None:
-            obj.docstring.value = convert(obj.docstring.value)
+        if obj.docstring is None:
+            return
+        text = convert(obj.docstring.value)
+        if obj.is_class:
+            live = _runtime(obj.path)
+            if isinstance(live, type) and hasattr(live, "model_fields"):
+                text = _with_fields(text, live)
+        obj.docstring.value = text
