@@ -71,10 +71,14 @@ def k_rot(E, w, t, r):
 
     Parameters
     ----------
-    E : Young's modulus [Pa]
-    w : hinge width [m]
-    t : thinnest thickness [m]
-    r : notch radius [m]
+    E : float or array_like
+        Young's modulus [Pa]
+    w : float or array_like
+        hinge width [m]
+    t : float or array_like
+        thinnest thickness [m]
+    r : float or array_like
+        notch radius [m]
 
     Returns
     -------
@@ -102,8 +106,10 @@ def eps1(t, r):
 
     Parameters
     ----------
-    t : thinnest thickness [m]
-    r : notch radius [m]
+    t : float or array_like
+        thinnest thickness [m]
+    r : float or array_like
+        notch radius [m]
 
     Returns
     -------
@@ -141,9 +147,12 @@ def eps2(t, r, w):
 
     Parameters
     ----------
-    t : thinnest thickness [m]
-    r : notch radius [m]
-    w : hinge width [m]
+    t : float or array_like
+        thinnest thickness [m]
+    r : float or array_like
+        notch radius [m]
+    w : float or array_like
+        hinge width [m]
 
     Returns
     -------
@@ -199,7 +208,8 @@ def f_beta(beta):
 
     Parameters
     ----------
-    beta : t/(2r) [-], 0 < beta < 2.3.
+    beta : float or array_like
+        t/(2r) [-], 0 < beta < 2.3.
 
     Raises
     ------
@@ -226,10 +236,14 @@ def sigma_max(E, t, r, alpha):
 
     Parameters
     ----------
-    E : Young's modulus [Pa]
-    t : thinnest thickness [m]
-    r : notch radius [m]
-    alpha : rotation of the hinge [rad] (its magnitude is used)
+    E : float or array_like
+        Young's modulus [Pa]
+    t : float or array_like
+        thinnest thickness [m]
+    r : float or array_like
+        notch radius [m]
+    alpha : float or array_like
+        rotation of the hinge [rad] (its magnitude is used)
 
     Returns
     -------
@@ -249,10 +263,14 @@ def alpha_max(E, sigma_y, t, r, n_a):
 
     Parameters
     ----------
-    E : Young's modulus [Pa]
-    sigma_y : yield strength [Pa]
-    t, r : thinnest thickness and notch radius [m]
-    n_a : safety factor [-], n_a > 1 in the paper (any n_a > 0 is accepted)
+    E : float or array_like
+        Young's modulus [Pa]
+    sigma_y : float or array_like
+        yield strength [Pa]
+    t, r : float or array_like
+        thinnest thickness and notch radius [m]
+    n_a : float or array_like
+        safety factor [-], n_a > 1 in the paper (any n_a > 0 is accepted)
 
     Returns
     -------
@@ -270,8 +288,10 @@ def p_cr(E, w, t, r):
 
     Parameters
     ----------
-    E : Young's modulus [Pa]
-    w, t, r : width, thinnest thickness, notch radius [m]
+    E : float or array_like
+        Young's modulus [Pa]
+    w, t, r : float or array_like
+        width, thinnest thickness, notch radius [m]
 
     Returns
     -------

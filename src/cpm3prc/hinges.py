@@ -155,11 +155,16 @@ def check_hinge(E, nu, t, r, w):
 
     Parameters
     ----------
-    E : Young's modulus [Pa], finite and > 0
-    nu : Poisson's ratio [-], -1 < nu < 0.5
-    t : thinnest thickness [m], finite and > 0
-    r : notch radius [m], finite and > 0, with t < 2r
-    w : hinge width [m], finite and > 0
+    E : float or array_like
+        Young's modulus [Pa], finite and > 0
+    nu : float or array_like
+        Poisson's ratio [-], -1 < nu < 0.5
+    t : float or array_like
+        thinnest thickness [m], finite and > 0
+    r : float or array_like
+        notch radius [m], finite and > 0, with t < 2r
+    w : float or array_like
+        hinge width [m], finite and > 0
 
     Raises
     ------
@@ -195,9 +200,12 @@ def thickness(z, t, r):
 
     Parameters
     ----------
-    z : position along the hinge from its thinnest section [m], ``|z| <= r``
-    t : thinnest thickness [m]
-    r : notch radius [m]
+    z : float or array_like
+        position along the hinge from its thinnest section [m], ``|z| <= r``
+    t : float or array_like
+        thinnest thickness [m]
+    r : float or array_like
+        notch radius [m]
 
     Returns
     -------
@@ -256,8 +264,10 @@ def notch_integrals(t, r) -> NotchIntegrals:
 
     Parameters
     ----------
-    t : thinnest thickness [m], > 0
-    r : notch radius [m], > 0
+    t : float or array_like
+        thinnest thickness [m], > 0
+    r : float or array_like
+        notch radius [m], > 0
 
     Returns
     -------
@@ -386,13 +396,20 @@ def compliance(name: str, E, nu, t, r, w, *, at: str = "end") -> dict[str, np.nd
 
     Parameters
     ----------
-    name : a key of :data:`MODELS`
-    E : Young's modulus [Pa]
-    nu : Poisson's ratio [-] (unused by the simplified model, still validated)
-    t : thinnest thickness [m], 0 < t < 2r
-    r : notch radius [m]
-    w : hinge width [m]
-    at : ``"end"`` (load point at z = +r) or ``"centre"`` (z = 0); only the exact
+    name : str
+        a key of :data:`MODELS`
+    E : float or array_like
+        Young's modulus [Pa]
+    nu : float or array_like
+        Poisson's ratio [-] (unused by the simplified model, still validated)
+    t : float or array_like
+        thinnest thickness [m], 0 < t < 2r
+    r : float or array_like
+        notch radius [m]
+    w : float or array_like
+        hinge width [m]
+    at : str
+        ``"end"`` (load point at z = +r) or ``"centre"`` (z = 0); only the exact
         model's ``ux_Fx``, ``uy_Fy``, ``uy_Mx``, ``ux_My`` depend on it.
 
     Returns

@@ -92,8 +92,10 @@ def identify_mass_model(problem: Problem | None = None, table1: CPMParameters | 
 
     Parameters
     ----------
-    problem : the Section 7 problem (default :class:`Problem` () with base TABLE2).
-    table1 : the Table 1 design (default :data:`cpm3prc.TABLE1`); its mass constants are ignored.
+    problem : Problem | None
+        the Section 7 problem (default :class:`Problem` () with base TABLE2).
+    table1 : CPMParameters | None
+        the Table 1 design (default :data:`cpm3prc.TABLE1`); its mass constants are ignored.
     """
     from .presets import TABLE1
 

@@ -79,9 +79,12 @@ def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarr
 
     Parameters
     ----------
-    params : the design (uses ``l``; ``amplification`` and ``stroke`` for the check).
-    p : platform position [m], shape (..., 3).
-    within_stroke : if True (default), raise unless 0 <= d_i <= A_p Q.
+    params : CPMParameters
+        the design (uses ``l``; ``amplification`` and ``stroke`` for the check).
+    p : float or array_like
+        platform position [m], shape (..., 3).
+    within_stroke : bool
+        if True (default), raise unless 0 <= d_i <= A_p Q.
 
     Returns
     -------
@@ -134,7 +137,8 @@ def jacobian(params: CPMParameters, p) -> np.ndarray:
 
     Parameters
     ----------
-    p : platform position [m], shape (..., 3).
+    p : float or array_like
+        platform position [m], shape (..., 3).
 
     Returns
     -------
@@ -165,11 +169,16 @@ def forward(
 
     Parameters
     ----------
-    params : the design (uses ``l``; ``amplification`` and ``stroke`` for the check).
-    d : P-joint displacements [m], shape (..., 3).
-    within_stroke : if True (default), raise unless 0 <= d_i <= A_p Q.
-    rtol : convergence tolerance on the residual, relative to l [-].
-    max_iter : iteration limit.
+    params : CPMParameters
+        the design (uses ``l``; ``amplification`` and ``stroke`` for the check).
+    d : float or array_like
+        P-joint displacements [m], shape (..., 3).
+    within_stroke : bool
+        if True (default), raise unless 0 <= d_i <= A_p Q.
+    rtol : float
+        convergence tolerance on the residual, relative to l [-].
+    max_iter : int
+        iteration limit.
 
     Returns
     -------

@@ -63,8 +63,10 @@ def arm_error(length, d):
 
     Parameters
     ----------
-    length : arm length L [m], > 0
-    d : tip displacement [m], |d| <= L
+    length : float or array_like
+        arm length L [m], > 0
+    d : float or array_like
+        tip displacement [m], |d| <= L
     """
     length = v.positive("arm length", length, "m")
     d = v.finite("d (tip displacement)", d, "m")

@@ -105,7 +105,8 @@ def actuation_stiffness(params: CPMParameters, model: StiffnessModel = "eq39") -
 
     Parameters
     ----------
-    model : ``"eq39"`` (default) the energy-consistent stiffness of Eq. 39, which
+    model : StiffnessModel
+        ``"eq39"`` (default) the energy-consistent stiffness of Eq. 39, which
         enters the dynamics and is compared with the FEA's actuation stiffness
         (Table 1: 113.5 N/mm vs FEA 136.0 N/mm); ``"eq33"`` K_q as printed in
         Eq. 33 (Table 1: 56.8 N/mm).
@@ -132,11 +133,15 @@ def actuation_force(
 
     Parameters
     ----------
-    params : the design.
-    F : external force on the platform [N], shape (3,) or (..., 3).
-    q : PZT displacements [m], shape broadcastable with F.  Not limited to the
+    params : CPMParameters
+        the design.
+    F : float or array_like
+        external force on the platform [N], shape (3,) or (..., 3).
+    q : float or array_like
+        PZT displacements [m], shape broadcastable with F.  Not limited to the
         stroke: the paper's example uses q = 0.2 mm with an 80 um PZT.
-    stiffness : ``"eq33"`` (default, reproduces the paper's 27.55 N) or
+    stiffness : StiffnessModel
+        ``"eq33"`` (default, reproduces the paper's 27.55 N) or
         ``"eq39"`` (energy-consistent; see the module docstring).
 
     Returns

@@ -163,13 +163,18 @@ def grid(
 
     Parameters
     ----------
-    axes : swept fields of :class:`CPMParameters` and their values, e.g.
+    axes : Mapping[str, Sequence[float]]
+        swept fields of :class:`CPMParameters` and their values, e.g.
         ``{"t": np.linspace(0.3e-3, 2e-3, 100), "r": ...}`` [m]; the grid has one
         axis per entry, in this order.
-    base : the design supplying every other field (default ``problem.base``).
-    problem : the Section 7 problem whose constraints and settings are used.
-    outputs : names from :data:`OUTPUTS`.
-    chunk_size : designs per block (memory ~ chunk_size x 40 x 8 B beyond the results).
+    base : CPMParameters | None
+        the design supplying every other field (default ``problem.base``).
+    problem : Problem | None
+        the Section 7 problem whose constraints and settings are used.
+    outputs : Sequence[str]
+        names from :data:`OUTPUTS`.
+    chunk_size : int
+        designs per block (memory ~ chunk_size x 40 x 8 B beyond the results).
 
     Raises
     ------
@@ -221,12 +226,14 @@ def sample(
 
     Parameters
     ----------
-    designs : field -> values [SI unit of the field], each 1-D of one common
+    designs : Mapping[str, object]
+        field -> values [SI unit of the field], each 1-D of one common
         length n or a scalar.  numpy arrays give numpy outputs; if any column is
         a ``dask.array``, every output is a ``dask.array`` with that column's
         chunks, computed by the same kernels block by block (``map_blocks``):
         call :meth:`SweepResult.compute` or ``dask.compute`` on them.
-    base, problem, outputs, chunk_size : as in :func:`grid` (``chunk_size`` is
+    base, problem, outputs, chunk_size : CPMParameters | None
+        as in :func:`grid` (``chunk_size`` is
         the block length of the numpy path; the dask path uses the dask chunks).
 
     Raises

@@ -67,8 +67,10 @@ def min_arm_length(
 
     Parameters
     ----------
-    n_a : safety factor [-] (1.25 in Section 7).
-    displacement : ``"stroke"`` uses d = Q as the paper does; ``"output"`` uses
+    n_a : float
+        safety factor [-] (1.25 in Section 7).
+    displacement : Literal[stroke, output]
+        ``"stroke"`` uses d = Q as the paper does; ``"output"`` uses
         d = A_p Q, the displacement the arms really turn through.
     """
     d = _displacement(params, displacement)
