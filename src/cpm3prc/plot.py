@@ -103,13 +103,18 @@ def parasitic_motion(
 
     Parameters
     ----------
-    params : the design (e.g. :data:`cpm3prc.TABLE1`, :data:`cpm3prc.TABLE2`).
-    name : design name for the title (e.g. ``"Table 2"``).
-    d2_max : largest output displacement [m]; default the full output stroke
+    params : CPMParameters
+        the design (e.g. :data:`cpm3prc.TABLE1`, :data:`cpm3prc.TABLE2`).
+    name : str
+        design name for the title (e.g. ``"Table 2"``).
+    d2_max : float | None
+        largest output displacement [m]; default the full output stroke
         A_p Q (160 µm for the P-178.50 PZT).
-    fea : the FEA maxima [m] to compare, keys ``"u_x"`` and/or ``"u_z"``
+    fea : Mapping[str, float] | None
+        the FEA maxima [m] to compare, keys ``"u_x"`` and/or ``"u_z"``
         (e.g. :data:`FEA_PARASITIC_TABLE2`); None for no comparison panel.
-    n : number of points of the curves.
+    n : int
+        number of points of the curves.
 
     Returns
     -------
@@ -193,11 +198,15 @@ def design_space(
 
     Parameters
     ----------
-    problem : the design problem (default :class:`~cpm3prc.problem.Problem` ()).
-    r : notch radius [mm] held fixed instead of r = 2.5 t (then the validity
+    problem : Problem | None
+        the design problem (default :class:`~cpm3prc.problem.Problem` ()).
+    r : float | None
+        notch radius [mm] held fixed instead of r = 2.5 t (then the validity
         constraint appears as a boundary line).
-    n : grid points per axis.
-    a_range, t_range : plotted ranges [mm]; default the bounds of a and t.
+    n : int
+        grid points per axis.
+    a_range, t_range : tuple[float, float] | None
+        plotted ranges [mm]; default the bounds of a and t.
 
     Returns
     -------
@@ -289,9 +298,12 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
 
     Parameters
     ----------
-    results : :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
-    logx : logarithmic epoch axis.
-    logy : logarithmic cost axis.
+    results : Sequence[OptimizationResult]
+        :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+    logx : bool
+        logarithmic epoch axis.
+    logy : bool
+        logarithmic cost axis.
 
     Returns
     -------
@@ -330,7 +342,8 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
 
     Parameters
     ----------
-    results : :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+    results : Sequence[OptimizationResult]
+        :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
 
     Returns
     -------
@@ -390,7 +403,8 @@ def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
 
     Parameters
     ----------
-    rows : rows of :func:`cpm3prc.reproduce.rows`.
+    rows : Sequence[Row]
+        rows of :func:`cpm3prc.reproduce.rows`.
 
     Returns
     -------
@@ -440,8 +454,10 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
 
     Parameters
     ----------
-    result : a :class:`cpm3prc.tolerance.ToleranceResult`.
-    outputs : outputs whose sensitivities are drawn: names that ``result.sensitivities``
+    result : ToleranceResult
+        A :class:`cpm3prc.tolerance.ToleranceResult`.
+    outputs : Sequence[str]
+        outputs whose sensitivities are drawn: names that ``result.sensitivities``
         has (:data:`cpm3prc.tolerance.SENSITIVITY_OUTPUTS`).
 
     Raises
@@ -512,12 +528,16 @@ def write_figures(
 
     Parameters
     ----------
-    directory : output directory.
-    results : PSO runs for the convergence and spread figures; default the
+    directory : str | os.PathLike
+        output directory.
+    results : Sequence[OptimizationResult] | None
+        PSO runs for the convergence and spread figures; default the
         paper's protocol (:func:`cpm3prc.reproduce.protocol_runs`, ten runs).
-    table : rows for the paper-vs-model figure; default
+    table : Sequence[Row] | None
+        rows for the paper-vs-model figure; default
         :func:`cpm3prc.reproduce.rows` (which runs the protocol itself).
-    dpi : resolution of the PNG files.
+    dpi : int
+        resolution of the PNG files.
 
     Returns
     -------
