@@ -8,15 +8,23 @@ Generalised coordinates: the PZT displacements q [m].  The equation of motion
     K = k\left(\frac{4A_p^2}{l^2} + \frac{5}{l_2^2} + \frac{4A_p^2}{a^2}\right) \quad\text{(Eq. 39)},
 
 :math:`G = [0, G, 0]`, :math:`G = 2(m_0 + 3m_1 + 6m_2 + 3m_3 + 6m_4)g` (Eq. 40).
-The coefficients of Eq. 38 are kinetic-energy factors for A_p = 2 (derived in
-``docs/theory/dynamics.md``): a part translating with the output d = 2q counts
-4 times its mass, a bar of mass m pivoting at one end whose tip moves with d
-counts (1/3)·4 m.
+The coefficients of Eq. 38 are kinetic-energy factors (derived in
+``docs/theory/dynamics.md``): a part translating with the output d = A_p q counts
+A_p^2 times its mass, a bar of mass m pivoting at one end whose tip moves with d
+counts A_p^2 m / 3, a part moving with the PZT counts m.  The paper prints them
+for A_p = 2; :func:`mass_coefficients` gives them for any lever ratio.
 
-The paper gives no masses.  Each is computed here as density x volume of a
-part whose dimensions follow Fig. 6 (see :func:`part_masses`); two dimensions
-are identified constants (``leg_depth`` and ``platform_ratio``), fitted by
-:mod:`cpm3prc.identify` to the paper's published results.
+Two mass models (``mass_model=``):
+
+* ``"identified"`` (default; reproduces the paper): each mass is density x volume
+  of a part whose dimensions follow Fig. 6 (see :func:`part_masses`); two
+  dimensions are identified constants (``leg_depth`` and ``platform_ratio``),
+  fitted by :mod:`cpm3prc.identify` to the paper's published results.
+* ``"geometric"``: no identified constant.  The bodies' 6-DOF rigid-body mass
+  matrices come from the parametric solid (:mod:`cpm3prc.geometry`) and the
+  stiffness from the compliance network built on it (:mod:`cpm3prc.stage`); the
+  lowest six modes of the stage come from :func:`scipy.linalg.eigh` on that pair
+  (:func:`cpm3prc.stage.modes`).
 """
 
 from __future__ import annotations
@@ -44,12 +52,16 @@ __all__ = [
     "natural_frequencies",
     "frequency",
     "MASS_COEFFICIENTS",
+    "MASS_MODELS",
+    "mass_coefficients",
     "GRAVITY_COEFFICIENTS",
     "STANDARD_GRAVITY",
 ]
 
-#: Factors of m0..m4 in the effective mass of Eq. 38 (for A_p = 2).
+#: Factors of m0..m4 in the effective mass of Eq. 38 as printed (A_p = 2).
 MASS_COEFFICIENTS = _kernels.MASS_COEFFICIENTS
+#: The mass models of :func:`natural_frequencies` and :func:`modal_analysis`.
+MASS_MODELS = ("identified", "geometric")
 #: Factors of m0..m4 inside G = 2 (m0 + 3 m1 + 6 m2 + 3 m3 + 6 m4) g, Eq. 40.
 GRAVITY_COEFFICIENTS = (2.0, 6.0, 12.0, 6.0, 12.0)
 #: Standard gravity [m/s^2].
@@ -107,9 +119,25 @@ def part_masses_from_dimensions(rho, a, l1, l2, l3, w, leg_depth, platform_ratio
     return PartMasses(*_kernels.part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio))
 
 
-def effective_mass(m: PartMasses) -> np.ndarray:
-    """Effective mass M = 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4, Eq. 38 [kg]."""
-    return _kernels.mass_sum(m)
+def mass_coefficients(amplification=2.0) -> tuple[float, float, float, float, float]:
+    r"""Factors of m0..m4 in Eq. 38 for a lever ratio A_p [-] (docs/theory/dynamics.md).
+
+    .. math:: M = A_p^2 m_0 + A_p^2 m_1 + \tfrac{2}{3}A_p^2 m_2 + m_3 + \tfrac{10}{3}A_p^2 m_4
+
+    (platform and output block translate with d = A_p q; two lever arms pivot with
+    their tips on d; the input block moves with q; four legs pivot and two translate
+    with d).  For A_p = 2 these are the paper's 4, 4, 8/3, 1, 40/3.
+    """
+    ap = float(v.positive("amplification (lever ratio A_p)", amplification, ""))
+    a2 = ap * ap
+    return (a2, a2, 2.0 * a2 / 3.0, 1.0, 10.0 * a2 / 3.0)
+
+
+def effective_mass(m: PartMasses, amplification=2.0) -> np.ndarray:
+    """Effective mass M of Eq. 38 [kg] for the parts ``m`` [kg] and a lever ratio A_p [-]
+    (4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 for the paper's A_p = 2)."""
+    c = mass_coefficients(amplification)
+    return sum(ci * np.asarray(mi, dtype=float) for ci, mi in zip(c, m))
 
 
 def frequency(K, M):
@@ -130,8 +158,8 @@ def part_masses(params: CPMParameters) -> PartMasses:
 
 
 def mass_matrix(params: CPMParameters) -> np.ndarray:
-    """Mass matrix M = diag(M, M, M) of Eqs. 37-38 [kg], shape (3, 3)."""
-    return float(part_masses(params).effective) * np.eye(3)
+    """Mass matrix M = diag(M, M, M) of Eqs. 37-38 [kg], shape (3, 3), for the design's A_p."""
+    return float(effective_mass(part_masses(params), params.amplification)) * np.eye(3)
 
 
 def stiffness_matrix(params: CPMParameters) -> np.ndarray:
@@ -147,24 +175,58 @@ def gravity_vector(params: CPMParameters, g: float = STANDARD_GRAVITY) -> np.nda
 
 
 class ModalResult(NamedTuple):
-    """Natural frequencies [Hz] (ascending, shape (3,)) and mass-normalised mode shapes (columns)."""
+    """Natural frequencies [Hz] (ascending) and mass-normalised mode shapes (columns).
+
+    ``mass_model="identified"``: 3 modes on the PZT coordinates q [m] (Eq. 37);
+    ``"geometric"``: the lowest 6 modes of the stage, shapes as the platform's
+    [theta_x, theta_y, theta_z (rad); u_x, u_y, u_z (m)] per mode, and ``kinds``
+    naming each mode by the platform's dominant motion.
+    """
 
     frequencies: np.ndarray
     shapes: np.ndarray
+    kinds: tuple[str, ...] = ()
 
 
-def modal_analysis(params: CPMParameters) -> ModalResult:
-    """Solve (K - lambda M) phi = 0, Eqs. 41-43, with :func:`scipy.linalg.eigh` on (K, M).
+def _check_mass_model(mass_model: str) -> None:
+    if mass_model not in MASS_MODELS:
+        from .errors import ParameterError
 
-    Returns frequencies f_i = sqrt(lambda_i) / (2 pi) [Hz] (Eq. 44) and mode
-    shapes normalised so that phi^T M phi = I.
+        raise ParameterError(f"mass_model = {mass_model!r} is not known: use one of {', '.join(MASS_MODELS)}")
+
+
+def modal_analysis(params: CPMParameters, mass_model: str = "identified", **stage_options) -> ModalResult:
+    """Modal analysis of the design.
+
+    ``mass_model="identified"`` (default): solve (K - lambda M) phi = 0, Eqs. 41-43,
+    with :func:`scipy.linalg.eigh` on (K, M) of Eqs. 38-39; frequencies
+    f_i = sqrt(lambda_i) / (2 pi) [Hz] (Eq. 44), shapes with phi^T M phi = I.
+
+    ``mass_model="geometric"``: the lowest six modes of the compliance network with the
+    geometry's rigid-body mass matrices (:func:`cpm3prc.stage.modes`; ``stage_options``
+    such as ``layout``, ``hinge_state``, ``links``, ``pzt`` are passed on).
     """
+    _check_mass_model(mass_model)
+    if mass_model == "geometric":
+        from . import stage
+
+        res = stage.modes(params, 6, **stage_options)
+        return ModalResult(frequencies=res.frequencies, shapes=res.shapes, kinds=res.kinds)
+    if stage_options:
+        from .errors import ParameterError
+
+        raise ParameterError(f"options {sorted(stage_options)} apply only to mass_model='geometric'")
     lam, phi = scipy.linalg.eigh(stiffness_matrix(params), mass_matrix(params))
-    return ModalResult(frequencies=np.sqrt(lam) / (2.0 * np.pi), shapes=phi)
+    return ModalResult(frequencies=np.sqrt(lam) / (2.0 * np.pi), shapes=phi,
+                       kinds=("u_x", "u_y", "u_z"))
 
 
-def natural_frequencies(params: CPMParameters) -> np.ndarray:
-    """The three natural frequencies of the design [Hz], shape (3,), ascending (Eq. 44).
+def natural_frequencies(params: CPMParameters, mass_model: str = "identified", **stage_options) -> np.ndarray:
+    """The natural frequencies of the design [Hz], ascending.
+
+    ``mass_model="identified"`` (default): the three of Eq. 44, shape (3,).
+    ``"geometric"``: the lowest six of the whole stage, shape (6,) (see
+    :func:`modal_analysis`).
 
     Examples
     --------
@@ -174,4 +236,4 @@ def natural_frequencies(params: CPMParameters) -> np.ndarray:
     >>> natural_frequencies(TABLE1).round(2)
     array([12.6, 12.6, 12.6])
     """
-    return modal_analysis(params).frequencies
+    return modal_analysis(params, mass_model, **stage_options).frequencies

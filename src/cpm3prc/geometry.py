@@ -59,6 +59,8 @@ __all__ = [
     "StageGeometry",
     "Finding",
     "build",
+    "effective_mass",
+    "resolved_dimensions",
     "LAYOUT_SOURCES",
     "CYCLE",
 ]
@@ -534,16 +536,19 @@ class StageGeometry:
 # --------------------------------------------------------------------------------------
 
 
-def resolved_dimensions(params: CPMParameters, layout: Layout) -> dict[str, float]:
+def resolved_dimensions(params, layout: Layout) -> dict[str, Any]:
     """Every dimension of limb 1 [m], from the design and the layout's rules.
 
+    ``params`` is a :class:`CPMParameters` or any object with the attributes t, r, w,
+    a, b, l, l1, l2, l3, amplification as floats or broadcastable arrays (the
+    vectorised mass model of :func:`effective_mass` passes arrays).
     Keys: s (platform half side), h (link depth), ad (arm depth), bd (block depth),
     l2 (input arm), and the hinge-centre coordinates along the limb (see the module
     docstring).
     """
     p, L = params, layout
     h_blank = p.t + 2.0 * p.r
-    d: dict[str, float] = {}
+    d: dict[str, Any] = {}
     d["s"] = (L.platform_side if L.platform_side is not None else 3.0 * p.w) / 2.0
     d["h"] = L.link_depth if L.link_depth is not None else h_blank
     d["ad"] = L.arm_depth if L.arm_depth is not None else p.w
@@ -576,7 +581,7 @@ def resolved_dimensions(params: CPMParameters, layout: Layout) -> dict[str, floa
     d["zbase0"] = d["zbase1"] - L.base_depth
     d["zm1_top"] = d["ztip"] + r  # m1's top bar from here up by bd
     d["zF_lo"] = -(d["zR"] + d["h"] / 2.0)
-    d["zF_hi"] = max(d["zR"] + d["h"] / 2.0, d["zm1_top"] + bd)
+    d["zF_hi"] = np.maximum(d["zR"] + d["h"] / 2.0, d["zm1_top"] + bd)
     return d
 
 
@@ -651,76 +656,81 @@ def _lever_warning(params: CPMParameters, layout: Layout) -> None:
             GeometryWarning, stacklevel=3)
 
 
-def _limb(p: CPMParameters, L: Layout, d: dict[str, float], limb: int, R: np.ndarray):
-    """Bodies, hinges, PZT seat and profiles of limb ``limb`` (limb-1 coordinates mapped by R)."""
-    r, t, w, rho = p.r, p.t, p.w, p.rho
-    hw = w / 2.0
+def _limb_solids(p, L: Layout, d: dict[str, Any]):
+    """Limb 1's solids in its own frame, as plain arithmetic on the dimensions ``d``
+    (so that it runs on floats for :func:`build` and on arrays for :func:`effective_mass`).
+
+    Returns ``bodies``: name -> (kind, [(x0, x1, y0, y1, z0, z1), ...] with x0 <= x1 ...,
+    plates), and ``hinges``: [(name, centre, axis, along, body_a, body_b)].
+    """
+    r, hw = p.r, p.w / 2.0
     h, ad, bd, s = d["h"], d["ad"], d["bd"], d["s"]
-    pre = f"limb{limb}."
-    bodies: list[tuple[str, str, list[Box], tuple[str, ...], list[Hole]]] = []
-    hinges: list[Hinge] = []
-
-    def body(name, kind, boxes, plate, holes=()):
-        bodies.append((pre + name, kind, boxes, plate, list(holes)))
-
-    def hinge(name, centre, axis, along, a_body, b_body):
-        a_name = a_body if a_body == "platform" else pre + a_body
-        hinges.append(Hinge(pre + name, limb, R @ np.asarray(centre, float), R @ axis, R @ along,
-                            t, r, w, (a_name, pre + b_body), rho))
-
+    bodies: dict[str, tuple] = {}
+    hinges: list[tuple] = []
     # plate P (x-y, thickness along z): passive P joint
     yP, xP1, xP2 = d["yP"], d["xP1"], d["xP2"]
-    for tag, y in (("upper", yP), ("lower", -yP)):
-        body(f"p_leg_{tag}", "link", [_box(xP2 + r, xP1 - r, y - h / 2, y + h / 2, -hw, hw)], ("P",))
-        hinge(f"p_hinge_{tag}_platform", (xP1, y, 0.0), _EZ, _EX, "platform", f"p_leg_{tag}")
-        hinge(f"p_hinge_{tag}_D", (xP2, y, 0.0), _EZ, _EX, f"p_leg_{tag}", "D")
+    for tag, sign in (("upper", 1.0), ("lower", -1.0)):
+        y = sign * yP
+        bodies[f"p_leg_{tag}"] = ("link", [(xP2 + r, xP1 - r, y - h / 2, y + h / 2, -hw, hw)], ("P",))
+        hinges.append((f"p_hinge_{tag}_platform", (xP1, y, 0.0), _EZ, _EX, "platform", f"p_leg_{tag}"))
+        hinges.append((f"p_hinge_{tag}_D", (xP2, y, 0.0), _EZ, _EX, f"p_leg_{tag}", "D"))
     # body D, in both plates: the P plate's block, and the A plate's block above and below it
     xD0, xD1, zR = d["xD0"], d["xD1"], d["zR"]
     zDo = zR + h / 2.0
-    body("D", "block", [_box(xD0, xD1, -s, s, -hw, hw), _box(xD0, xD1, -hw, hw, hw, zDo),
-                        _box(xD0, xD1, -hw, hw, -zDo, -hw)], ("P", "A"))
+    bodies["D"] = ("block", [(xD0, xD1, -s, s, -hw, hw), (xD0, xD1, -hw, hw, hw, zDo),
+                             (xD0, xD1, -hw, hw, -zDo, -hw)], ("P", "A"))
     # plate A (x-z, thickness along y): R-R legs
     xR1, xR2 = d["xR1"], d["xR2"]
-    for tag, z in (("upper", zR), ("lower", -zR)):
-        body(f"rr_leg_{tag}", "link", [_box(xR2 + r, xR1 - r, -hw, hw, z - h / 2, z + h / 2)], ("A",))
-        hinge(f"rr_hinge_{tag}_D", (xR1, 0.0, z), _EY, _EX, f"rr_leg_{tag}", "D")
-        hinge(f"rr_hinge_{tag}_m1", (xR2, 0.0, z), _EY, _EX, "m1", f"rr_leg_{tag}")
+    for tag, sign in (("upper", 1.0), ("lower", -1.0)):
+        z = sign * zR
+        bodies[f"rr_leg_{tag}"] = ("link", [(xR2 + r, xR1 - r, -hw, hw, z - h / 2, z + h / 2)], ("A",))
+        hinges.append((f"rr_hinge_{tag}_D", (xR1, 0.0, z), _EY, _EX, f"rr_leg_{tag}", "D"))
+        hinges.append((f"rr_hinge_{tag}_m1", (xR2, 0.0, z), _EY, _EX, "m1", f"rr_leg_{tag}"))
     # m1: a C-frame: the bar facing D (hosts the R-R hinges) and the top bar over the arm tips
-    xF = d["xF"]
-    xo, xi = d["xarm_out"], d["xarm_in"]
-    zt = d["zm1_top"]
-    body("m1", "block", [_box(xF - bd, xF, -hw, hw, d["zF_lo"], d["zF_hi"]),
-                         _box(xo - ad / 2, xF - bd, -hw, hw, zt, zt + bd)], ("A",))
+    xF, xo, xi, zt = d["xF"], d["xarm_out"], d["xarm_in"], d["zm1_top"]
+    bodies["m1"] = ("block", [(xF - bd, xF, -hw, hw, d["zF_lo"], d["zF_hi"]),
+                              (xo - ad / 2, xF - bd, -hw, hw, zt, zt + bd)], ("A",))
     # lever arms, each as two boxes split at the input height (the network's beam nodes)
     zp, ztip, zin = d["zpiv"], d["ztip"], d["zin"]
     for tag, x in (("outer", xo), ("inner", xi)):
-        body(f"arm_{tag}", "link", [_box(x - ad / 2, x + ad / 2, -hw, hw, zp + r, zin),
-                                    _box(x - ad / 2, x + ad / 2, -hw, hw, zin, ztip - r)], ("A",))
-        hinge(f"lever_pivot_{tag}", (x, 0.0, zp), _EY, _EZ, "base", f"arm_{tag}")
-        hinge(f"lever_tip_{tag}", (x, 0.0, ztip), _EY, _EZ, f"arm_{tag}", "m1")
+        bodies[f"arm_{tag}"] = ("link", [(x - ad / 2, x + ad / 2, -hw, hw, zp + r, zin),
+                                         (x - ad / 2, x + ad / 2, -hw, hw, zin, ztip - r)], ("A",))
+        hinges.append((f"lever_pivot_{tag}", (x, 0.0, zp), _EY, _EZ, "base", f"arm_{tag}"))
+        hinges.append((f"lever_tip_{tag}", (x, 0.0, ztip), _EY, _EZ, f"arm_{tag}", "m1"))
     # input block m3 and its hinge to the outer arm at l2 from the pivot
-    xin, xm0, xm1 = d["xin"], d["xm3_0"], d["xm3_1"]
-    body("m3", "block", [_box(xm0, xm1, -hw, hw, zin - bd / 2, zin + bd / 2)], ("A",))
-    hinge("lever_input", (xin, 0.0, zin), _EY, _EX, "m3", "arm_outer")
-    # fixing block (ground): the bar under the pivots and the PZT seat post, two fixing holes
+    xm0, xm1 = d["xm3_0"], d["xm3_1"]
+    bodies["m3"] = ("block", [(xm0, xm1, -hw, hw, zin - bd / 2, zin + bd / 2)], ("A",))
+    hinges.append(("lever_input", (d["xin"], 0.0, zin), _EY, _EX, "m3", "arm_outer"))
+    # fixing block (ground): the bar under the pivots and the PZT seat post
     xb0, xb1, zb0, zb1, xseat = d["xbase0"], d["xbase1"], d["zbase0"], d["zbase1"], d["xseat"]
-    zhole = 0.5 * (zb0 + zb1)
+    bodies["base"] = ("ground", [(xb0, xb1, -hw, hw, zb0, zb1), (xb0, xseat, -hw, hw, zb1, zin + bd / 2)], ("A",))
+    return bodies, hinges
+
+
+def _limb(p: CPMParameters, L: Layout, d: dict[str, float], limb: int, R: np.ndarray):
+    """Bodies, hinges, PZT seat and profiles of limb ``limb`` (limb-1 coordinates mapped by R)."""
+    pre = f"limb{limb}."
+    solids, hinge_specs = _limb_solids(p, L, d)
+    hinges = [
+        Hinge(pre + name, limb, R @ np.asarray(c, dtype=float), R @ axis, R @ along, p.t, p.r, p.w,
+              (a if a == "platform" else pre + a, pre + b), p.rho)
+        for name, c, axis, along, a, b in hinge_specs
+    ]
+    zhole = 0.5 * (d["zbase0"] + d["zbase1"])
     holes = [
         Hole(pre + f"fixing_hole_{k}", pre + "base", R @ np.array([x, 0.0, zhole]), R @ _EY,
-             L.hole_diameter, w)
-        for k, x in enumerate((xb0 + L.hole_edge_distance, xb1 - L.hole_edge_distance))
+             L.hole_diameter, p.w)
+        for k, x in enumerate((d["xbase0"] + L.hole_edge_distance, d["xbase1"] - L.hole_edge_distance))
     ]
-    body("base", "ground", [_box(xb0, xb1, -hw, hw, zb0, zb1),
-                            _box(xb0, xseat, -hw, hw, zb1, zin + bd / 2)], ("A",), holes)
-    seat = PZTSeat(limb, R @ _EX, R @ np.array([xseat, 0.0, zin]), R @ np.array([xm0, 0.0, zin]),
-                   L.pzt_length, pre + "base", pre + "m3")
-
-    out_bodies = tuple(
-        Body(name, kind, limb, tuple(bx.transformed(R) for bx in boxes), rho, tuple(hl), plate)
-        for name, kind, boxes, plate, hl in bodies
+    bodies = tuple(
+        Body(pre + name, kind, limb, tuple(_box(*bx).transformed(R) for bx in boxes), p.rho,
+             tuple(holes) if name == "base" else (), plate)
+        for name, (kind, boxes, plate) in solids.items()
     )
-    profiles = _profiles(p, d, limb, R, out_bodies, tuple(hinges))
-    return out_bodies, hinges, seat, profiles
+    seat = PZTSeat(limb, R @ _EX, R @ np.array([d["xseat"], 0.0, d["zin"]]),
+                   R @ np.array([d["xm3_0"], 0.0, d["zin"]]), L.pzt_length, pre + "base", pre + "m3")
+    profiles = _profiles(p, d, limb, R, bodies, tuple(hinges))
+    return bodies, hinges, seat, profiles
 
 
 def _profiles(p, d, limb, R, bodies, hinges) -> list[Profile]:
@@ -764,6 +774,97 @@ def _profiles(p, d, limb, R, bodies, hinges) -> list[Profile]:
                            tuple(tuple(float(x) for x in q) for q in notches),
                            tuple(tuple(float(x) for x in q) for q in holes)))
     return out
+
+
+# --------------------------------------------------------------------------------------
+# The effective mass of the whole geometry (Eq. 38 completed), vectorised
+# --------------------------------------------------------------------------------------
+
+
+def _box_mass_and_pivot_inertia(rho, bx, pivot, axis_idx):
+    """Mass [kg] of a box (x0, x1, y0, y1, z0, z1) and its moment of inertia [kg m^2] about
+    the line through ``pivot`` (a point of the limb frame) along coordinate axis ``axis_idx``."""
+    ext = [bx[1] - bx[0], bx[3] - bx[2], bx[5] - bx[4]]
+    c = [0.5 * (bx[0] + bx[1]), 0.5 * (bx[2] + bx[3]), 0.5 * (bx[4] + bx[5])]
+    m = rho * ext[0] * ext[1] * ext[2]
+    perp = [k for k in range(3) if k != axis_idx]
+    I = m * sum(ext[k] ** 2 / 12.0 + (c[k] - pivot[k]) ** 2 for k in perp)
+    return m, I
+
+
+def effective_mass(params, layout: Layout | None = None):
+    r"""Effective mass [kg] of the whole stage on one PZT coordinate q, from its solids.
+
+    Eq. 38 completed: the kinetic energy of every moving body of the geometry under
+    the PRB motion of one axis, d = A_p q (docs/theory/geometry.md).  Along the
+    driven limb's axis the platform, that limb's output block m1, its body D and
+    its four legs translate with d, its two lever arms pivot with their tips on d,
+    and its input block moves with q; the limb whose P joint takes the motion has
+    two P legs pivoting (tips on d); the limb whose R-R legs take it has those two
+    legs pivoting and its D and P legs translating with d:
+
+    .. math::
+        M = A_p^2\,\Big[m_0 + m_1 + 2m_D + 4m_P + 2m_{RR}
+            + rac{2 I_{arm}}{l_1^2} + rac{2 I_P}{l^2} + rac{2 I_{RR}}{a^2}\Big] + m_3
+
+    with I the moments of inertia of the pivoting links about their pivots and each
+    hinge's mass split half and half between the bodies it joins.  No identified
+    constant.  For Eq. 38 as printed (five parts) use :meth:`StageGeometry.lumped_masses`
+    with :func:`cpm3prc.dynamics.effective_mass`.
+
+    Parameters
+    ----------
+    params : CPMParameters, or any object with attributes rho [kg/m^3], t, r, w, a, b,
+        l, l1, l2, l3 [m] and amplification [-] as floats or broadcastable arrays.
+    layout : Layout, optional
+
+    Returns
+    -------
+    float or numpy.ndarray
+        [kg], broadcast over the inputs.
+    """
+    layout = Layout() if layout is None else layout
+    p = params
+    d = resolved_dimensions(p, layout)
+    solids, hinges = _limb_solids(p, layout, d)
+    rho = p.rho
+    hinge_mass = rho * p.w * (2.0 * p.r * (p.t + 2.0 * p.r) - math.pi * p.r**2)
+    # half of each hinge to each of its bodies (the platform gets its halves from 3 limbs)
+    half = {}
+    for name, c, axis, along, a, b in hinges:
+        for n in (a, b):
+            half[n] = half.get(n, 0.0) + 0.5 * hinge_mass
+
+    def mass(name):
+        return sum(_box_mass_and_pivot_inertia(rho, bx, (0, 0, 0), 0)[0] for bx in solids[name][1]) + half[name]
+
+    def pivot_inertia(name, pivot, axis_idx, hinge_points):
+        I = sum(_box_mass_and_pivot_inertia(rho, bx, pivot, axis_idx)[1] for bx in solids[name][1])
+        perp = [k for k in range(3) if k != axis_idx]
+        for pt in hinge_points:  # the link's hinge halves, as point masses
+            I = I + 0.5 * hinge_mass * sum((pt[k] - pivot[k]) ** 2 for k in perp)
+        return I
+
+    platform_side = 2.0 * d["s"]
+    m0 = rho * platform_side**3 + 3.0 * 2.0 * 0.5 * hinge_mass
+    m1, mD, m3 = mass("m1"), mass("D"), mass("m3")
+    mP, mRR = mass("p_leg_upper"), mass("rr_leg_upper")
+    zp, ztip, zin, xo = d["zpiv"], d["ztip"], d["zin"], d["xarm_out"]
+    piv_o = (xo, 0.0, zp)
+    I_arm_outer = pivot_inertia("arm_outer", piv_o, 1, [(xo, 0.0, ztip), (d["xin"], 0.0, zin)])
+    piv_i = (d["xarm_in"], 0.0, zp)
+    I_arm_inner = pivot_inertia("arm_inner", piv_i, 1, [(d["xarm_in"], 0.0, ztip)])
+    yP = d["yP"]
+    I_P = pivot_inertia("p_leg_upper", (d["xP2"], yP, 0.0), 2, [(d["xP1"], yP, 0.0), (d["xP2"], yP, 0.0)])
+    zR = d["zR"]
+    I_RR = pivot_inertia("rr_leg_upper", (d["xR2"], 0.0, zR), 1, [(d["xR1"], 0.0, zR), (d["xR2"], 0.0, zR)])
+    ap2 = p.amplification**2
+    translating = m0 + m1 + 2.0 * mD + 4.0 * mP + 2.0 * mRR
+    pivoting = (I_arm_outer + I_arm_inner) / p.l1**2 + 2.0 * I_P / p.l**2 + 2.0 * I_RR / p.a**2
+    # the hinges' point masses above counted the pivot hinge half at zero distance; the
+    # pivot halves of the links in half[] were added to mass() only, which pivoting links
+    # do not use, so nothing is counted twice
+    return ap2 * (translating + pivoting) + m3
 
 
 # --------------------------------------------------------------------------------------
