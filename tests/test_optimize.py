@@ -252,3 +252,96 @@ def test_stop_rule_is_psot_consecutive_epochs():
     assert [rule.update(b) for b in (2.0, 2.0, 2.0)] == [None, None, "stall"]
     rule = _StopRule(PSOSettings(tol=1e-6, window=2))
     assert [rule.update(b) for b in (2.0, 2.0, 1.0, 1.0, 1.0)] == [None, None, None, None, "stall"]
+
+
+# --- issue 11: the lean loop, results, the design file ----------------------------------------
+
+
+def test_lean_loop_is_bit_identical_to_the_pyswarms_loop():
+    from cpm3prc.optimize import _lean_loop, _pso_loop, _unit_cost
+
+    cost = _unit_cost(Problem(), "numpy")
+    s = PSOSettings(max_iter=300, window=50)
+    for seed in (0, 7):
+        a, b = _pso_loop(cost, 5, s, seed), _lean_loop(cost, 5, s, seed)
+        assert np.array_equal(a[0], b[0]) and a[1] == b[1] and a[2] == b[2]
+
+
+def test_numpy_integer_seed_saves_and_loads(tmp_path):
+    r = optimize(seed=np.int64(4), settings=PSOSettings(max_iter=20), progress=False)
+    assert type(r.seed) is int and r.seed == 4
+    r.save(tmp_path / "r.json")
+    assert OptimizationResult.load(tmp_path / "r.json").seed == 4
+
+
+def test_result_repr_is_short_and_keeps_digits():
+    r = optimize(seed=0, settings=PSOSettings(max_iter=30), progress=False)
+    text = repr(r)
+    assert len(text) < 200 and "\n" not in text and f"a={r.x[0]:.6g}" in text
+    import dataclasses
+
+    r2 = dataclasses.replace(r, x=(119.97, 119.97, 1.19, 2.975, 10.0))
+    assert "a=119.97" in repr(r2) and "a=120," not in repr(r2)
+    assert "<table>" in r._repr_html_() and "119.97" in r2._repr_html_()
+
+
+def test_to_pandas_on_a_result_and_on_runs():
+    from cpm3prc.optimize import optimize_many
+
+    runs = optimize_many(seeds=[0, 1], settings=PSOSettings(max_iter=30))
+    df = runs.to_pandas()
+    assert list(df["seed"]) == [0, 1] and {"a", "l1", "t", "r", "w", "cost", "feasible", "g_freq_low"} <= set(df)
+    one = runs[1].to_pandas()
+    assert len(one) == 1 and one["cost"][0] == runs[1].cost
+    assert runs.best() in runs
+
+
+def test_design_file_round_trip_and_missing_run(tmp_path):
+    from cpm3prc.optimize import DESIGN_FILE_VERSION, load_design_file, optimize_many, save_design_file
+
+    problem = Problem(f_ctrl=25.0)
+    runs = optimize_many(problem, seeds=[2, 3], settings=PSOSettings(max_iter=40))
+    path = tmp_path / "design.json"
+    save_design_file(path, runs, problem)
+    data = json.loads(path.read_text())
+    assert data["schema"] == "cpm3prc.design-file" and data["schema_version"] == DESIGN_FILE_VERSION
+    assert data["units"]["a"] == "mm" and data["problem"]["f_ctrl"] == 25.0
+    assert [r["run"] for r in data["runs"]] == [0, 1] and data["runs"][1]["design"]["a"] == runs[1].x[0] * 1e-3
+    df = load_design_file(path)
+    assert df.problem == problem and [r.x for r in df.runs] == [r.x for r in runs]
+    assert df.design(run=1) == runs[1].design and df.design() == runs.best().design
+    with pytest.raises(ParameterError, match=r"run = 5 is not in design file .* runs 0\.\.1"):
+        df.design(run=5)
+    (tmp_path / "other.json").write_text('{"schema": "x", "runs": []}')
+    with pytest.raises(ParameterError, match="not a cpm3prc design file"):
+        load_design_file(tmp_path / "other.json")
+    (tmp_path / "new.json").write_text(json.dumps({**data, "schema_version": DESIGN_FILE_VERSION + 1}))
+    with pytest.raises(ParameterError, match="upgrade cpm3prc"):
+        load_design_file(tmp_path / "new.json")
+
+
+def test_problem_holds_no_actuator_and_knows_its_models():
+    from cpm3prc import TABLE2
+
+    soft = Problem(base=TABLE2.replace(k_pzt=1e6))
+    x = TABLE2_X.copy()
+    x[3] = 2.975
+    assert soft.evaluate(x)[1][0] > Problem().evaluate(x)[1][0]  # K_PZT of the design counts
+    with pytest.raises(ParameterError, match="k_pzt .* not a field of Problem.*base=TABLE2.replace"):
+        Problem(k_pzt=1e6)
+    with pytest.raises(ParameterError, match="model = 'fea' is not known: the models are 'paper', 'geometric'"):
+        Problem(model="fea")
+    with pytest.raises(ParameterError, match="l2_rule = 'fixed' with model='geometric'"):
+        Problem(model="geometric", l2_rule="fixed")
+
+
+def test_evaluate_contract_single_design_and_h():
+    p = Problem()
+    x = np.array([120.0, 121.0, 1.19, 2.975, 10.0])
+    f, g = p.evaluate(x)
+    assert f.shape == () and g.shape == (len(CONSTRAINTS),)
+    out = p.evaluate_all(np.stack([x, x]))
+    assert out["F"].shape == (2,) and out["G"].shape == (2, 5) and out["H"].tolist() == [[1.0], [1.0]]
+    np.testing.assert_array_equal(p.xl, [60, 60, 0.3, 2, 10])
+    assert not p.is_feasible(x, 1e-9) and p.is_feasible(np.array([120.0, 120.0, 1.19, 2.975, 10.0]), 1e-9)
+    assert fitness(p, x[None, :])[0] > INFEASIBLE_OFFSET  # the equality counts in the ranking

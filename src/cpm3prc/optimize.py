@@ -55,6 +55,10 @@ from .problem import CONSTRAINTS, VARIABLES, Problem
 __all__ = [
     "PSOSettings",
     "OptimizationResult",
+    "RunList",
+    "DesignFile",
+    "save_design_file",
+    "load_design_file",
     "optimize",
     "optimize_many",
     "fitness",
@@ -118,15 +122,21 @@ class PSOSettings(BaseModel):
         return self.w_start + (self.w_end - self.w_start) * frac
 
 
+def _num(x):
+    """A float for strict JSON: finite as is, else "inf" / "-inf" / "nan" (read back by float())."""
+    x = float(x)
+    return x if np.isfinite(x) else str(x)
+
+
 @dataclass(frozen=True)
 class OptimizationResult:
     """Outcome of one optimisation run (frozen).  Lengths of ``x`` in mm."""
 
     x: tuple[float, ...]  #: best design [a, l1, t, r, w] [mm]
     cost: float  #: Eq. 45 at x
-    g: tuple[float, ...]  #: constraint values at x (columns of :data:`~cpm3prc.problem.CONSTRAINTS`)
+    g: tuple[float, ...]  #: inequality constraints G at x (columns of :data:`~cpm3prc.problem.INEQUALITIES`)
     feasible: bool
-    max_violation: float  #: largest max(g, 0) at x (<= FEASIBILITY_TOL when feasible)
+    max_violation: float  #: largest violation at x: max(G, 0), |l1 - a| / a, bounds (<= FEASIBILITY_TOL when feasible)
     active: tuple[str, ...]  #: names of active constraints and variables at a bound
     stop_reason: StopReason
     n_iter: int
@@ -135,20 +145,49 @@ class OptimizationResult:
     problem: Problem = field(repr=False, compare=False)
     method: str = "pso"
 
+    def __post_init__(self):
+        if self.seed is not None:  # numpy integers (e.g. from np.arange) -> int, so that save() works
+            object.__setattr__(self, "seed", _check_seed(self.seed))
+
     @property
     def design(self) -> CPMParameters:
         """The best design as a full :class:`CPMParameters`."""
         return self.problem.design(np.array(self.x))
 
     def as_dict(self) -> dict:
-        """JSON-ready summary (lengths in mm)."""
-        out = {k: v for k, v in asdict(self).items() if k not in ("problem", "history", "x", "g")}
-        out.update(dict(zip(VARIABLES, self.x)))
-        out["g"] = dict(zip(CONSTRAINTS, self.g))
-        out["active"] = list(self.active)
-        out["history"] = list(self.history)
-        out["problem"] = self.problem.model_dump(mode="json")
+        """JSON-ready summary (lengths in mm; non-finite numbers as "inf" / "nan")."""
+        out = {
+            "method": self.method,
+            "seed": self.seed,
+            **{n: float(x) for n, x in zip(VARIABLES, self.x)},
+            "cost": _num(self.cost),
+            "feasible": bool(self.feasible),
+            "max_violation": _num(self.max_violation),
+            "g": {n: _num(v) for n, v in zip(CONSTRAINTS, self.g)},
+            "active": list(self.active),
+            "stop_reason": self.stop_reason,
+            "n_iter": int(self.n_iter),
+            "history": [_num(h) for h in self.history],
+            "problem": self.problem.model_dump(mode="json"),
+        }
         return out
+
+    def to_pandas(self):
+        """One-row ``pandas.DataFrame`` (lengths in mm): seed, method, a .. w, cost, feasible,
+        max_violation, stop_reason, n_iter, active, and one column ``g_<name>`` per inequality."""
+        return RunList([self]).to_pandas()
+
+    def _row(self) -> dict:
+        row = {"seed": self.seed, "method": self.method, **dict(zip(VARIABLES, self.x)), "cost": self.cost,
+               "feasible": self.feasible, "max_violation": self.max_violation, "stop_reason": self.stop_reason,
+               "n_iter": self.n_iter, "active": ", ".join(self.active)}
+        row.update({f"g_{n}": v for n, v in zip(CONSTRAINTS, self.g)})
+        return row
+
+    def __repr__(self) -> str:
+        x = ", ".join(f"{n}={v:.6g}" for n, v in zip(VARIABLES, self.x))
+        status = "feasible" if self.feasible else f"INFEASIBLE max_violation={self.max_violation:.3g}"
+        return f"<OptimizationResult {self.method} seed={self.seed} {status} cost={self.cost:.7g} [{x}] mm>"
 
     def __str__(self) -> str:
         a, l1, t, r, w = self.x
@@ -163,33 +202,172 @@ class OptimizationResult:
     def _repr_markdown_(self) -> str:
         head = "| " + " | ".join(f"{n} [mm]" for n in VARIABLES) + " | cost | feasible | stop | active |"
         sep = "|" + "---:|" * (len(VARIABLES) + 1) + "---|---|---|"
-        vals = " | ".join(f"{x:.4g}" for x in self.x)
+        vals = " | ".join(f"{x:.6g}" for x in self.x)
         row = f"| {vals} | {self.cost:.6f} | {self.feasible} | {self.stop_reason} | {', '.join(self.active)} |"
         return f"**OptimizationResult** ({self.method}, seed {self.seed})\n\n{head}\n{sep}\n{row}"
+
+    def _repr_html_(self) -> str:
+        import html
+
+        head = "".join(f"<th>{n} [mm]</th>" for n in VARIABLES) + "<th>cost</th><th>feasible</th><th>stop</th><th>active</th>"
+        vals = "".join(f"<td>{x:.6g}</td>" for x in self.x)
+        row = (f"{vals}<td>{self.cost:.6f}</td><td>{self.feasible}</td><td>{html.escape(self.stop_reason)}</td>"
+               f"<td>{html.escape(', '.join(self.active))}</td>")
+        return (f"<p><b>OptimizationResult</b> ({html.escape(self.method)}, seed {self.seed})</p>"
+                f"<table><tr>{head}</tr><tr>{row}</tr></table>")
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the result as JSON, atomically (a temporary file renamed into place)."""
         write_json_atomic(path, self.as_dict())
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "OptimizationResult":
-        """Read a result written by :meth:`save`."""
-        data = json.loads(Path(path).read_text())
-        problem = Problem(**{**data["problem"], "base": CPMParameters(**data["problem"]["base"])})
+    def from_dict(cls, data: dict, problem: Problem | None = None) -> "OptimizationResult":
+        """The result of :meth:`as_dict` (``problem``: use this one instead of the stored one)."""
+        if problem is None:
+            problem = _problem_from_dict(data["problem"])
         return cls(
-            x=tuple(data[n] for n in VARIABLES),
-            cost=data["cost"],
-            g=tuple(data["g"][n] for n in CONSTRAINTS),
-            feasible=data["feasible"],
-            max_violation=data["max_violation"],
+            x=tuple(float(data[n]) for n in VARIABLES),
+            cost=float(data["cost"]),
+            g=tuple(float(data["g"][n]) for n in CONSTRAINTS),
+            feasible=bool(data["feasible"]),
+            max_violation=float(data["max_violation"]),
             active=tuple(data["active"]),
             stop_reason=data["stop_reason"],
-            n_iter=data["n_iter"],
+            n_iter=int(data["n_iter"]),
             seed=data["seed"],
-            history=tuple(data["history"]),
+            history=tuple(float(h) for h in data["history"]),
             problem=problem,
             method=data.get("method", "pso"),
         )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "OptimizationResult":
+        """Read a result written by :meth:`save`."""
+        return cls.from_dict(json.loads(Path(path).read_text()))
+
+
+def _problem_from_dict(data: dict) -> Problem:
+    return Problem(**{**data, "base": CPMParameters(**data["base"])})
+
+
+class RunList(list):
+    """A list of :class:`OptimizationResult` (what :func:`optimize_many` returns), with
+    :meth:`to_pandas` and :meth:`best`."""
+
+    def to_pandas(self):
+        """One row per run (columns as :meth:`OptimizationResult.to_pandas`); needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover
+            raise ImportError("to_pandas() needs pandas: pip install pandas") from exc
+        return pd.DataFrame([r._row() for r in self])
+
+    def best(self) -> OptimizationResult:
+        """The feasible run of least cost, else the least violated (NaN ranks last)."""
+        return min(self, key=_rank)
+
+
+def _rank(r: OptimizationResult):
+    viol = r.max_violation if r.max_violation == r.max_violation else np.inf
+    cost = r.cost if r.cost == r.cost else np.inf
+    return (not r.feasible, viol if not r.feasible else 0.0, cost)
+
+
+# --- the design file (optimize --out) ----------------------------------------------------------
+
+#: Identifier and version of the design-file schema written by :func:`save_design_file`.
+DESIGN_FILE_SCHEMA = "cpm3prc.design-file"
+DESIGN_FILE_VERSION = 1
+#: Units of the design file.
+DESIGN_FILE_UNITS = {"x": "mm", "a": "mm", "l1": "mm", "t": "mm", "r": "mm", "w": "mm", "cost": "1 (Eq. 45)",
+                     "g": "1 (normalised, feasible <= 0)", "problem": "SI", "design": "SI"}
+
+
+@dataclass(frozen=True)
+class DesignFile:
+    """A design file read by :func:`load_design_file`: the problem and its runs."""
+
+    path: str
+    schema_version: int
+    problem: Problem
+    runs: tuple[OptimizationResult, ...]
+
+    def run(self, run: int | None = None) -> OptimizationResult:
+        """Run number ``run`` (0-based, in file order); None: the best (feasible, least cost)."""
+        if run is None:
+            return RunList(self.runs).best()
+        if isinstance(run, bool) or not isinstance(run, (int, np.integer)) or not 0 <= run < len(self.runs):
+            raise ParameterError(
+                f"run = {run!r} is not in design file {self.path!r}: it holds runs 0..{len(self.runs) - 1} "
+                f"({len(self.runs)} run{'s' if len(self.runs) != 1 else ''})"
+            )
+        return self.runs[int(run)]
+
+    def design(self, run: int | None = None) -> CPMParameters:
+        """The full :class:`CPMParameters` of run ``run`` (0-based; None: the best run)."""
+        return self.run(run).design
+
+    def to_pandas(self):
+        """One row per run (see :meth:`RunList.to_pandas`)."""
+        return RunList(self.runs).to_pandas()
+
+
+def save_design_file(path: str | os.PathLike, results, problem: Problem | None = None) -> None:
+    """Write the runs ``results`` of ``problem`` as a versioned design file (JSON, atomic).
+
+    Layout: ``{"schema": "cpm3prc.design-file", "schema_version": 1, "cpm3prc_version",
+    "units", "problem" (SI), "runs": [{"run": K, "design" (CPMParameters, SI), ...as_dict()}]}``.
+    ``problem`` defaults to the first run's.
+    """
+    from . import __version__
+
+    results = list(results)
+    if not results:
+        raise ParameterError("results is empty: a design file holds at least one run")
+    problem = results[0].problem if problem is None else problem
+    runs = []
+    for k, r in enumerate(results):
+        d = r.as_dict()
+        d.pop("problem")
+        runs.append({"run": k, **d, "design": r.design.model_dump(mode="json")})
+    write_json_atomic(path, {
+        "schema": DESIGN_FILE_SCHEMA,
+        "schema_version": DESIGN_FILE_VERSION,
+        "cpm3prc_version": __version__,
+        "units": DESIGN_FILE_UNITS,
+        "problem": problem.model_dump(mode="json"),
+        "runs": runs,
+    })
+
+
+def load_design_file(path: str | os.PathLike) -> DesignFile:
+    """Read a design file of :func:`save_design_file`; raises ParameterError for another file
+    or a newer schema version.  The file of older ``optimize --out`` ({"runs": [...]}, each
+    run with its problem) is read as schema version 0."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"design file {str(path)!r} cannot be read: {exc}") from None
+    if not isinstance(data, dict) or "runs" not in data:
+        raise ParameterError(f"{str(path)!r} is not a cpm3prc design file (no 'runs')")
+    version = data.get("schema_version", 0)
+    if data.get("schema", DESIGN_FILE_SCHEMA) != DESIGN_FILE_SCHEMA or not isinstance(version, int):
+        raise ParameterError(f"{str(path)!r} is not a cpm3prc design file (schema {data.get('schema')!r})")
+    if version > DESIGN_FILE_VERSION:
+        raise ParameterError(
+            f"design file {str(path)!r} has schema version {version}; this cpm3prc reads up to "
+            f"{DESIGN_FILE_VERSION}: upgrade cpm3prc"
+        )
+    try:
+        if version == 0:
+            runs = tuple(OptimizationResult.from_dict(r) for r in data["runs"])
+            problem = runs[0].problem
+        else:
+            problem = _problem_from_dict(data["problem"])
+            runs = tuple(OptimizationResult.from_dict(r, problem) for r in data["runs"])
+    except (KeyError, TypeError, IndexError) as exc:
+        raise ParameterError(f"design file {str(path)!r} is incomplete: missing {exc}") from None
+    return DesignFile(path=str(path), schema_version=version, problem=problem, runs=runs)
 
 
 @contextlib.contextmanager
@@ -398,6 +576,71 @@ def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None
         np.random.set_state(saved_state)
 
 
+def _lean_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None, callback=None):
+    """:func:`_pso_loop` without the pyswarms objects in the loop: the same operators
+    (``compute_pbest``, ``Star.compute_gbest``, ``compute_velocity`` with the
+    ``"unmodified"`` clamp, ``compute_position`` with ``"nearest"``) written out on
+    arrays, in the same floating-point order and with the same draws from numpy's global
+    RNG, so that it returns bit for bit what :func:`_pso_loop` returns
+    (tests/test_optimize.py checks it).  At 40 particles pyswarms' per-call overhead
+    (attribute access, try/except, handler dispatch, mask copies) was half the loop's cost.
+    """
+    P = _import_pyswarms()[0]
+    n = settings.n_particles
+    lo_u, hi_u = np.zeros(ndim), np.ones(ndim)
+    vmin, vmax = -settings.velocity_clamp, settings.velocity_clamp
+    c1, c2 = settings.c1, settings.c2
+    saved_state = np.random.get_state()
+    np.random.seed(_global_seed(seed))
+    try:
+        swarm = P.create_swarm(n_particles=n, dimensions=ndim,
+                               options={"c1": c1, "c2": c2, "w": settings.w_start},
+                               bounds=(lo_u, hi_u), clamp=(vmin, vmax))
+        pos, vel = swarm.position, swarm.velocity
+        pbest_pos, pbest_cost = pos.copy(), np.full(n, np.inf)
+        best_pos, best_cost = None, np.inf
+        history: list[float] = []
+        stop: StopReason = "max_iter"
+        rule = _StopRule(settings)
+        uniform, where = np.random.uniform, np.where
+        shape = (n, ndim)
+        try:
+            for it in range(settings.max_iter):
+                w = settings.inertia(it)
+                current = cost(pos)
+                better = current < pbest_cost  # compute_pbest
+                pbest_pos = where(~better[:, None], pbest_pos, pos)
+                pbest_cost = where(~better, pbest_cost, current)
+                k = int(pbest_cost.argmin())  # Star.compute_gbest
+                if pbest_cost[k] < best_cost:
+                    best_pos, best_cost = pbest_pos[k], pbest_cost[k]
+                history.append(float(best_cost))
+                if callback is not None:
+                    callback(it, history[-1])
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
+                reason = rule.update(history[-1])
+                if reason is not None:
+                    stop = reason
+                    break
+                cognitive = c1 * uniform(0, 1, shape) * (pbest_pos - pos)  # compute_velocity
+                social = c2 * uniform(0, 1, shape) * (best_pos - pos)
+                v = (w * vel) + cognitive + social
+                v = where(v <= vmin, vmin, v)
+                vel = where(v >= vmax, vmax, v)
+                x = pos + vel  # compute_position, "nearest"
+                x = where(x < lo_u, lo_u, x)
+                pos = where(x > hi_u, hi_u, x)
+        except KeyboardInterrupt:
+            stop = "interrupted"
+        if best_pos is None:  # interrupted before the first evaluation
+            best_pos = pos[0]
+        return np.asarray(best_pos), history, stop
+    finally:
+        np.random.set_state(saved_state)
+
+
 def optimize(
     problem: Problem | None = None,
     *,
@@ -447,9 +690,7 @@ def optimize(
 
     bar = _progress_bar(progress, settings.max_iter)
     try:
-        best_u, history, stop = _pso_loop(
-            cost, len(VARIABLES), settings, seed, bar, callback
-        )
+        best_u, history, stop = _lean_loop(cost, len(VARIABLES), settings, seed, bar, callback)
     finally:
         if bar is not None:
             bar.close()
@@ -470,7 +711,7 @@ def optimize_many(
     settings: PSOSettings | None = None,
     polish: bool = False,
     backend: Literal["numpy", "numba"] = "numpy",
-) -> list[OptimizationResult]:
+) -> RunList:
     """Independent PSO runs, one per seed, advanced together: the same results as
     ``[optimize(problem, seed=s, settings=settings, polish=polish) for s in seeds]``.
 
@@ -586,7 +827,7 @@ def optimize_many(
     except KeyboardInterrupt:
         for i in np.flatnonzero(running):
             stops[i] = "interrupted"
-    results = []
+    results = RunList()
     for i, seed in enumerate(seeds):
         u = best_pos[i] if histories[i] else pos[i, 0]
         best_x = _repair(problem, (lo + u * span)[None, :])[0]

@@ -375,11 +375,11 @@ class Problem(BaseModel):
         repair, deb = K.repair, K.deb_fitness
 
         def cost(U):
-            X = repair(lo + U * span, l1_lo, l1_hi) * _MM
-            out = assemble(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4], c)
-            G = np.empty((U.shape[0], 5))
-            G[:, 0], G[:, 1], G[:, 2], G[:, 3], G[:, 4] = out[1], out[2], out[3], out[4], out[5]
-            return deb(out[0], G, offset)
+            a, l1, t, r, w = repair(lo + U * span, l1_lo, l1_hi).T * _MM  # contiguous columns [m]
+            out = assemble(a, l1, t, r, w, c)
+            G = np.empty((5, U.shape[0]))
+            G[0], G[1], G[2], G[3], G[4] = out[1], out[2], out[3], out[4], out[5]
+            return deb(out[0], G.T, offset)
 
         return cost
 
