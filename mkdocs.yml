@@ -46,6 +46,7 @@ markdown_extensions:
   - admonition
   - attr_list
   - footnotes
+  - md_in_html
   - tables
   - toc:
       permalink: true

@@ -99,6 +99,9 @@ def test_every_formula_is_typeset(site: Path) -> None:
     math_pages = 0
     for md in sorted((ROOT / "docs").rglob("*.md")):
         src = md.read_text(encoding="utf-8")
+        src = re.sub(r"```.*?```", "", src, flags=re.S)  # code blocks,
+        src = re.sub(r"`[^`\n]*`", "", src)  # code spans and indented blocks (mkdocstrings options)
+        src = "\n".join(ln for ln in src.splitlines() if not ln.startswith("    "))
         if not re.search(r"\$\$|(?<!\\)\$[^$\s][^$]*\$", src):
             continue
         rel = md.relative_to(ROOT / "docs").with_suffix("")
