@@ -118,3 +118,45 @@ def test_table1_platform_close_to_table2_platform(identified):
     # Table 1 with Table 2's platform side: 12.6 Hz is reproduced to 0.5 %.
     t1 = TABLE1.replace(platform_ratio=side2 / TABLE1.w)
     assert dynamics.natural_frequencies(t1)[0] == pytest.approx(12.6, rel=0.005)
+
+
+# --- Eq. 38 for any lever ratio, and the geometric mass model (issue 9) ----------------------
+
+
+def test_eq38_for_any_lever_ratio():
+    """A_p = 3 on Table 1: K of Eq. 39 and M of Eq. 38 both with A_p = 3 (l2 held) give 9.50 Hz
+    (docs/theory/dynamics.md); the printed coefficients assumed A_p = 2 and gave 14.24 Hz."""
+    design = TABLE1.replace(amplification=3.0)
+    assert dynamics.mass_coefficients(3.0) == pytest.approx((9.0, 9.0, 6.0, 1.0, 30.0))
+    assert dynamics.mass_coefficients(2.0) == pytest.approx(dynamics.MASS_COEFFICIENTS)
+    assert dynamics.natural_frequencies(design)[0] == pytest.approx(9.50, abs=0.005)
+    # by hand: f = sqrt(K / M) / 2 pi with both at A_p = 3
+    m = dynamics.part_masses(design)
+    M = 9 * (m.m0 + m.m1 + 2 / 3 * m.m2 + 10 / 3 * m.m4) + m.m3
+    K = statics.actuation_stiffness(design, "eq39")
+    assert dynamics.natural_frequencies(design)[0] == pytest.approx(np.sqrt(K / M) / (2 * np.pi), rel=1e-12)
+
+
+def test_geometric_mass_model_gives_six_modes_with_translations_first():
+    f = dynamics.natural_frequencies(TABLE1, mass_model="geometric")
+    assert f.shape == (6,) and np.all(np.diff(f) >= 0) and np.all(f > 0)
+    modal = dynamics.modal_analysis(TABLE1, mass_model="geometric")
+    assert set(modal.kinds[:3]) <= {"u_x", "u_y", "u_z"}
+    # three nearly equal translation modes (the stage is symmetric up to the limbs' handedness)
+    assert np.allclose(f[:3], f[0], rtol=0.01)
+    # the identified model is still the default and unchanged
+    assert dynamics.natural_frequencies(TABLE1)[0] == pytest.approx(12.6, rel=0.01)
+
+
+def test_geometric_model_has_no_identified_constant():
+    """The identified leg_depth and platform_ratio do not enter the geometric frequencies."""
+    other = TABLE1.replace(leg_depth=1e-3, platform_ratio=1.0)
+    assert np.allclose(dynamics.natural_frequencies(other, "geometric"),
+                       dynamics.natural_frequencies(TABLE1, "geometric"), rtol=1e-12)
+
+
+def test_unknown_mass_model_lists_the_models():
+    with pytest.raises(ParameterError, match="mass_model = 'fea' is not known: use one of identified, geometric"):
+        dynamics.natural_frequencies(TABLE1, mass_model="fea")
+    with pytest.raises(ParameterError, match="apply only to mass_model='geometric'"):
+        dynamics.natural_frequencies(TABLE1, links="rigid")

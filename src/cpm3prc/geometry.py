@@ -512,9 +512,7 @@ class StageGeometry:
         """
         found = _overlaps(self) + _notch_fits(self) + _walls(self) + _arms(self)
         if found and raise_on_error:
-            raise GeometryError(
-                f"the stage geometry has {len(found)} problem(s): " + "; ".join(f.message for f in found)
-            )
+            raise GeometryError(f"the stage geometry has {len(found)} problem(s): " + _summarise(found))
         return found
 
     def __repr__(self) -> str:
@@ -872,6 +870,25 @@ def effective_mass(params, layout: Layout | None = None):
 # --------------------------------------------------------------------------------------
 
 _TOL = 1e-9  # [m] touching faces are not an overlap
+
+
+def _summarise(found: list[Finding]) -> str:
+    """The findings' messages, the three limbs' copies of one problem said once."""
+    import re
+
+    groups: dict[str, list[int]] = {}
+    for f in found:
+        limbs = sorted({int(k) for k in re.findall(r"limb(\d)\.", f.message)})
+        key = re.sub(r"limb\d\.", "limb{k}.", f.message)
+        groups.setdefault(key, []).extend(limbs or [-1])
+    out = []
+    for key, limbs in groups.items():
+        ks = sorted(set(k for k in limbs if k >= 0))
+        if len(ks) > 1:
+            out.append(key.replace("limb{k}.", f"limb{ks[0]}.") + f" (and the same in limb(s) {', '.join(map(str, ks[1:]))})")
+        else:
+            out.append(key.replace("limb{k}.", f"limb{ks[0]}." if ks else ""))
+    return "; ".join(out)
 
 
 def _solids(g: StageGeometry):
