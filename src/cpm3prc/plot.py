@@ -229,7 +229,11 @@ def design_space(
         f, g = problem.evaluate(X)
     f = f.reshape(A.shape)
     g = g.reshape(*A.shape, len(CONSTRAINTS))
-    feasible = np.all(g <= FEASIBILITY_TOL, axis=-1)
+    # The inequalities G of the problem, and the bounds as one normalised column (<= 0
+    # inside); l1 = a holds on the slice by construction.
+    columns = {name: g[..., j] for j, name in enumerate(CONSTRAINTS)}
+    columns["bounds"] = problem.bound_violation(X).reshape(A.shape)
+    feasible = np.all(np.stack(list(columns.values()), axis=-1) <= FEASIBILITY_TOL, axis=-1)
 
     fig = _figure(figsize=(8.4, 7.2))
     ax = fig.subplots()
@@ -247,7 +251,7 @@ def design_space(
     palette = ["tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:gray", "tab:pink"]
     drawn, inactive = 0, []
     for name, label in _CONSTRAINT_LABELS.items():
-        gj = g[..., CONSTRAINTS.index(name)]
+        gj = columns[name]
         # The boundary is drawn at g = FEASIBILITY_TOL: "bounds" is 0, not negative, inside
         # the bounds on this slice (w sits at w_min), and "validity" is 0 up to round-off
         # everywhere when r = 2.5 t.
