@@ -92,15 +92,15 @@ def test_scipy_differential_evolution_vectorised(problem, optimum):
 
 
 def test_pyswarms_global_best(problem, optimum):
-    with _quiet_pyswarms():
-        from pyswarms.single import GlobalBestPSO
-
-        obj = problem.pyswarms_objective()
-        pso = GlobalBestPSO(40, obj.dimensions, options={"c1": 1.5, "c2": 1.5, "w": 0.7}, bounds=obj.bounds)
+    obj = problem.pyswarms_objective()
     state = np.random.get_state()
-    np.random.seed(0)
+    np.random.seed(0)  # pyswarms draws from numpy's global RNG, also when it makes the swarm
     try:
-        cost, pos = pso.optimize(obj, 1000, verbose=False)
+        with _quiet_pyswarms():
+            from pyswarms.single import GlobalBestPSO
+
+            pso = GlobalBestPSO(40, obj.dimensions, options={"c1": 1.49445, "c2": 1.49445, "w": 0.729}, bounds=obj.bounds)
+        cost, pos = pso.optimize(obj, 1500, verbose=False)
     finally:
         np.random.set_state(state)
     x = obj.x(pos)

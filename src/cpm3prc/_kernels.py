@@ -57,15 +57,22 @@ def part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):
     )
 
 
-def mass_sum(parts):
-    """Eq. 38: 4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 [kg] (written out, so numba compiles it too)."""
-    c = MASS_COEFFICIENTS
+def mass_coefficients(ap):
+    """Factors of m0..m4 in Eq. 38 for a lever ratio A_p [-]: A_p^2, A_p^2, 2 A_p^2 / 3, 1, 10 A_p^2 / 3
+    (the paper's 4, 4, 8/3, 1, 40/3 at A_p = 2; docs/theory/dynamics.md)."""
+    a2 = ap * ap
+    return (a2, a2, 2.0 * a2 / 3.0, 1.0, 10.0 * a2 / 3.0)
+
+
+def mass_sum(parts, ap=2.0):
+    """Eq. 38: sum of c_i m_i with :func:`mass_coefficients` (written out, so numba compiles it too) [kg]."""
+    c = mass_coefficients(ap)
     return c[0] * parts[0] + c[1] * parts[1] + c[2] * parts[2] + c[3] * parts[3] + c[4] * parts[4]
 
 
-def effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio):
-    """Eq. 38 with the part masses of :func:`part_masses` [kg]."""
-    return mass_sum(part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio))
+def effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio, ap=2.0):
+    """Eq. 38 with the part masses of :func:`part_masses` [kg], for a lever ratio A_p [-]."""
+    return mass_sum(part_masses(rho, a, l1, l2, l3, w, leg_depth, platform_ratio), ap)
 
 
 def frequency(K, M):
@@ -210,10 +217,11 @@ CONSTANTS = ("E", "rho", "sigma_y", "l", "l2", "l3", "amplification", "stroke", 
 
 
 def paper_model(a, l1, t, r, w, E, rho, l2_fixed, l3, ap, leg_depth, platform_ratio, lever):
-    """The paper's model of Section 7: (l2 [m], k of Eq. 27 [N m/rad], M of Eq. 38 [kg]) with the
-    part masses of Fig. 6 (:func:`part_masses`; leg_depth and platform_ratio identified)."""
+    """The paper's model of Section 7: (l2 [m], k of Eq. 27 [N m/rad], M of Eq. 38 for the lever
+    ratio A_p [kg]) with the part masses of Fig. 6 (:func:`part_masses`; leg_depth and
+    platform_ratio identified)."""
     l2 = l2_rule(l1, ap, l2_fixed, lever)
-    return l2, k_rot(E, w, t, r), effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio)
+    return l2, k_rot(E, w, t, r), effective_mass(rho, a, l1, l2, l3, w, leg_depth, platform_ratio, ap)
 
 
 def paper_outputs(a, l1, t, r, w, c):

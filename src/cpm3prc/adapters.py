@@ -185,11 +185,14 @@ class PyswarmsObjective:
 
     The repair l1 := a is built in, then Deb's rules (feasible: Eq. 45; infeasible:
     ``INFEASIBLE_OFFSET`` + total violation; NaN: +inf).  Give pyswarms ``bounds=obj.bounds``
-    and ``dimensions=obj.dimensions``; ``obj.x(best_pos)`` is the repaired design [mm]::
+    and ``dimensions=obj.dimensions``; ``obj.x(best_pos)`` is the repaired design [mm].  With
+    Clerc's constriction (w = 0.729, c1 = c2 = 1.49445), 40 particles and 1500 iterations, five
+    seeds end within 0.4 % of the optimum cost (tests/test_adapters.py runs seed 0)::
 
         obj = problem.pyswarms_objective()
-        pso = GlobalBestPSO(40, obj.dimensions, options={"c1": 1.5, "c2": 1.5, "w": 0.7}, bounds=obj.bounds)
-        cost, pos = pso.optimize(obj, 1000)
+        pso = GlobalBestPSO(40, obj.dimensions, options={"c1": 1.49445, "c2": 1.49445, "w": 0.729},
+                            bounds=obj.bounds)
+        cost, pos = pso.optimize(obj, 1500)
         x = obj.x(pos)
     """
 

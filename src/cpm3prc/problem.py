@@ -248,8 +248,7 @@ class Problem(BaseModel):
         return l2, k, geometric_effective_mass(c, a, l1, l2, t, r, w)
 
     def _cols(self) -> dict:
-        c = self._c
-        return dict(zip(K.CONSTANTS, c)) | {"nu": self.base.nu}
+        return {n: getattr(self.base, n) for n in type(self.base).model_fields} | dict(zip(K.CONSTANTS, self._c))
 
     def _assembled(self, a, l1, t, r, w, cols: dict | None = None):
         """:func:`cpm3prc._kernels.assemble` at designs (lengths in m) under this problem's model."""
@@ -275,7 +274,7 @@ class Problem(BaseModel):
             l2 = K.l2_rule(l1, b.amplification, np.full_like(l1, b.l2), self.l2_rule == "lever")
             Kq = statics.stiffness_eq39(b.E, w, t, r, b.l, l2, a, b.amplification)
             masses = dynamics.part_masses_from_dimensions(b.rho, a, l1, l2, b.l3, w, b.leg_depth, b.platform_ratio)
-            return dynamics.frequency(Kq, dynamics.effective_mass(masses))
+            return dynamics.frequency(Kq, dynamics.effective_mass(masses, b.amplification))
         return self._assembled(a, l1, t, r, w)[8]
 
     def objective_terms(self, X) -> dict[str, np.ndarray]:
@@ -475,15 +474,15 @@ class Problem(BaseModel):
 
 
 def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
-    """Effective mass M of Eq. 38 for any A_p from the parametric geometry [kg] (lengths in m).
+    """Effective mass M [kg] of designs (lengths in m) from the parametric geometry:
+    :func:`cpm3prc.geometry.effective_mass` (Eq. 38 completed, for any A_p, no identified
+    constant; its lever is l2 = l1 / A_p), the other fields from ``c`` (SI)."""
+    from types import SimpleNamespace
 
-    PLACEHOLDER: waits for the lead's vectorised geometric part masses and Eq. 38
-    generalised to any A_p (issue 11, "masses from the geometry").
-    """
-    raise NotImplementedError(
-        "model='geometric' needs the geometric mass model (part masses of the parametric geometry and "
-        "Eq. 38 for any A_p), not yet available"
-    )
+    from . import geometry
+
+    fields = {k: c[k] for k in ("rho", "b", "l", "l3", "amplification")}
+    return geometry.effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
 
 
 _DISPLAY = {"m": ("mm", 1e-3), "Hz": ("Hz", 1.0), "1": ("", 1.0)}
