@@ -75,3 +75,165 @@ def test_gmsh_session_finalizes_on_error():
         with gmsh_session():
             raise RuntimeError("boom")
     assert not gmsh.isInitialized()
+
+
+# --- STEP ---------------------------------------------------------------------------
+
+import os  # noqa: E402
+
+import ezdxf  # noqa: E402  (the [cad] extra)
+
+from cpm3prc import cad  # noqa: E402
+from cpm3prc.errors import CPMValueError, GeometryError  # noqa: E402
+
+
+def test_step_round_trip_volume(geom, tmp_path):
+    path = cad.export_step(geom, tmp_path / "stage.step")
+    assert path.is_file()
+    volume, n = cad.read_step_volume(path)
+    assert n == 1  # one monolithic solid
+    assert volume == pytest.approx(geom.volume, rel=1e-6)
+    text = path.read_text(errors="replace")
+    assert "SI_UNIT(.MILLI.,.METRE.)" in text
+    assert [p.name for p in tmp_path.iterdir()] == ["stage.step"]  # no temporary file left
+
+
+def test_step_fragmented_round_trip(tmp_path):
+    geom = geometry.build(DESIGNS["table2_l2_half"])
+    path = cad.export_step(geom, tmp_path / "parts.step", solids="fragmented")
+    volume, n = cad.read_step_volume(path)
+    assert n == len(geom.hinges) + sum(len(b.boxes) for b in geom.bodies)
+    assert volume == pytest.approx(geom.volume, rel=1e-6)
+
+
+@pytest.mark.parametrize("case", ["missing_parent", "parent_is_file", "is_directory", "empty"])
+def test_step_bad_path_is_refused_before_work(tmp_path, monkeypatch, case):
+    (tmp_path / "afile").write_text("x")
+    path = {"missing_parent": tmp_path / "nope" / "s.step", "parent_is_file": tmp_path / "afile" / "s.step",
+            "is_directory": tmp_path, "empty": ""}[case]
+    import cpm3prc._occ as occ_mod
+
+    def no_work(*a, **k):
+        raise AssertionError("the path must be checked before the solid is built")
+
+    monkeypatch.setattr(occ_mod, "build_occ", no_work)
+    with pytest.raises(CPMValueError, match="STEP"):
+        cad.export_step(geometry.build(TABLE1), path)
+
+
+def test_step_failure_leaves_no_partial_file(tmp_path, monkeypatch):
+    target = tmp_path / "stage.step"
+    target.write_text("old contents")
+
+    def broken_write(name):
+        with open(name, "w") as fh:
+            fh.write("ISO-10303-21; half a file")
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(gmsh, "write", broken_write)
+    with pytest.raises(RuntimeError, match="disk full"):
+        cad.export_step(geometry.build(DESIGNS["table2_l2_half"]), target, solids="fragmented")
+    assert target.read_text() == "old contents"  # the old file is intact
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["stage.step"]
+    assert not gmsh.isInitialized()
+
+
+def test_step_unknown_solids_option(tmp_path):
+    with pytest.raises(CPMValueError, match="solids"):
+        cad.export_step(geometry.build(TABLE1), tmp_path / "s.step", solids="glued")
+
+
+# --- DXF ----------------------------------------------------------------------------
+
+
+def test_dxf_round_trip_area_closed_true_arcs(geom, tmp_path):
+    files = cad.export_dxf(geom, tmp_path / "dxf")
+    assert [f.name for f in files] == [f"{p.name}.dxf" for p in geom.profiles]
+    assert sorted(p.name for p in (tmp_path / "dxf").iterdir()) == sorted(f.name for f in files)
+    for f, prof in zip(files, geom.profiles):
+        doc = ezdxf.readfile(f)
+        assert doc.header["$INSUNITS"] == 4  # mm
+        msp = doc.modelspace()
+        types = {e.dxftype() for e in msp}
+        assert types <= {"LWPOLYLINE", "CIRCLE"}
+        polys = list(msp.query("LWPOLYLINE"))
+        assert polys and all(p.closed for p in polys)
+        # every notch is a true arc: a semicircle of radius r centred on the notch centre
+        arcs = [a for p in polys for a in p.virtual_entities() if a.dxftype() == "ARC"]
+        assert len(arcs) == len(prof.notches)
+        want = sorted((round(u * 1e3, 6), round(v * 1e3, 6), round(r * 1e3, 6)) for u, v, r in prof.notches)
+        got = sorted((round(a.dxf.center.x, 6), round(a.dxf.center.y, 6), round(a.dxf.radius, 6)) for a in arcs)
+        assert got == want
+        for a in arcs:
+            span = (a.dxf.end_angle - a.dxf.start_angle) % 360.0
+            assert span == pytest.approx(180.0, abs=1e-9)
+        # only the notches are curved: the rest are lines
+        lines = [e for p in polys for e in p.virtual_entities() if e.dxftype() != "ARC"]
+        assert {e.dxftype() for e in lines} == {"LINE"}
+        circles = list(msp.query("CIRCLE"))
+        assert len(circles) == len(prof.holes)
+        got = cad.dxf_area(f)
+        assert got["closed"] and got["n_arcs"] == len(prof.notches)
+        assert got["area"] == pytest.approx(prof.area, rel=1e-6)
+
+
+def test_dxf_area_is_independent_of_the_writer(tmp_path):
+    """ezdxf's own flattening of the outlines gives the same area (to the flattening's
+    accuracy), so dxf_area's exact arc formula is not checking itself."""
+    from ezdxf import path as ezpath
+
+    geom = geometry.build(DESIGNS["table2_l2_half"])
+    f = cad.export_dxf(geom, tmp_path)[1]  # an "A" plate: holes and inner voids
+    msp = ezdxf.readfile(f).modelspace()
+    total = 0.0
+    areas = []
+    for e in msp.query("LWPOLYLINE"):
+        pts = np.array([(v.x, v.y) for v in ezpath.make_path(e).flattening(1e-5)])
+        areas.append(0.5 * np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
+    outer = max(areas, key=abs)
+    total = abs(outer) - sum(abs(a) for a in areas if a is not outer)
+    total -= sum(np.pi * c.dxf.radius**2 for c in msp.query("CIRCLE"))
+    assert total * 1e-6 == pytest.approx(geom.profiles[1].area, rel=1e-5)
+
+
+def test_profile_outline_loops_have_material_on_the_left():
+    geom = geometry.build(TABLE1)
+    for prof in geom.profiles:
+        loops = cad.profile_outline(prof)
+        outer = max(loops, key=lambda L: abs(L.area))
+        assert outer.area > 0  # counter-clockwise
+        assert all(L.area < 0 for L in loops if L is not outer)  # inner voids clockwise
+        assert set(b for L in loops for b in L.bulges) <= {0.0, -1.0}
+
+
+def test_notch_off_the_outline_is_a_geometry_error():
+    from dataclasses import replace
+
+    prof = geometry.build(TABLE1).profiles[0]
+    u0, u1, v0, v1 = prof.rects[0]
+    bad = replace(prof, notches=prof.notches + ((0.5 * (u0 + u1), 0.5 * (v0 + v1), 1e-4),))
+    with pytest.raises(GeometryError, match="notch"):
+        cad.profile_outline(bad)
+
+
+def test_dxf_bad_directory_is_refused_and_failure_writes_nothing(tmp_path, monkeypatch):
+    (tmp_path / "afile").write_text("x")
+    geom = geometry.build(TABLE1)
+    for bad in (tmp_path / "afile", tmp_path / "missing" / "deeper"):
+        with pytest.raises(CPMValueError, match="DXF"):
+            cad.export_dxf(geom, bad)
+    out = tmp_path / "out"
+    calls = []
+    real_saveas = ezdxf.document.Drawing.saveas
+
+    def flaky(self, name, *a, **k):
+        calls.append(name)
+        if len(calls) == 3:
+            raise OSError("disk full")
+        return real_saveas(self, name, *a, **k)
+
+    monkeypatch.setattr(ezdxf.document.Drawing, "saveas", flaky)
+    with pytest.raises(OSError, match="disk full"):
+        cad.export_dxf(geom, out)
+    assert list(out.iterdir()) == []  # all or nothing
+    assert os.path.isdir(out)

@@ -22,6 +22,7 @@ All lengths are SI [m], as in :mod:`cpm3prc.geometry`.
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
@@ -83,6 +84,8 @@ class OccModel:
 
     Attributes
     ----------
+    scale : float
+        Model units per metre (1: the tags' geometry is in m).
     body_volumes : dict[str, list[int]]
         Body name -> its volume tags (one per box of the body).
     hinge_volumes : dict[str, list[int]]
@@ -97,6 +100,7 @@ class OccModel:
         Volume tags of the mobile platform.
     """
 
+    scale: float = 1.0
     body_volumes: dict[str, list[int]] = field(default_factory=dict)
     hinge_volumes: dict[str, list[int]] = field(default_factory=dict)
     hole_surfaces: dict[str, list[int]] = field(default_factory=dict)
@@ -113,20 +117,22 @@ class OccModel:
     def volume(self) -> float:
         """Total volume of the OCC solid [m^3] (``gmsh.model.occ.getMass`` summed)."""
         gmsh = require_gmsh()
-        return float(sum(gmsh.model.occ.getMass(3, t) for t in self.volumes))
+        return float(sum(gmsh.model.occ.getMass(3, t) for t in self.volumes)) / self.scale**3
 
 
-def _add_box(occ: Any, box: Any) -> int:
-    lo, size = np.asarray(box.lo, float), np.asarray(box.size, float)
+def _add_box(occ: Any, box: Any, k: float) -> int:
+    lo, size = k * np.asarray(box.lo, float), k * np.asarray(box.size, float)
     return occ.addBox(*lo, *size)
 
 
-def _add_cylinder(occ: Any, centre: np.ndarray, axis: np.ndarray, length: float, radius: float) -> int:
-    """A cylinder of ``length`` centred on ``centre`` along unit ``axis``, overrun at both ends."""
-    L = length * (1.0 + 2.0 * _OVERRUN)
-    base = np.asarray(centre, float) - 0.5 * L * np.asarray(axis, float)
+def _add_cylinder(occ: Any, centre: np.ndarray, axis: np.ndarray, length: float, radius: float,
+                  k: float) -> int:
+    """A cylinder of ``length`` centred on ``centre`` along unit ``axis``, overrun at both
+    ends, all lengths times ``k``."""
+    L = k * length * (1.0 + 2.0 * _OVERRUN)
+    base = k * np.asarray(centre, float) - 0.5 * L * np.asarray(axis, float)
     d = L * np.asarray(axis, float)
-    return occ.addCylinder(*base, *d, radius)
+    return occ.addCylinder(*base, *d, k * radius)
 
 
 def _containing_box(body: Any, point: np.ndarray) -> int:
@@ -136,7 +142,7 @@ def _containing_box(body: Any, point: np.ndarray) -> int:
     raise CPMValueError(f"hole centre {point} lies in no box of body {body.name}")
 
 
-def build_occ(geom: Any, *, fragment: bool = True) -> OccModel:
+def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0) -> OccModel:
     """Build the stage's solid in the current gmsh model with ``gmsh.model.occ``.
 
     Parameters
@@ -148,6 +154,10 @@ def build_occ(geom: Any, *, fragment: bool = True) -> OccModel:
         conforming faces while staying separate volume entities.  With ``False``
         the volumes are independent (faces duplicated), which is enough for a STEP
         file or a volume check.
+    scale : float
+        Model units per metre (default 1: the model is in m, as the geometry; 1000
+        builds it in mm, for a STEP file).  Scaling at construction keeps the notch and
+        hole cylinders exact (``occ.dilate`` would turn them into approximate B-splines).
 
     Returns
     -------
@@ -157,6 +167,8 @@ def build_occ(geom: Any, *, fragment: bool = True) -> OccModel:
 
     Must be called inside :func:`gmsh_session` (or an initialised gmsh).
     """
+    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+        raise CPMValueError(f"scale = {scale!r} model units per metre is invalid: allowed range is 0 < scale < inf")
     gmsh = require_gmsh()
     occ = gmsh.model.occ
     owners: list[tuple[str, str]] = []  # ("body"|"hinge", name) per volume, in creation order
@@ -166,9 +178,9 @@ def build_occ(geom: Any, *, fragment: bool = True) -> OccModel:
         for hole in body.holes:
             cut_in.setdefault(_containing_box(body, np.asarray(hole.centre, float)), []).append(hole)
         for k, bx in enumerate(body.boxes):
-            v = _add_box(occ, bx)
+            v = _add_box(occ, bx, scale)
             if k in cut_in:
-                tools = [(3, _add_cylinder(occ, h.centre, h.axis, h.depth, h.diameter / 2.0))
+                tools = [(3, _add_cylinder(occ, h.centre, h.axis, h.depth, h.diameter / 2.0, scale))
                          for h in cut_in[k]]
                 out, _ = occ.cut([(3, v)], tools)
                 if len(out) != 1:
@@ -177,8 +189,8 @@ def build_occ(geom: Any, *, fragment: bool = True) -> OccModel:
             tags.append(v)
             owners.append(("body", body.name))
     for hg in geom.hinges:
-        v = _add_box(occ, hg.blank)
-        tools = [(3, _add_cylinder(occ, c, hg.axis, hg.w, hg.r)) for c in hg.notch_centres]
+        v = _add_box(occ, hg.blank, scale)
+        tools = [(3, _add_cylinder(occ, c, hg.axis, hg.w, hg.r, scale)) for c in hg.notch_centres]
         out, _ = occ.cut([(3, v)], tools)
         if len(out) != 1:
             raise CPMValueError(f"cutting the notches of {hg.name} gave {len(out)} solids, not 1")
@@ -198,18 +210,18 @@ def build_occ(geom: Any, *, fragment: bool = True) -> OccModel:
             new_tags.append(vols[0])
         tags = new_tags
     occ.synchronize()
-    model = OccModel()
+    model = OccModel(scale=float(scale))
     for (kind, name), t in zip(owners, tags):
         target = model.body_volumes if kind == "body" else model.hinge_volumes
         target.setdefault(name, []).append(t)
     model.platform_volumes = list(model.body_volumes.get(geom.platform, []))
     for hole in geom.holes:
-        model.hole_surfaces[hole.name] = _hole_wall(gmsh, hole, model.body_volumes[hole.body])
+        model.hole_surfaces[hole.name] = _hole_wall(gmsh, hole, model.body_volumes[hole.body], scale)
     for seat in geom.pzt:
         model.pzt_contact[seat.limb] = _faces_on_plane(
-            gmsh, model.body_volumes[seat.input_body], seat.contact, seat.axis)
+            gmsh, model.body_volumes[seat.input_body], scale * seat.contact, seat.axis, scale)
         model.pzt_seat[seat.limb] = _faces_on_plane(
-            gmsh, model.body_volumes[seat.seat_body], seat.seat, seat.axis)
+            gmsh, model.body_volumes[seat.seat_body], scale * seat.seat, seat.axis, scale)
     return model
 
 
@@ -222,12 +234,12 @@ def _boundary_surfaces(gmsh: Any, volumes: list[int]) -> list[int]:
     return out
 
 
-def _hole_wall(gmsh: Any, hole: Any, volumes: list[int]) -> list[int]:
+def _hole_wall(gmsh: Any, hole: Any, volumes: list[int], k: float) -> list[int]:
     """Surfaces of ``volumes`` that lie inside the hole's cylinder (its wall)."""
-    c, ax = np.asarray(hole.centre, float), np.abs(np.asarray(hole.axis, float))
-    rad = hole.diameter / 2.0
-    half = ax * hole.depth / 2.0 + (1.0 - ax) * rad
-    eps = _BBOX_TOL
+    c, ax = k * np.asarray(hole.centre, float), np.abs(np.asarray(hole.axis, float))
+    rad = k * hole.diameter / 2.0
+    half = ax * k * hole.depth / 2.0 + (1.0 - ax) * rad
+    eps = _BBOX_TOL * max(k, 1.0)
     lo, hi = c - half - eps, c + half + eps
     out = []
     for s in _boundary_surfaces(gmsh, volumes):
@@ -239,7 +251,8 @@ def _hole_wall(gmsh: Any, hole: Any, volumes: list[int]) -> list[int]:
     return out
 
 
-def _faces_on_plane(gmsh: Any, volumes: list[int], point: np.ndarray, normal: np.ndarray) -> list[int]:
+def _faces_on_plane(gmsh: Any, volumes: list[int], point: np.ndarray, normal: np.ndarray,
+                    k: float) -> list[int]:
     """Planar surfaces of ``volumes`` on the plane through ``point`` normal to ``normal``
     (an axis) whose bounding box contains ``point``."""
     p, n = np.asarray(point, float), np.abs(np.asarray(normal, float))
@@ -247,7 +260,7 @@ def _faces_on_plane(gmsh: Any, volumes: list[int], point: np.ndarray, normal: np
     out = []
     for s in _boundary_surfaces(gmsh, volumes):
         b = np.array(gmsh.model.getBoundingBox(2, s))
-        tol = _BBOX_TOL
+        tol = _BBOX_TOL * max(k, 1.0)
         if abs(b[i] - p[i]) <= tol and abs(b[3 + i] - p[i]) <= tol:
             others = [j for j in range(3) if j != i]
             if all(b[j] - tol <= p[j] <= b[3 + j] + tol for j in others):
