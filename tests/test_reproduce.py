@@ -11,7 +11,7 @@ REQUIRED_IDS = {"eq1_buckling_load", "eq1_buckling_stroke", "eq35_actuation_forc
 
 
 def test_json_schema_and_required_ids(capsys, monkeypatch, table):
-    monkeypatch.setattr("cpm3prc.reproduce.rows", lambda: table)  # reuse the module's PSO runs
+    monkeypatch.setattr("cpm3prc.reproduce.rows", lambda *a, **k: table)  # reuse the module's PSO runs
     assert main(["reproduce", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     got = {r["id"]: r for r in data["rows"]}
@@ -37,6 +37,7 @@ def table():
 ANALYTIC_IDS = [
     "eq1_buckling_load", "eq1_buckling_stroke", "eq35_actuation_force", "workspace_edge",
     "eq44_natural_frequency", "table2_a", "table2_l1", "table2_t", "table2_r", "table2_w", "fig15_cost",
+    "sec41_mobility",
 ]
 
 
@@ -60,7 +61,11 @@ FEA_IDS = {
     # compliance-matrix model (cpm3prc.stage) against the same FEA numbers
     "cm_table1_actuation_stiffness", "cm_table2_actuation_stiffness", "cm_table2_parasitic_ux",
     "cm_table2_parasitic_uz", "cm_table1_statics_force", "cm_table2_workspace_edge",
+    # the parametric geometry: frequencies with the solids' masses; masses (no paper value)
+    "geo_table1_natural_frequency", "geo_table2_natural_frequency", "geo_table1_mass", "geo_table2_mass",
 }
+#: fea-kind rows the paper gives no number for (library values shown for context)
+NO_PAPER_VALUE = {"geo_table1_mass", "geo_table2_mass"}
 
 
 def test_fea_rows_are_reported_with_their_gap(table):
@@ -68,11 +73,14 @@ def test_fea_rows_are_reported_with_their_gap(table):
     assert FEA_IDS <= {r.id for r in fea}
     assert fea, "the FEA comparisons must be in the table"
     for r in fea:
+        if r.id in NO_PAPER_VALUE:
+            assert r.paper is None and r.rel_error is None and r.model > 0
+            continue
         assert r.paper is not None and r.rel_error == pytest.approx((r.model - r.paper) / r.paper)
 
 
 def test_text_table_lists_every_row(capsys, monkeypatch, table):
-    monkeypatch.setattr("cpm3prc.reproduce.rows", lambda: table)
+    monkeypatch.setattr("cpm3prc.reproduce.rows", lambda *a, **k: table)
     assert main(["reproduce"]) == 0
     out = capsys.readouterr().out
     for r in table:

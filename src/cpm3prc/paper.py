@@ -70,6 +70,15 @@ _NUMBERS = [
     _n("fea_table2_resolution", "Platform resolution, Table 2", "2.8", "nm", "Sec. 7.3", "fea"),
     _n("fea_table2_parasitic_ux", "Max parasitic u_x at full stroke, Table 2", "10.9", "um", "Fig. 17", "fea"),
     _n("fea_table2_parasitic_uz", "Max parasitic u_z at full stroke, Table 2", "0.6", "um", "Fig. 17", "fea"),
+    _n("fea_table2_parasitic_theta_x", "Max parasitic theta_x at full stroke, Table 2", "0.002", "deg", "Fig. 17",
+       "fea"),
+    _n("fea_table2_parasitic_theta_y", "Max parasitic theta_y at full stroke, Table 2", "0.001", "deg", "Fig. 17",
+       "fea"),
+    _n("fea_table2_parasitic_theta_z", "Max parasitic theta_z at full stroke, Table 2", "0.019", "deg", "Fig. 17",
+       "fea"),
+    # Sec. 4.1: "possesses three translational DOF as can be shown by resorting to the screw theory"
+    Number("sec41_mobility", "Platform mobility (screw theory): 3 translations", 3.0, "DOF", "Sec. 4.1",
+           "3", "analytic"),
 ]
 
 #: Every published number by id.

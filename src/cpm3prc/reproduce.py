@@ -23,6 +23,7 @@ from typing import Callable, Iterable, Literal
 import numpy as np
 
 from . import dynamics, flexure, parasitic, statics, workspace
+from . import paper as _paper
 from ._text import text_table
 from .presets import TABLE1, TABLE2
 from .problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
@@ -94,18 +95,25 @@ def _row(id, quantity, where, printed, model, unit, kind, note="", tolerance=Non
 
 # --- row builders, one concern each ---------------------------------------------------
 
-MM, UM, NM = 1e3, 1e6, 1e9  # SI -> display factors
-N_PER_MM = 1e-3
+from .units import FACTOR as _FACTOR  # noqa: E402  (value_SI = value_display * FACTOR[unit])
+
+MM, UM, NM = 1 / _FACTOR["mm"], 1 / _FACTOR["um"], 1 / _FACTOR["nm"]  # SI -> display
+N_PER_MM = 1 / _FACTOR["N/mm"]
+
+
+def P(id: str) -> str:
+    """The paper's number ``id`` as printed (the one table of published numbers: cpm3prc.paper)."""
+    return _paper.get(id).printed
 
 
 def _buckling() -> list[Row]:
-    k_fea = 136.0 / N_PER_MM  # the paper's FEA actuation stiffness [N/m], used as in Sec. 3.2
+    k_fea = _paper.get("fea_table1_actuation_stiffness").si  # the paper's FEA actuation stiffness [N/m], used as in Sec. 3.2
     k_prb = statics.actuation_stiffness(TABLE1)
     return [
         _row("eq1_buckling_load", "Buckling load of a notch hinge (Table 1)", "Eq. 1, Sec. 3.2",
-             "468", flexure.buckling_load(TABLE1), "N", "analytic"),
+             P("eq1_buckling_load"), flexure.buckling_load(TABLE1), "N", "analytic"),
         _row("eq1_buckling_stroke", "Actuation stroke at buckling, P_cr / 136.0 N/mm", "Sec. 3.2",
-             "3.44", flexure.buckling_stroke(TABLE1, k_fea) * MM, "mm", "analytic",
+             P("eq1_buckling_stroke"), flexure.buckling_stroke(TABLE1, k_fea) * MM, "mm", "analytic",
              "divides by the paper's FEA stiffness, as the paper does"),
         _row("eq1_buckling_stroke_prb", "Actuation stroke at buckling, P_cr / K (Eq. 39)", "Eq. 1, 39",
              None, flexure.buckling_stroke(TABLE1, k_prb) * MM, "mm", "analytic",
@@ -119,16 +127,16 @@ def _statics() -> list[Row]:
     f39 = statics.actuation_force(TABLE1, F, q, stiffness="eq39")[1]
     return [
         _row("eq35_actuation_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm (Table 1)",
-             "Eq. 35, Sec. 5.2", "27.55", f33, "N", "analytic", "K_q of Eq. 33 as printed"),
+             "Eq. 35, Sec. 5.2", P("eq35_actuation_force"), f33, "N", "analytic", "K_q of Eq. 33 as printed"),
         _row("fea_eq35_actuation_force", "Actuation force f_y vs FEA (Eq. 33 stiffness)",
-             "Sec. 5.2", "30.74", f33, "N", "fea", "PRB model as printed"),
+             "Sec. 5.2", P("fea_eq35_actuation_force"), f33, "N", "fea", "PRB model as printed"),
         _row("fea_eq35_actuation_force_eq39", "Actuation force f_y vs FEA (Eq. 39 stiffness)",
-             "Sec. 5.2", "30.74", f39, "N", "fea", "energy-consistent stiffness A_p^2 sum K_iy"),
+             "Sec. 5.2", P("fea_eq35_actuation_force"), f39, "N", "fea", "energy-consistent stiffness A_p^2 sum K_iy"),
         _row("fea_table1_actuation_stiffness", "Actuation stiffness, Table 1 (Eq. 39)",
-             "Sec. 3.2, Fig. 8", "136.0", statics.actuation_stiffness(TABLE1) * N_PER_MM,
+             "Sec. 3.2, Fig. 8", P("fea_table1_actuation_stiffness"), statics.actuation_stiffness(TABLE1) * N_PER_MM,
              "N/mm", "fea"),
         _row("fea_table2_actuation_stiffness", "Actuation stiffness, Table 2 (Eq. 39)",
-             "Sec. 7.3", "128.6", statics.actuation_stiffness(TABLE2) * N_PER_MM, "N/mm", "fea",
+             "Sec. 7.3", P("fea_table2_actuation_stiffness"), statics.actuation_stiffness(TABLE2) * N_PER_MM, "N/mm", "fea",
              "l2 = 24 mm held from Table 1 (l2 = l1/2 gives "
              f"{statics.actuation_stiffness(TABLE2.replace(l2=TABLE2.l1 / 2)) * N_PER_MM:.1f})"),
     ]
@@ -138,18 +146,18 @@ def _workspace() -> list[Row]:
     e = parasitic.translations(TABLE2, workspace.workspace_edge(TABLE2))
     return [
         _row("workspace_edge", "Workspace cube edge 2Q, Q = 80 um", "Sec. 4.4",
-             "160", workspace.workspace_edge(TABLE2) * UM, "um", "analytic"),
+             P("workspace_edge"), workspace.workspace_edge(TABLE2) * UM, "um", "analytic"),
         _row("fea_table1_output_ratio", "Output ratio modified/original CPM, same input (Table 1)",
-             "Fig. 7", "1.99", TABLE1.amplification, "-", "fea",
+             "Fig. 7", P("fea_table1_output_ratio"), TABLE1.amplification, "-", "fea",
              "PRB: the lever ratio A_p (the original CPM is direct-drive)"),
         _row("fea_table2_workspace_edge", "Workspace edge, Table 2", "Sec. 7.3",
-             "141", workspace.workspace_edge(TABLE2) * UM, "um", "fea"),
+             P("fea_table2_workspace_edge"), workspace.workspace_edge(TABLE2) * UM, "um", "fea"),
         _row("fea_table2_resolution", "Platform resolution, Table 2 (A_p x 1.6 nm)", "Sec. 7.3",
-             "2.8", workspace.output_resolution(TABLE2) * NM, "nm", "fea"),
+             P("fea_table2_resolution"), workspace.output_resolution(TABLE2) * NM, "nm", "fea"),
         _row("fea_table2_parasitic_ux", "Max parasitic u_x at full stroke, Table 2 (e1)",
-             "Fig. 17", "10.9", abs(float(e.u_x)) * UM, "um", "fea", "PRB e1 of Eq. 9 at d2 = 2Q"),
+             "Fig. 17", P("fea_table2_parasitic_ux"), abs(float(e.u_x)) * UM, "um", "fea", "PRB e1 of Eq. 9 at d2 = 2Q"),
         _row("fea_table2_parasitic_uz", "Max parasitic u_z at full stroke, Table 2 (e2 - e3)",
-             "Fig. 17", "0.6", abs(float(e.u_z)) * UM, "um", "fea", "PRB: zero since l1 = a (Eq. 15)"),
+             "Fig. 17", P("fea_table2_parasitic_uz"), abs(float(e.u_z)) * UM, "um", "fea", "PRB: zero since l1 = a (Eq. 15)"),
     ]
 
 
@@ -157,13 +165,13 @@ def _dynamics() -> list[Row]:
     f1 = dynamics.natural_frequencies(TABLE1)
     f2 = dynamics.natural_frequencies(TABLE2)
     return [
-        _row("eq44_natural_frequency", "First natural frequency, Table 1", "Eq. 44", "12.6", f1[0], "Hz",
+        _row("eq44_natural_frequency", "First natural frequency, Table 1", "Eq. 44", P("eq44_natural_frequency"), f1[0], "Hz",
              "analytic", "identification target of platform_ratio (Table 1): matches by construction",
              identified=True),
         _row("fea_table1_natural_frequency", "First natural frequency vs FEA, Table 1", "Sec. 6.2",
-             "12.4", f1[0], "Hz", "fea"),
+             P("fea_table1_natural_frequency"), f1[0], "Hz", "fea"),
         _row("fea_table2_natural_frequency", "First natural frequency vs FEA, Table 2", "Sec. 7.3",
-             "35.0", f2[0], "Hz", "fea", "identified so that eta f = 2 f_ctrl = 36 Hz at Table 2"),
+             P("fea_table2_natural_frequency"), f2[0], "Hz", "fea", "identified so that eta f = 2 f_ctrl = 36 Hz at Table 2"),
     ]
 
 
@@ -195,7 +203,7 @@ def _optimisation() -> list[Row]:
     X = np.array([r.x for r in results])
     out = []
     for j, name in enumerate(VARIABLES):
-        printed = f"{PUBLISHED_OPTIMUM[name]:.2f}"
+        printed = P(f"table2_{name}")
         tol = OPTIMUM_W_ATOL if name == "w" else OPTIMUM_RTOL[name] * PUBLISHED_OPTIMUM[name]
         out.append(_row(
             f"table2_{name}", f"Optimised {name} (best of {len(results)} PSO runs)", "Table 2",
@@ -205,7 +213,7 @@ def _optimisation() -> list[Row]:
         ))
     costs = [r.cost for r in results]
     out.append(_row(
-        "fig15_cost", "Final global-best cost (Eq. 45)", "Fig. 15", f"{PUBLISHED_COST}", best.cost, "-",
+        "fig15_cost", "Final global-best cost (Eq. 45)", "Fig. 15", P("fig15_cost"), best.cost, "-",
         "analytic", f"all {len(results)} runs: {min(costs):.6f} to {max(costs):.6f}; active at the best: "
         + ", ".join(best.active), tolerance=COST_RTOL * PUBLISHED_COST,
     ))
@@ -222,45 +230,78 @@ def _compliance_model() -> list[Row]:
     k2s = stage.analyse(lever2, hinge_state="plane_strain").actuation_stiffness[1]
     par = t2.parasitic_at_full_stroke(1)
     deg = 180.0 / np.pi
-    how = "exact hinges (plane stress), w x w lever beams"
+    how = "exact hinges (plane stress), lever arms as beams, on the parametric geometry"
     m1 = dynamics.mass_matrix(TABLE1)[0, 0]
     m2 = dynamics.mass_matrix(TABLE2)[0, 0]
     return [
         _row("cm_table1_actuation_stiffness", "Actuation stiffness, Table 1, compliance model", "Sec. 3.2",
-             "136.0", t1.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
+             P("fea_table1_actuation_stiffness"), t1.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
              f"{how}; plane strain: {k1s * N_PER_MM:.1f}"),
         _row("cm_table2_actuation_stiffness", "Actuation stiffness, Table 2, compliance model", "Sec. 7.3",
-             "128.6", t2.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
+             P("fea_table2_actuation_stiffness"), t2.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
              f"{how}, l2 = l1/A_p; plane strain: {k2s * N_PER_MM:.1f}"),
         _row("cm_table1_statics_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm, compliance model",
-             "Sec. 5.2", "30.74", t1.actuation_force(1, 8.1, 0.2e-3), "N", "fea", "K q + A F by reciprocity"),
+             "Sec. 5.2", P("fea_eq35_actuation_force"), t1.actuation_force(1, 8.1, 0.2e-3), "N", "fea", "K q + A F by reciprocity"),
         _row("cm_table1_natural_frequency", "First natural frequency, Table 1, compliance model K",
-             "Sec. 6.2", "12.4", np.sqrt(t1.actuation_stiffness[1] / m1) / (2 * np.pi), "Hz", "fea",
+             "Sec. 6.2", P("fea_table1_natural_frequency"), np.sqrt(t1.actuation_stiffness[1] / m1) / (2 * np.pi), "Hz", "fea",
              "with the identified mass of Eq. 38"),
         _row("cm_table2_natural_frequency", "First natural frequency, Table 2, compliance model K",
-             "Sec. 7.3", "35.0", np.sqrt(t2.actuation_stiffness[1] / m2) / (2 * np.pi), "Hz", "fea",
+             "Sec. 7.3", P("fea_table2_natural_frequency"), np.sqrt(t2.actuation_stiffness[1] / m2) / (2 * np.pi), "Hz", "fea",
              "mass identified under the held-l2 reading (K = 513.7 N/mm): inconsistent with l2 = l1/A_p"),
         _row("cm_table2_workspace_edge", "Workspace edge, Table 2, compliance model (A Q)", "Sec. 7.3",
-             "141", t2.amplification[1] * TABLE2.stroke * UM, "um", "fea", "lever bending lowers A below 2"),
+             P("fea_table2_workspace_edge"), t2.amplification[1] * TABLE2.stroke * UM, "um", "fea", "lever bending lowers A below 2"),
         _row("cm_table2_resolution", "Platform resolution, Table 2, compliance model", "Sec. 7.3",
-             "2.8", t2.amplification[1] * TABLE2.pzt_resolution * NM, "nm", "fea"),
+             P("fea_table2_resolution"), t2.amplification[1] * TABLE2.pzt_resolution * NM, "nm", "fea"),
         _row("cm_table2_parasitic_ux", "Parasitic u_x at full stroke, Table 2, compliance model", "Fig. 17",
-             "10.9", abs(par["u_x"]) * UM, "um", "fea", "linear cross-coupling only (no 1 - cos terms)"),
+             P("fea_table2_parasitic_ux"), abs(par["u_x"]) * UM, "um", "fea", "linear cross-coupling only (no 1 - cos terms)"),
         _row("cm_table2_parasitic_uz", "Parasitic u_z at full stroke, Table 2, compliance model", "Fig. 17",
-             "0.6", abs(par["u_z"]) * UM, "um", "fea"),
+             P("fea_table2_parasitic_uz"), abs(par["u_z"]) * UM, "um", "fea"),
         _row("cm_table2_parasitic_theta_x", "Parasitic theta_x at full stroke, Table 2, compliance model",
-             "Fig. 17", "0.002", abs(par["theta_x"]) * deg, "deg", "fea"),
+             "Fig. 17", P("fea_table2_parasitic_theta_x"), abs(par["theta_x"]) * deg, "deg", "fea"),
         _row("cm_table2_parasitic_theta_y", "Parasitic theta_y at full stroke, Table 2, compliance model",
-             "Fig. 17", "0.001", abs(par["theta_y"]) * deg, "deg", "fea"),
+             "Fig. 17", P("fea_table2_parasitic_theta_y"), abs(par["theta_y"]) * deg, "deg", "fea"),
         _row("cm_table2_parasitic_theta_z", "Parasitic theta_z at full stroke, Table 2, compliance model",
-             "Fig. 17", "0.019", abs(par["theta_z"]) * deg, "deg", "fea"),
+             "Fig. 17", P("fea_table2_parasitic_theta_z"), abs(par["theta_z"]) * deg, "deg", "fea"),
+    ]
+
+
+def _geometric() -> list[Row]:
+    """The parametric geometry (cpm3prc.geometry): masses with no identified constant, the
+    modes of the network with them, and the screw-theory mobility of Sec. 4.1."""
+    from . import geometry, mobility, stage
+
+    lever2 = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)
+    g1, g2 = geometry.build(TABLE1), geometry.build(lever2)
+    f1 = stage.modes(TABLE1, 6, geometry=g1)
+    f2 = stage.modes(lever2, 6, geometry=g2)
+    how = "network stiffness (exact hinges, lever beams, PZTs free) with the solids' 6-DOF masses"
+    mob = mobility.analyse(g1)
+    stiff = mobility.compliance_check(TABLE1)
+    return [
+        _row("geo_table1_natural_frequency", "First natural frequency, Table 1, geometric masses", "Sec. 6.2",
+             P("fea_table1_natural_frequency"), f1.frequencies[0], "Hz", "fea",
+             f"{how}; modes 1-6: " + ", ".join(f"{x:.1f}" for x in f1.frequencies)),
+        _row("geo_table2_natural_frequency", "First natural frequency, Table 2, geometric masses", "Sec. 7.3",
+             P("fea_table2_natural_frequency"), f2.frequencies[0], "Hz", "fea",
+             f"{how}, l2 = l1/A_p; modes 1-6: " + ", ".join(f"{x:.1f}" for x in f2.frequencies)),
+        _row("geo_table1_mass", "Total stage mass, Table 1 (Ti), parametric geometry", "Table 1", None,
+             g1.mass, "kg", "fea", f"moving {g1.moving_mass:.3f} kg; identified effective mass "
+             f"{dynamics.mass_matrix(TABLE1)[0, 0]:.2f} kg, geometric {geometry.effective_mass(TABLE1):.2f} kg"),
+        _row("geo_table2_mass", "Total stage mass, Table 2 (Al), parametric geometry", "Table 2", None,
+             g2.mass, "kg", "fea", f"moving {g2.moving_mass:.3f} kg; identified effective mass "
+             f"{dynamics.mass_matrix(TABLE2)[0, 0]:.2f} kg, geometric {geometry.effective_mass(lever2):.2f} kg"),
+        _row("sec41_mobility", "Platform DOF by screw theory (3 translations)", "Sec. 4.1", P("sec41_mobility"),
+             mob.dof, "DOF", "analytic",
+             f"{', '.join(mob.kinds)}; network: 3 soft translations, rotations "
+             f"{stiff['stiffness_ratio']:.0f}x stiffer (on the platform half side)"),
     ]
 
 
 #: The row groups, in display order.
 BUILDERS: tuple[Callable[[], list[Row]], ...] = (
-    _buckling, _statics, _workspace, _dynamics, _optimisation, _compliance_model,
+    _buckling, _statics, _workspace, _dynamics, _optimisation, _compliance_model, _geometric,
 )
+
 
 
 def rows(builders: Iterable[Callable[[], list[Row]]] = BUILDERS) -> list[Row]:
