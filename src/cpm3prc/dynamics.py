@@ -129,15 +129,14 @@ def mass_coefficients(amplification=2.0) -> tuple[float, float, float, float, fl
     with d).  For A_p = 2 these are the paper's 4, 4, 8/3, 1, 40/3.
     """
     ap = float(v.positive("amplification (lever ratio A_p)", amplification, ""))
-    a2 = ap * ap
-    return (a2, a2, 2.0 * a2 / 3.0, 1.0, 10.0 * a2 / 3.0)
+    return tuple(float(c) for c in _kernels.mass_coefficients(ap))  # type: ignore[return-value]
 
 
 def effective_mass(m: PartMasses, amplification=2.0) -> np.ndarray:
     """Effective mass M of Eq. 38 [kg] for the parts ``m`` [kg] and a lever ratio A_p [-]
     (4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 for the paper's A_p = 2)."""
-    c = mass_coefficients(amplification)
-    return sum(ci * np.asarray(mi, dtype=float) for ci, mi in zip(c, m))
+    ap = float(v.positive("amplification (lever ratio A_p)", amplification, ""))
+    return _kernels.mass_sum(tuple(np.asarray(mi, dtype=float) for mi in m), ap)
 
 
 def frequency(K, M):
