@@ -81,8 +81,9 @@ def test_cli_seed_and_out_checked_before_running(capsys, tmp_path):
 
 
 def test_tolerance_json_is_strict_when_no_sample_is_valid(capsys):
-    """nu = 0.33 +- 100 leaves the valid range in every sample: statistics are null, not NaN."""
-    assert main(["tolerance", "--tol", "nu=100", "--samples", "5", "--json"]) == 0
+    """nu = 0.33 +- 100 leaves the valid range in every sample: statistics are null, not NaN,
+    and the exit code is 3 (the answer is invalid)."""
+    assert main(["tolerance", "--tol", "nu=100", "--samples", "5", "--json"]) == 3
     out = capsys.readouterr().out
     data = json.loads(out)  # strict JSON: would fail on NaN
     assert "NaN" not in out and data["n_valid"] == 0 and data["n_invalid"] == 5

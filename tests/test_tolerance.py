@@ -158,7 +158,7 @@ def test_cli_json(capsys):
         (["--tol", "t=-0.01"], "must be finite and >= 0"),
         (["--tol", "t=abc"], "is not a number"),
         (["--tol", "t=0.01:gauss"], "kind 'gauss'"),
-        (["--samples", "0"], "--samples 0 is invalid"),
+        (["--samples", "0"], "0 is invalid: allowed range is >= 1"),
         (["--samples", "1.5"], "is not a whole number"),
     ],
 )

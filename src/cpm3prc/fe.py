@@ -47,7 +47,14 @@ from . import _validate as v
 from .errors import ParameterError
 from .hinges import check_hinge
 
-__all__ = ["FEResult", "solve_hinge", "convergence_study", "PLANES", "require_skfem"]
+__all__ = ["FEResult", "solve_hinge", "convergence_study", "PLANES", "require_skfem", "estimate_size",
+           "check_memory", "available_memory", "MAX_LEVEL"]
+
+#: Largest refinement level accepted: ny = base_ny * 2**level elements across the neck.
+MAX_LEVEL = 12
+#: Peak memory per displacement unknown of :func:`solve_hinge` [B]: the sparse stiffness,
+#: the condensation and SuperLU's factors (measured on levels 3..6, see tests/test_fe.py).
+BYTES_PER_DOF = 3000
 
 #: The two 2D idealisations.
 PLANES = ("stress", "strain")
@@ -125,6 +132,68 @@ def _mesh(t, r, ny, block_length):
     return points, tri
 
 
+def _n_hinge_columns(t, r, ny):
+    zf = np.linspace(-r, r, 4001)
+    hf = t + 2.0 * r - 2.0 * np.sqrt(np.maximum(r**2 - zf**2, 0.0))
+    s_end = float(np.sum(0.5 * (1 / hf[1:] + 1 / hf[:-1]) * np.diff(zf)))
+    n = max(2, int(np.ceil(ny * s_end)))
+    return n + n % 2
+
+
+def _check_level(level, base_ny):
+    if isinstance(level, bool) or not (isinstance(level, (int, np.integer)) and 0 <= level <= MAX_LEVEL):
+        raise ParameterError(f"level (mesh refinement level) = {level!r} is invalid: "
+                             f"allowed range is an integer 0 .. {MAX_LEVEL}")
+    if isinstance(base_ny, bool) or not (isinstance(base_ny, (int, np.integer)) and 1 <= base_ny <= 4096):
+        raise ParameterError(f"base_ny (elements across the thickness) = {base_ny!r} is invalid: "
+                             "allowed range is an integer 1 .. 4096")
+
+
+def estimate_size(t, r, *, level=2, base_ny=2, block_length=None) -> tuple[int, int]:
+    """(displacement unknowns, estimated peak memory [B]) of :func:`solve_hinge` at ``level``,
+    without building the mesh.  ``t``, ``r``, ``block_length`` in m."""
+    _check_level(level, base_ny)
+    t = float(v.positive("t", t, "m"))
+    r = float(v.positive("r", r, "m"))
+    block_length = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))
+    ny = int(base_ny) * 2 ** int(level)
+    n_block = max(1, int(np.ceil(ny * block_length / (t + 2 * r))))
+    nz = _n_hinge_columns(t, r, ny) + 2 * n_block + 1
+    n_dofs = 2 * (2 * nz - 1) * (2 * ny + 1)  # P2: vertices and edge midpoints, 2 components
+    return n_dofs, n_dofs * BYTES_PER_DOF
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        import os
+
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(t, r, *, level=2, base_ny=2, block_length=None, fraction=0.8) -> tuple[int, int]:
+    """Raise ParameterError, with the numbers, if :func:`solve_hinge` at ``level`` would need
+    more than ``fraction`` of the available memory; else return :func:`estimate_size`."""
+    n_dofs, need = estimate_size(t, r, level=level, base_ny=base_ny, block_length=block_length)
+    avail = available_memory()
+    if avail is not None and need > fraction * avail:
+        raise ParameterError(
+            f"level (mesh refinement level) = {level} is too large for this machine: about {n_dofs} unknowns, "
+            f"~{need / 2**30:.3g} GiB estimated, {avail / 2**30:.3g} GiB available "
+            f"(allowed: <= {fraction:.0%} of it); use a lower level"
+        )
+    return n_dofs, need
+
+
 def _check_plane(plane):
     if plane not in PLANES:
         raise ParameterError(f"plane = {plane!r} is invalid: allowed values are 'stress', 'strain'")
@@ -142,8 +211,10 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
     r : notch radius [m]
     w : hinge width [m] (multiplies the 2D stiffness)
     plane : ``"stress"`` or ``"strain"``
-    level : refinement level >= 0 (``ny = base_ny * 2**level``)
-    base_ny : elements across the thickness at level 0, >= 1
+    level : refinement level 0 .. :data:`MAX_LEVEL` (``ny = base_ny * 2**level``); a level
+        whose estimated memory (:func:`estimate_size`) exceeds 80 % of the available
+        memory is refused with the numbers
+    base_ny : elements across the thickness at level 0, 1 .. 4096
     block_length : length of each end block [m] (default r/2), > 0
     block_stiffness_factor : block modulus over E [-], > 0 (default 1000: rigid-ish links)
 
@@ -158,12 +229,10 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
 
     _check_plane(plane)
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
-    if not (isinstance(level, (int, np.integer)) and level >= 0):
-        raise ParameterError(f"level (mesh refinement level) = {level!r} is invalid: allowed range is an integer >= 0")
-    if not (isinstance(base_ny, (int, np.integer)) and base_ny >= 1):
-        raise ParameterError(f"base_ny (elements across the thickness) = {base_ny!r} is invalid: allowed range is an integer >= 1")
+    _check_level(level, base_ny)
     block_length = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))
     factor = float(v.positive("block_stiffness_factor", block_stiffness_factor, ""))
+    check_memory(t, r, level=level, base_ny=base_ny, block_length=block_length)
     ny = int(base_ny) * 2 ** int(level)
 
     points, tri = _mesh(t, r, ny, block_length)

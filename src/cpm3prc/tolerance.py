@@ -53,7 +53,7 @@ import json
 import numbers
 from pathlib import Path
 from dataclasses import dataclass, field
-from typing import Literal, Mapping, Sequence
+from typing import Callable, Literal, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
@@ -72,6 +72,8 @@ __all__ = [
     "Stats",
     "ToleranceResult",
     "study",
+    "estimate",
+    "StudyEstimate",
     "STUDY_OUTPUTS",
     "SENSITIVITY_OUTPUTS",
     "HIST_BINS",
@@ -174,6 +176,9 @@ class ToleranceResult:
     p_any_violation: float  #: P(any g > 0) over the valid samples
     nominal_g: dict  #: constraint -> g at the nominal design
     sensitivities: dict  #: field -> {output: d ln output / d ln field} at the nominal design
+    #: True when Ctrl-C stopped the study: the statistics are of the first ``n_samples``
+    #: samples (percentiles NaN if it stopped during the second pass).
+    interrupted: bool = False
 
     def as_dict(self) -> dict:
         """JSON-ready summary (SI units; tolerances as {field: [kind, value]})."""
@@ -193,6 +198,7 @@ class ToleranceResult:
             "p_any_violation": self.p_any_violation,
             "nominal_g": self.nominal_g,
             "sensitivities": self.sensitivities,
+            "interrupted": self.interrupted,
         }
 
     def to_json(self) -> str:
@@ -235,6 +241,7 @@ class ToleranceResult:
             p_any_violation=num(data["p_any_violation"]),
             nominal_g={k: num(v) for k, v in data["nominal_g"].items()},
             sensitivities={f: {o: num(v) for o, v in row.items()} for f, row in data["sensitivities"].items()},
+            interrupted=bool(data.get("interrupted", False)),
         )
 
     def format_table(self) -> str:
@@ -292,6 +299,7 @@ def study(
     sensitivity_fields: Sequence[str] | None = None,
     chunk_size: int = _chunks.DEFAULT_CHUNK,
     backend: Literal["numpy", "dask"] = "numpy",
+    progress: Callable[[int], object] | None = None,
 ) -> ToleranceResult:
     """Monte-Carlo tolerance study of ``design`` (see the module docstring).
 
@@ -312,6 +320,15 @@ def study(
     backend : ``"numpy"`` (default) or ``"dask"``: the same blocks as
         ``dask.array.map_blocks`` tasks, run by dask's current scheduler (threads
         by default, or a ``dask.distributed`` Client if one is active).  Same result.
+    progress : called as ``progress(n)`` after each block of each of the two passes
+        with the block's ``n`` samples (so the calls add up to ``2 * samples``).
+
+    Ctrl-C (numpy backend) stops the study and returns the result of the blocks done
+    so far, with ``interrupted=True``: during the first pass, the statistics of the
+    samples done (``n_samples`` of them; percentiles NaN, they need the second pass);
+    during the second pass, the complete first-pass statistics with NaN percentiles.
+    Ctrl-C before the first block is done raises KeyboardInterrupt.
+    :func:`estimate` gives the time and memory a study will take.
 
     Raises
     ------
@@ -346,24 +363,47 @@ def study(
     _chunks.check_fields(sens_fields, "sensitivity field(s)")
 
     plan = _Plan(design, problem, tolerances, samples, seed, outputs)
-    starts = list(_chunks.blocks(samples, chunk_size))
+    interrupted = False
     if backend == "dask":
-        run = lambda fn, *extra: _run_dask(plan, chunk_size, fn, *extra)  # noqa: E731
+        first = _run_dask(plan, chunk_size, _pass1)
     else:
-        run = lambda fn, *extra: (fn(plan, a, b, *extra) for a, b in starts)  # noqa: E731  (lazy: O(1) memory)
-    first = run(_pass1)
+        first = []
+        try:
+            for a, b in _chunks.blocks(samples, chunk_size):
+                first.append(_pass1(plan, a, b))
+                if progress is not None:
+                    progress(b - a)
+        except KeyboardInterrupt:
+            if not first:
+                raise
+            interrupted = True
+            samples = min(len(first) * chunk_size, samples)
     merged = _merge(first, outputs)
     lo = {o: merged["min"][j] for j, o in enumerate(outputs)}
     hi = {o: merged["max"][j] for j, o in enumerate(outputs)}
     n_valid = merged["n_valid"]
-    hist = sum(run(_pass2, merged["min"], merged["max"])) if n_valid else None
+    hist = None  # percentiles NaN after an interruption in pass 1: a second pass would take as long
+    if n_valid and interrupted:
+        pass
+    elif n_valid and backend == "dask":
+        hist = sum(_run_dask(plan, chunk_size, _pass2, merged["min"], merged["max"]))
+    elif n_valid:
+        try:
+            hist = 0
+            for a, b in _chunks.blocks(samples, chunk_size):
+                hist = hist + _pass2(plan, a, b, merged["min"], merged["max"])
+                if progress is not None:
+                    progress(b - a)
+        except KeyboardInterrupt:
+            interrupted, hist = True, None  # pass-1 statistics are complete; percentiles are not
 
     nominal = _chunks.evaluate_rows(problem, {**design.model_dump(), "a": np.array([design.a])},
                                     (*outputs, *(f"g_{c}" for c in CONSTRAINTS)))[0]
     stats = {}
     for j, o in enumerate(outputs):
         if n_valid:
-            pv = {p: _hist_percentile(hist[j], lo[o], hi[o], n_valid, p) for p in pcts}
+            pv = ({p: _hist_percentile(hist[j], lo[o], hi[o], n_valid, p) for p in pcts} if hist is not None
+                  else {p: float("nan") for p in pcts})
             std = float(np.sqrt(merged["m2"][j] / (n_valid - 1))) if n_valid > 1 else float("nan")
             if lo[o] == hi[o]:  # constant output: no round-off spread
                 std = 0.0
@@ -389,7 +429,55 @@ def study(
         p_any_violation=float(merged["viol"][-1] / denom),
         nominal_g={c: float(nominal[f"g_{c}"][0]) for c in CONSTRAINTS},
         sensitivities=sensitivities(design, sens_fields, problem=problem),
+        interrupted=interrupted,
     )
+
+
+class StudyEstimate(NamedTuple):
+    """What a :func:`study` will cost, from one timed block (see :func:`estimate`)."""
+
+    seconds: float  #: estimated wall time of the study [s]
+    rate: float  #: samples per second per pass, measured
+    memory_bytes: int  #: estimated peak memory of one block [B]
+    n_blocks: int  #: blocks per pass
+
+
+#: Bytes of scratch memory per sample of a block (measured order of magnitude, see the module docstring).
+BYTES_PER_SAMPLE = 300
+
+
+def estimate(
+    design: CPMParameters | None = None,
+    tolerances: Mapping[str, Uniform | Normal] | None = None,
+    *,
+    samples: int = 100_000,
+    chunk_size: int = _chunks.DEFAULT_CHUNK,
+    problem: Problem | None = None,
+) -> StudyEstimate:
+    """Estimate the time and memory of ``study(design, tolerances, samples=..., chunk_size=...)``
+    by timing the first pass on one small block (at most 2000 samples, well under a second)."""
+    import time
+
+    from .presets import TABLE2
+
+    design = TABLE2 if design is None else design
+    if not isinstance(design, CPMParameters):
+        raise ParameterError(f"design must be a CPMParameters, not {type(design).__name__}")
+    tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
+    _chunks.check_fields(list(tolerances), "toleranced field(s)")
+    samples = _chunks.check_count("samples", samples)
+    chunk_size = _chunks.check_count("chunk_size", chunk_size)
+    problem = (Problem() if problem is None else problem).replace(base=design)
+    n = min(samples, 2000)
+    plan = _Plan(design, problem, tolerances, n, 0, STUDY_OUTPUTS)
+    _pass1(plan, 0, min(n, 16))  # warm-up (imports, caches)
+    t0 = time.perf_counter()
+    _pass1(plan, 0, n)
+    dt = max(time.perf_counter() - t0, 1e-9)
+    rate = n / dt
+    return StudyEstimate(seconds=2.0 * samples / rate + 0.2, rate=rate,
+                         memory_bytes=int(min(samples, chunk_size) * BYTES_PER_SAMPLE),
+                         n_blocks=-(-samples // chunk_size))
 
 
 def sensitivities(

@@ -1,0 +1,143 @@
+"""``cpm3prc optimize``: the paper's PSO on the Section 7 design problem."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from . import _common as C
+
+__all__ = ["configure_parser", "run"]
+
+
+def configure_parser(subparsers) -> argparse.ArgumentParser:
+    p = C.add_command(subparsers, "optimize", run, progress=True,
+                      help="run the paper's PSO on the Section 7 design problem",
+                      json_help="print the runs as JSON (errors too)")
+    C.add_seed_argument(p, help="seed of the first run, a whole number 0 .. 2**32-1 (default 0)")
+    p.add_argument("--runs", type=C.whole(1, 10_000), default=1, help="independent runs, seeds S, S+1, ... (1 .. 10000)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="change a problem field, in mm / Hz / N/um (e.g. f_ctrl=25, w_min=12); each NAME once")
+    p.add_argument("--polish", action="store_true", help="refine each PSO result with SLSQP")
+    p.add_argument("--backend", choices=("numpy", "numba"), default="numpy",
+                   help="evaluate the particles with numpy (default) or compiled by numba (cpm3prc[fast])")
+    C.add_output_argument(p, help="write the full results (with histories) as JSON")
+    return p
+
+
+def _problem(items):
+    """``NAME=VALUE`` pairs (display units) -> a Problem; UsageError on a bad name or value."""
+    from ..errors import CPMValueError
+    from ..problem import Problem
+
+    fields = Problem.settable_fields()
+    valid = ", ".join(f"{n} [{u}]" if u and u != "choice" else n for n, (u, _) in fields.items())
+    changes = {}
+    for item, name, text in C.parse_assignments(items, "--set", fields, valid):
+        unit, factor = fields[name]
+        if unit == "choice":
+            changes[name] = text
+            continue
+        try:
+            value = C.real(limit=1e300)(text)
+        except argparse.ArgumentTypeError as exc:
+            raise C.UsageError(f"--set {item!r}: {text!r} is not a number (unit of {name}: {unit or '-'}) "
+                               f"[{exc}]; valid fields: {valid}", "set") from None
+        changes[name] = value * factor
+    try:
+        return Problem(**changes)
+    except CPMValueError as exc:
+        raise C.UsageError(f"--set: {exc}; valid fields: {valid}", "set") from None
+
+
+def _estimate(problem, backend: str) -> tuple[int, float]:
+    """(iteration limit, upper estimate of seconds per run): one timed evaluation of a swarm."""
+    import numpy as np
+
+    from ..optimize import PSOSettings, fitness
+
+    s = PSOSettings()
+    lo, hi = problem.bounds_mm
+    X = lo + np.random.default_rng(0).random((s.n_particles, len(lo))) * (hi - lo)
+    t0 = time.perf_counter()
+    fitness(problem, X)
+    per_iter = time.perf_counter() - t0
+    if backend == "numba":
+        per_iter /= 10
+    return s.max_iter, s.max_iter * per_iter * 1.3
+
+
+def _summary(results):
+    from ..problem import VARIABLES
+
+    return {"runs": [{"seed": r.seed, **{n: x for n, x in zip(VARIABLES, r.x)}, "cost": r.cost,
+                      "stop_reason": r.stop_reason, "active": list(r.active), "feasible": r.feasible,
+                      "max_violation": r.max_violation, "n_iter": r.n_iter, "method": r.method}
+                     for r in results]}
+
+
+def _print(args, results) -> None:
+    if args.json:
+        C.emit_json(_summary(results))
+        return
+    head = f"{'seed':>5} {'a':>9} {'l1':>9} {'t':>7} {'r':>7} {'w':>7} {'cost':>10}  {'feasible':<8} {'stop':<11} active"
+    print("cpm3prc optimize: Section 7 problem, lengths in mm\n" + head)
+    for r in results:
+        a, l1, t, rr, w = r.x
+        print(f"{r.seed:>5} {a:9.3f} {l1:9.3f} {t:7.4f} {rr:7.4f} {w:7.3f} {r.cost:10.6f}  "
+              f"{str(r.feasible):<8} {r.stop_reason:<11} {', '.join(r.active)}")
+        if not r.feasible:
+            print(f"      infeasible: smallest violation found {r.max_violation:.4g}")
+    print("\nTable 2 (paper): a = l1 = 120.00, t = 1.19, r = 2.97, w = 10.00; Fig. 15 cost 0.061652")
+
+
+def run(args: argparse.Namespace) -> int:
+    problem = _problem(args.set)
+    out = C.check_output_path(args.out, "--out")  # now, not after the runs
+    results = []
+    interrupted = False
+    try:
+        from ..optimize import optimize  # imports pyswarms: Ctrl-C here is handled too
+
+        max_iter, per_run = _estimate(problem, args.backend)
+        if args.runs > 1 or per_run > 10:
+            C.announce(args, f"{args.runs} PSO run(s) of at most {max_iter} iterations each; "
+                             f"at most ~{C.human_seconds(per_run * args.runs)} (most runs stop earlier)")
+        with C.progress(args, args.runs * max_iter, "optimize", unit="it") as bar:
+            for i in range(args.runs):
+                bar.set_description(f"run {i + 1}/{args.runs}")
+                start = bar.n
+
+                def tick(it, best, _bar=bar):
+                    _bar.update(1)
+                    _bar.set_postfix_str(f"best {best:.6g}", refresh=False)
+
+                res = optimize(problem, seed=args.seed + i, polish=args.polish, progress=False,
+                               backend=args.backend, callback=tick)
+                results.append(res)
+                bar.update(start + max_iter - bar.n)  # a run that stopped early
+                if res.stop_reason == "interrupted":
+                    interrupted = True
+                    break
+    except KeyboardInterrupt:
+        interrupted = True
+    if not results:
+        print("interrupted (Ctrl-C) before the first run finished: no result", file=sys.stderr)
+        return C.EXIT_INTERRUPTED
+    _print(args, results)
+    code = C.EXIT_OK
+    if out is not None:
+        from .._io import write_json_atomic
+
+        data = {"runs": [r.as_dict() for r in results]}
+        if not C.write_output(out, lambda p: write_json_atomic(p, data), what="runs"):
+            code = C.EXIT_WRITE
+    if interrupted:
+        print(f"interrupted (Ctrl-C): {len(results)} of {args.runs} run(s) shown, the last one partial "
+              "(best design so far)", file=sys.stderr)
+        return C.EXIT_INTERRUPTED
+    if code == C.EXIT_OK and not any(r.feasible for r in results):
+        print("no run found a feasible design (exit 3)", file=sys.stderr)
+        return C.EXIT_INVALID
+    return code
