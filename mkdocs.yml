@@ -35,11 +35,11 @@ nav:
   - Validation: validation.md
   - API reference:
       - Overview: api/index.md
-      - Parameters and errors: api/parameters.md
+      - Parameters, catalogues and errors: api/parameters.md
       - Models: api/models.md
       - Design problem and PSO: api/optimisation.md
       - Sweeps and tolerances: api/studies.md
-      - Reproduce, plots and CLI: api/reproduce.md
+      - Reproduce, plots, reports and CLI: api/reproduce.md
   - Changelog: changelog.md
 
 markdown_extensions:
