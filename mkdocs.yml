@@ -29,6 +29,7 @@ nav:
       - Dynamics: theory/dynamics.md
       - Hinge models: theory/hinges.md
       - Stage compliance model: theory/stage.md
+      - Parametric geometry and mobility: theory/geometry.md
   - Mass model: mass_model.md
   - Optimisation: optimisation.md
   - Performance: performance.md

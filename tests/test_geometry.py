@@ -219,3 +219,11 @@ def test_geometric_masses_are_plausible_and_lighter_than_identified():
     assert 1.0 < g1.mass < 10.0 and 0.3 < g2.mass < 5.0
     assert effective_mass(TABLE1) < dynamics.mass_matrix(TABLE1)[0, 0]
     assert effective_mass(TABLE2_LEVER) < dynamics.mass_matrix(TABLE2)[0, 0]
+
+
+def test_docs_tabulate_every_layout_field():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "theory" / "geometry.md").read_text()
+    for name in Layout.model_fields:
+        assert f"| `{name}` |" in page, name
