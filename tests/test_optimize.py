@@ -188,7 +188,8 @@ def test_cli_optimize_json(capsys, tmp_path):
         assert set(r) >= {"seed", "a", "l1", "t", "r", "w", "cost", "stop_reason", "active"}
         assert r["a"] == r["l1"] and 60 <= r["a"] <= 160  # mm
     saved = json.loads(out.read_text())
-    assert saved["runs"][0]["problem"]["f_ctrl"] == 25.0 and saved["runs"][0]["history"]
+    assert saved["schema"] == "cpm3prc.design-file" and saved["problem"]["f_ctrl"] == 25.0
+    assert saved["runs"][0]["history"] and saved["runs"][1]["seed"] == 2
 
 
 def test_cli_out_is_atomic(tmp_path, monkeypatch):
@@ -200,8 +201,7 @@ def test_cli_out_is_atomic(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr("cpm3prc._io.os.fsync", broken_fsync)
-    with pytest.raises(OSError, match="disk full"):
-        main(["optimize", "--out", str(out), "--set", "f_ctrl=25"])
+    assert main(["optimize", "--out", str(out), "--set", "f_ctrl=25"]) == 1  # write failed: exit 1
     assert out.read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.json"]
 
@@ -345,3 +345,18 @@ def test_evaluate_contract_single_design_and_h():
     np.testing.assert_array_equal(p.xl, [60, 60, 0.3, 2, 10])
     assert not p.is_feasible(x, 1e-9) and p.is_feasible(np.array([120.0, 120.0, 1.19, 2.975, 10.0]), 1e-9)
     assert fitness(p, x[None, :])[0] > INFEASIBLE_OFFSET  # the equality counts in the ranking
+
+
+def test_cli_optimize_model_and_infeasible_exit_3(capsys, tmp_path):
+    from cpm3prc.optimize import load_design_file
+
+    out = tmp_path / "d.json"
+    assert main(["optimize", "--model", "geometric", "--json", "--out", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["model"] == "geometric" and data["runs"][0]["feasible"]
+    assert load_design_file(out).problem.model == "geometric"
+    # f_ctrl = 500 Hz: nothing is feasible -> exit 3, the least-violated design printed and saved
+    assert main(["optimize", "--set", "f_ctrl=500", "--out", str(out)]) == 3
+    text = capsys.readouterr().out
+    assert "no feasible design: the least violated is seed 0" in text
+    assert not load_design_file(out).runs[0].feasible

@@ -63,3 +63,17 @@ def test_three_objectives_and_bad_input():
         pareto.front(Problem(), pop_size=1)
     with pytest.raises(ParameterError, match="not in this front"):
         r.column("cost")
+
+
+def test_cli_pareto(capsys, tmp_path):
+    import json
+
+    from cpm3prc.cli import main
+
+    out = tmp_path / "front.json"
+    assert main(["pareto", "--json", "--pop-size", "20", "--generations", "10", "--out", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["objectives"] == ["error", "frequency"] and data["model"] == "paper" and data["X"]
+    assert len(pareto.ParetoResult.load(out)) == len(data["X"])
+    assert main(["pareto", "--model", "geometric", "--pop-size", "20", "--generations", "5"]) == 0
+    assert "model 'geometric'" in capsys.readouterr().out

@@ -59,6 +59,7 @@ __all__ = [
     "DesignFile",
     "save_design_file",
     "load_design_file",
+    "read_design",
     "optimize",
     "optimize_many",
     "fitness",
@@ -338,6 +339,12 @@ def save_design_file(path: str | os.PathLike, results, problem: Problem | None =
         "problem": problem.model_dump(mode="json"),
         "runs": runs,
     })
+
+
+def read_design(path: str | os.PathLike, run: int | None = None) -> CPMParameters:
+    """The design of run ``run`` (0-based; None: the best) of a design file, as CPMParameters
+    (what the CLI's ``--design-file FILE --run K`` reads)."""
+    return load_design_file(path).design(run=run)
 
 
 def load_design_file(path: str | os.PathLike) -> DesignFile:

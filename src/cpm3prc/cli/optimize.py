@@ -19,15 +19,19 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--runs", type=C.whole(1, 10_000), default=1, help="independent runs, seeds S, S+1, ... (1 .. 10000)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="change a problem field, in mm / Hz / N/um (e.g. f_ctrl=25, w_min=12); each NAME once")
+    p.add_argument("--model", choices=("paper", "geometric"), default="paper",
+                   help="paper: the paper's reading (Table 2 is its optimum; default); geometric: l2 = l1/A_p, "
+                        "exact hinges, masses of the parametric geometry, no identified constant")
     p.add_argument("--polish", action="store_true", help="refine each PSO result with SLSQP")
     p.add_argument("--backend", choices=("numpy", "numba"), default="numpy",
                    help="evaluate the particles with numpy (default) or compiled by numba (cpm3prc[fast])")
-    C.add_output_argument(p, help="write the full results (with histories) as JSON")
+    C.add_output_argument(p, help="write a design file (JSON, schema 'cpm3prc.design-file' v1: the problem, "
+                                  "every run with its history and full design; read by --design-file FILE --run K)")
     return p
 
 
-def _problem(items):
-    """``NAME=VALUE`` pairs (display units) -> a Problem; UsageError on a bad name or value."""
+def _problem(items, model: str = "paper"):
+    """``NAME=VALUE`` pairs (display units) -> a Problem of ``model``; UsageError on a bad name or value."""
     from ..errors import CPMValueError
     from ..problem import Problem
 
@@ -46,7 +50,7 @@ def _problem(items):
                                f"[{exc}]; valid fields: {valid}", "set") from None
         changes[name] = value * factor
     try:
-        return Problem(**changes)
+        return Problem(model=model, **changes)
     except CPMValueError as exc:
         raise C.UsageError(f"--set: {exc}; valid fields: {valid}", "set") from None
 
@@ -69,11 +73,13 @@ def _estimate(problem, backend: str) -> tuple[int, float]:
 
 
 def _summary(results):
+    from ..optimize import _num
     from ..problem import VARIABLES
 
-    return {"runs": [{"seed": r.seed, **{n: x for n, x in zip(VARIABLES, r.x)}, "cost": r.cost,
+    return {"model": results[0].problem.model,
+            "runs": [{"seed": r.seed, **{n: x for n, x in zip(VARIABLES, r.x)}, "cost": _num(r.cost),
                       "stop_reason": r.stop_reason, "active": list(r.active), "feasible": r.feasible,
-                      "max_violation": r.max_violation, "n_iter": r.n_iter, "method": r.method}
+                      "max_violation": _num(r.max_violation), "n_iter": r.n_iter, "method": r.method}
                      for r in results]}
 
 
@@ -82,18 +88,26 @@ def _print(args, results) -> None:
         C.emit_json(_summary(results))
         return
     head = f"{'seed':>5} {'a':>9} {'l1':>9} {'t':>7} {'r':>7} {'w':>7} {'cost':>10}  {'feasible':<8} {'stop':<11} active"
-    print("cpm3prc optimize: Section 7 problem, lengths in mm\n" + head)
+    model = results[0].problem.model
+    print(f"cpm3prc optimize: Section 7 problem (model {model!r}), lengths in mm\n" + head)
     for r in results:
         a, l1, t, rr, w = r.x
         print(f"{r.seed:>5} {a:9.3f} {l1:9.3f} {t:7.4f} {rr:7.4f} {w:7.3f} {r.cost:10.6f}  "
               f"{str(r.feasible):<8} {r.stop_reason:<11} {', '.join(r.active)}")
         if not r.feasible:
             print(f"      infeasible: smallest violation found {r.max_violation:.4g}")
+    from ..optimize import RunList
+
+    best = RunList(results).best()
+    if not best.feasible:
+        a, l1, t, rr, w = best.x
+        print(f"\nno feasible design: the least violated is seed {best.seed}: a = {a:.3f}, l1 = {l1:.3f}, "
+              f"t = {t:.4f}, r = {rr:.4f}, w = {w:.3f} mm, max violation {best.max_violation:.4g}")
     print("\nTable 2 (paper): a = l1 = 120.00, t = 1.19, r = 2.97, w = 10.00; Fig. 15 cost 0.061652")
 
 
 def run(args: argparse.Namespace) -> int:
-    problem = _problem(args.set)
+    problem = _problem(args.set, args.model)
     out = C.check_output_path(args.out, "--out")  # now, not after the runs
     results = []
     interrupted = False
@@ -128,10 +142,9 @@ def run(args: argparse.Namespace) -> int:
     _print(args, results)
     code = C.EXIT_OK
     if out is not None:
-        from .._io import write_json_atomic
+        from ..optimize import save_design_file
 
-        data = {"runs": [r.as_dict() for r in results]}
-        if not C.write_output(out, lambda p: write_json_atomic(p, data), what="runs"):
+        if not C.write_output(out, lambda p: save_design_file(p, results, problem), what="runs"):
             code = C.EXIT_WRITE
     if interrupted:
         print(f"interrupted (Ctrl-C): {len(results)} of {args.runs} run(s) shown, the last one partial "
