@@ -128,3 +128,59 @@ def test_bad_input():
         html_report({}, "x.html")
     with pytest.raises(ParameterError, match="not a CPMParameters"):
         html_report({"a": 3}, "x.html")
+
+
+# --- cpm3prc report (src/cpm3prc/cli/report.py) ---------------------------------------
+
+
+def _cells(path) -> dict:
+    p = _Page()
+    p.feed(path.read_text(encoding="utf-8"))
+    return p.cells
+
+
+def test_cli_report_presets_side_by_side(tmp_path, capsys):
+    from cpm3prc.cli import main
+
+    out = tmp_path / "r.html"
+    assert main(["report", "--design", "table1", "--design", "table2", "--html", str(out)]) == 0
+    cells = _cells(out)
+    assert cells[("t", "Table 1")][0] == TABLE1.t and cells[("t", "Table 2")][0] == TABLE2.t
+    assert cells[("P_cr", "Table 1")][1] == "468"
+    assert "2 design(s)" in capsys.readouterr().out
+
+
+def test_cli_report_catalogue_and_design_file(tmp_path, capsys):
+    from cpm3prc.cli import main
+    from cpm3prc.optimize import PSOSettings, load_design_file, optimize, save_design_file
+
+    runs = [optimize(Problem(), seed=s, settings=PSOSettings(max_iter=40), progress=False) for s in (0, 1)]
+    f = tmp_path / "runs.json"
+    save_design_file(f, runs)
+    out = tmp_path / "r.html"
+    code = main(["report", "--design-file", str(f), "--run", "1", "--design", "table2",
+                 "--set", "material=ti6al4v", "--html", str(out), "--no-figures", "--json"])
+    assert code == 0
+    data = __import__("json").loads(capsys.readouterr().out)
+    names = list(data["designs"])
+    assert names == ["runs.json, run 1 (material ti6al4v)", "Table 2 (material ti6al4v)"]
+    expected = load_design_file(f).design(run=1).with_material("ti6al4v")
+    cells = _cells(out)
+    assert cells[("a", names[0])][0] == expected.a and cells[("E", names[1])][0] == 113.8e9
+    assert data["designs"][names[1]]["performance"]["f1"] == pytest.approx(
+        dynamics.natural_frequencies(TABLE2.with_material("ti6al4v"))[0])
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--set", "material=wood"], "unknown material 'wood'; the catalogue has"),
+    (["--run", "2"], "right after the --design-file"),
+    (["--set", "colour=red"], "unknown field 'colour'"),
+])
+def test_cli_report_bad_input_exits_2(tmp_path, capsys, argv, message):
+    from cpm3prc.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["report", *argv, "--html", str(tmp_path / "r.html")])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "r.html").exists()

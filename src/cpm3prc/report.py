@@ -54,7 +54,7 @@ from .errors import ParameterError
 from .params import CPMParameters
 from .problem import INEQUALITIES, VARIABLES, Problem
 
-__all__ = ["QUANTITIES", "performance", "constraint_margins", "html_report"]
+__all__ = ["QUANTITIES", "performance", "constraint_margins", "html_report", "html_page"]
 
 #: The performance numbers of :func:`performance`: key -> (label, SI unit, display unit,
 #: factor display-from-SI, format).
@@ -209,6 +209,8 @@ def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *
                 problem: Problem | None = None) -> Path:
     """Write one self-contained HTML page comparing ``designs`` side by side.
 
+    The page is :func:`html_page`; it is written atomically (no partial file at ``path``).
+
     Parameters
     ----------
     designs : Mapping[str, CPMParameters]
@@ -227,6 +229,40 @@ def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *
     -------
     pathlib.Path
         The file written.
+
+    Raises
+    ------
+    ParameterError
+        For no design, or a value that is not a CPMParameters.
+    """
+    from ._io import write_atomic
+
+    page = html_page(designs, title=title, figures=figures, problem=problem)
+    out = Path(path)
+    write_atomic(out, lambda fh: fh.write(page.encode("utf-8")))
+    return out
+
+
+def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc design report",
+              figures: bool = True, problem: Problem | None = None) -> str:
+    """The self-contained HTML page of :func:`html_report`, as a string.
+
+    Parameters
+    ----------
+    designs : Mapping[str, CPMParameters]
+        Name -> design, one column each, in order.
+    title : str
+        Page title.
+    figures : bool
+        Inline the figures (base64 PNG; needs matplotlib, the ``[plot]`` extra).
+    problem : Problem or None
+        Problem whose constraints are checked; default each design's own
+        ``Problem(base=design)``.
+
+    Returns
+    -------
+    str
+        The page.
 
     Raises
     ------
@@ -288,6 +324,4 @@ def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *
             parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
                          f"<figcaption>{html.escape(caption)}</figcaption></figure>")
     parts.append("</body></html>")
-    out = Path(path)
-    out.write_text("\n".join(parts), encoding="utf-8")
-    return out
+    return "\n".join(parts)
