@@ -13,24 +13,13 @@ parasitic translations and rotations), and the parasitic motion at full
 stroke -- the counterparts of the paper's ANSYS results (Sec. 3.2, 5.2, 7.3,
 Figs. 10 and 17).
 
-Geometry (limb 1, actuated along x; limbs 2 and 3 follow by the cyclic
-permutation x -> y -> z -> x of Fig. 5).  Every dimension the paper does not give
-is an assumption listed in :data:`ASSUMPTIONS` and in docs/theory/stage.md:
-
-* the **platform** is a cube of side s0 = ``platform_ratio`` w centred at the origin;
-* the **passive P joint** (Fig. 4): a parallelogram of two legs of length l along
-  x, at y = +-s0/2, with hinges turning about z, from the platform face
-  x = -s0/2 to an intermediate body D at x = -s0/2 - l;
-* the **R-R legs**: two legs of length a along x at z = +-b/2, hinges turning
-  about y, from D to the amplifier's output block m1 (x_c = -s0/2 - l - a);
-* the **amplifier** (Fig. 6): two lever arms of length l1 along y, at
-  x = x_c +- l3/2, pivoting on the base at y = -l1/2, their tips hinged to m1 at
-  y = +l1/2; the input block m3 is hinged to the first arm at l2 from its pivot
-  and pushed along x by the PZT.  Five hinges, turning about z.  The lever
-  amplifies by l1/l2; a :class:`~cpm3prc.errors.GeometryWarning` is issued when
-  that differs from the design's A_p (as for :data:`cpm3prc.TABLE2`, whose l2 =
-  24 mm is held from Table 1: pass ``TABLE2.replace(l2=TABLE2.l1 / 2)`` for the
-  lever the paper's FEA model evidently had, 141 um / 80 um ~ 2).
+Geometry: every position, axis and link section comes from the parametric solid
+of :mod:`cpm3prc.geometry` (``geometry.build(params, layout)``; its dimensions
+and their sources are in docs/theory/geometry.md).  Each notch hinge of the solid
+is a joint at its centre in its own frame; each rigid body is a network body (the
+three fixing blocks are the ground, the platform is body 1).  The lever amplifies
+by ``params.amplification`` (l2 = l1/A_p) unless ``Layout(lever="params")`` is
+asked for; :data:`ASSUMPTIONS` lists the modelling assumptions.
 
 With only the working-axis compliance of Eq. 27 (``hinge_model="prb"``) this
 network reproduces the PRB stiffness of Eq. 39 exactly (a test checks it), so
@@ -50,6 +39,7 @@ import numpy as np
 
 from . import hinges
 from .errors import GeometryWarning, ParameterError
+from .geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
 from .network import Joint, Network
 from .params import CPMParameters
 
@@ -60,23 +50,17 @@ HINGE_MODELS = ("exact_euler_bernoulli", "prb")
 HingeState = Literal["plane_stress", "plane_strain"]
 Links = Literal["rigid", "lever_beams"]
 
-#: Dimensions the paper does not give, and what this model assumes for them.
+#: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
 ASSUMPTIONS = {
-    "platform": "cube of side platform_ratio * w (the mass model's platform), centred on the axes' intersection",
-    "P-joint legs": "two legs of length l, at +-s0/2 from the limb axis (the platform's edges), in the plane "
-    "spanned by the limb axis and the joint's translation",
-    "R-R legs": "two legs of length a, at +-b/2 from the limb axis (b of Table 1 read as their spacing)",
-    "order": "platform - P joint - D - R-R legs - m1 in series along the limb axis (the paper nests the "
-    "P joint between the R joints, Fig. 3g: same working-axis stiffness, different lever arms)",
-    "lever": "two arms of length l1 perpendicular to the limb axis, l3 apart along it, pivots and tips "
-    "symmetric about the axis; input on one arm at l2 from its pivot (Table 2: pass l2 = l1/A_p)",
-    "links": "rigid (the paper's PRB assumption); only the hinges deform",
-    "PZT": "a spring of stiffness K_PZT along its axis, rigid across it (the preloaded stack's guide)",
+    "geometry": "every hinge position, axis and link section from cpm3prc.geometry.build(params, layout)",
+    "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.hinges), or Eq. 27 alone ('prb')",
+    "links": "rigid bodies, except the lever arms with links='lever_beams' (beams of the arm section)",
+    "PZT": "a spring of K_PZT along its axis; its end fixture holds the input block against rotation and "
+    "out-of-plane motion, free across the axis in the lever's plane",
+    "linear": "small displacements: no second-order shortening (the 1 - cos terms of Eqs. 9-14)",
 }
 
 _EX, _EY, _EZ = np.eye(3)
-# Cyclic permutation x -> y -> z -> x: limb 1 -> limb 2 -> limb 3.
-_CYCLE = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 #: Stiffness multiplier for "rigid" directions (PZT guide, PRB hinges' off-axis entries).
 _RIGID = 1e6
 
