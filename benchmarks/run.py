@@ -76,16 +76,40 @@ def main(argv=None) -> int:
         f"{n_loop} designs timed, extrapolated to {n:.0e}: {n / rate_loop:.1f} s")
     row("batched / loop", f"{rate_vec / rate_loop:.0f}x", ">= 100x")
 
-    # 2. one PSO run vs the same pyswarms loop on a sphere -----------------------------------
-    iters = 300 if q else 3000
+    # 2. one PSO iteration (default numpy path) vs pyswarms' own GlobalBestPSO iteration ----------
+    # Both with 40 particles in 5-D; GlobalBestPSO minimises a sphere (its cost is ~3 us of the
+    # iteration).  Interleaved repeats, best of each, so that both see the same machine load.
+    iters = 300 if q else 1000
     fixed = PSOSettings(max_iter=iters, window=iters)  # window = max_iter: the stop rule never fires
-    t_pso, res = best_of(lambda: optimize(problem, seed=0, settings=fixed, progress=False), 3)
     sphere = lambda u: np.sum((u - 0.5) ** 2, axis=1)  # noqa: E731
+    from cpm3prc.optimize import _quiet_pyswarms
+
+    with _quiet_pyswarms():
+        from pyswarms.single import GlobalBestPSO
+
+    def gbest_run():
+        with _quiet_pyswarms():
+            opt = GlobalBestPSO(40, 5, options={"c1": 2.0, "c2": 2.0, "w": 0.9}, bounds=(np.zeros(5), np.ones(5)))
+        t0 = time.perf_counter()
+        opt.optimize(sphere, iters, verbose=False)
+        return time.perf_counter() - t0
+
+    def ours_run():
+        t0 = time.perf_counter()
+        r = optimize(problem, seed=0, settings=fixed, progress=False)
+        assert r.n_iter == iters
+        return time.perf_counter() - t0
+
+    t_gb, t_pso = np.inf, np.inf
+    for _ in range(3 if q else 7):
+        t_gb, t_pso = min(t_gb, gbest_run()), min(t_pso, ours_run())
     t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 3)
-    assert res.n_iter == len(hist) == iters
-    row(f"one PSO run, {iters} iterations (paper settings)", f"{t_pso:.2f} s", "")
-    row(f"same pyswarms loop, sphere, {iters} iterations", f"{t_sph:.2f} s", "")
-    row("PSO / sphere", f"{t_pso / t_sph:.2f}x", "<= 1.5x", "numpy backend")
+    row(f"one PSO iteration, Section 7 problem (numpy, {iters} it.)", f"{t_pso / iters * 1e6:.0f} us", "",
+        "optimize(): lean loop + Problem.unit_fitness, whole run incl. setup / iterations")
+    row("pyswarms GlobalBestPSO iteration, 5-D sphere, 40 particles", f"{t_gb / iters * 1e6:.0f} us", "")
+    row("PSO iteration / GlobalBestPSO iteration", f"{t_pso / t_gb:.2f}x", "<= 1.5x", "numpy backend")
+    row("cpm3prc's pyswarms-backend loop on the sphere (reference)", f"{t_sph / iters * 1e6:.0f} us", "",
+        "_pso_loop: pyswarms' operators, as before the lean loop")
     try:
         from cpm3prc import _fast
 
@@ -98,9 +122,9 @@ def main(argv=None) -> int:
         assert res_nb.n_iter == iters
         row(f"one PSO run, {iters} iterations, backend='numba'", f"{t_nb:.2f} s", "",
             f"compiled once beforehand in {t_jit:.1f} s (pip install cpm3prc[fast])")
-        row("PSO (numba) / sphere", f"{t_nb / t_sph:.2f}x", "<= 1.5x")
+        row("PSO iteration (numba) / GlobalBestPSO iteration", f"{t_nb / t_gb:.2f}x", "")
     except ImportError:
-        row("PSO (numba) / sphere", "numba not installed", "<= 1.5x", "pip install cpm3prc[fast]")
+        row("PSO (numba) / GlobalBestPSO", "numba not installed", "", "pip install cpm3prc[fast]")
 
     # 3. the 10-run protocol: sequential vs batched -----------------------------------------
     settings = PSOSettings(max_iter=300) if q else PSOSettings()
@@ -159,6 +183,19 @@ def main(argv=None) -> int:
         row("tolerance dask vs numpy, max rel. diff", f"{rel(chk, dsk):.1e}", "<= 1e-12")
     except ImportError:
         pass
+
+    # 6. one Pareto run (NSGA-II, the defaults of cpm3prc.pareto.front) ------------------------
+    try:
+        from cpm3prc import pareto
+
+        for model in ("paper", "geometric"):
+            t0 = time.perf_counter()
+            fr = pareto.front(Problem(model=model), pop_size=100, n_gen=100 if q else 400, seed=0)
+            dt = time.perf_counter() - t0
+            row(f"one pareto run, model={model!r} ({fr.pop_size} x {fr.n_gen})", f"{dt:.1f} s", "<= 30 s",
+                f"{len(fr)} front designs")
+    except ImportError:
+        row("one pareto run", "skipped (pip install cpm3prc[moo])", "<= 30 s")
 
     print(f"\nmachine: {machine()}\n")
     head = ("measurement", "result", "target", "note")

@@ -96,11 +96,13 @@ def eps1(t, r):
 
 
 def f_beta(b):
-    """Smith's compliance factor f(beta) of Eq. 23 [-]."""
-    s = 2.0 * b + b**2
+    """Smith's compliance factor f(beta) of Eq. 23 [-] (shared subexpressions computed once)."""
+    b2 = b**2
+    s = 2.0 * b + b2
+    b1 = 1.0 + b
     return (
-        (3.0 + 4.0 * b + 2.0 * b**2) / ((1.0 + b) * s)
-        + 6.0 * (1.0 + b) / s**1.5 * np.arctan(np.sqrt((2.0 + b) / b))
+        (3.0 + 4.0 * b + 2.0 * b2) / (b1 * s)
+        + 6.0 * b1 / s**1.5 * np.arctan(np.sqrt((2.0 + b) / b))
     ) / s
 
 

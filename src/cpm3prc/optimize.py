@@ -611,9 +611,10 @@ def _lean_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=Non
         rule = _StopRule(settings)
         uniform, where = np.random.uniform, np.where
         shape = (n, ndim)
+        inertia = [settings.inertia(it) for it in range(settings.max_iter)]
         try:
             for it in range(settings.max_iter):
-                w = settings.inertia(it)
+                w = inertia[it]
                 current = cost(pos)
                 better = current < pbest_cost  # compute_pbest
                 pbest_pos = where(~better[:, None], pbest_pos, pos)
