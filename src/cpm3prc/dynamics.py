@@ -102,9 +102,12 @@ def part_masses_from_dimensions(rho, a, l1, l2, l3, w, leg_depth, platform_ratio
     Parameters
     ----------
     rho : density [kg/m^3]
-    a, l1, l2, l3, w : lengths of Table 1 / Fig. 6 [m]
-    leg_depth : in-plane depth of an R-R leg [m] (identified)
-    platform_ratio : platform side over w [-] (identified)
+    a, l1, l2, l3, w : float or array_like
+        lengths of Table 1 / Fig. 6 [m]
+    leg_depth : float or array_like
+        in-plane depth of an R-R leg [m] (identified)
+    platform_ratio : float or array_like
+        platform side over w [-] (identified)
 
     Returns
     -------

@@ -79,15 +79,23 @@ class FEResult:
 
     Attributes
     ----------
-    plane : ``"stress"`` or ``"strain"``
-    level : refinement level; ``ny`` elements across the thickness
-    n_dofs : number of displacement unknowns of the mesh
-    k_rot : rotational stiffness about the working axis under a pure moment [N m/rad]
-    k_axial : axial stiffness [N/m]
-    compliance : 3x3 compliance of the master ``[Uz, Uy, psi]`` / ``[Fz, Fy, M]``
+    plane : str
+        ``"stress"`` or ``"strain"``
+    level : int
+        refinement level; ``ny`` elements across the thickness
+    n_dofs : int
+        number of displacement unknowns of the mesh
+    k_rot : float
+        rotational stiffness about the working axis under a pure moment [N m/rad]
+    k_axial : float
+        axial stiffness [N/m]
+    compliance : np.ndarray
+        3x3 compliance of the master ``[Uz, Uy, psi]`` / ``[Fz, Fy, M]``
         at ``z = +r`` [m/N, m/(N m), rad/(N m)]
-    sigma_bending_per_rad : peak |sigma_zz| in the hinge per unit rotation [Pa/rad]
-    sigma_vm_per_rad : peak von Mises stress in the hinge per unit rotation [Pa/rad]
+    sigma_bending_per_rad : float
+        peak |sigma_zz| in the hinge per unit rotation [Pa/rad]
+    sigma_vm_per_rad : float
+        peak von Mises stress in the hinge per unit rotation [Pa/rad]
     """
 
     plane: str
@@ -205,18 +213,28 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
 
     Parameters
     ----------
-    E : Young's modulus [Pa]
-    nu : Poisson's ratio [-], -1 < nu < 0.5
-    t : thinnest thickness [m], 0 < t < 2r
-    r : notch radius [m]
-    w : hinge width [m] (multiplies the 2D stiffness)
-    plane : ``"stress"`` or ``"strain"``
-    level : refinement level 0 .. :data:`MAX_LEVEL` (``ny = base_ny * 2**level``); a level
+    E : float or array_like
+        Young's modulus [Pa]
+    nu : float or array_like
+        Poisson's ratio [-], -1 < nu < 0.5
+    t : float or array_like
+        thinnest thickness [m], 0 < t < 2r
+    r : float or array_like
+        notch radius [m]
+    w : float or array_like
+        hinge width [m] (multiplies the 2D stiffness)
+    plane : str
+        ``"stress"`` or ``"strain"``
+    level : int
+        refinement level 0 .. :data:`MAX_LEVEL` (``ny = base_ny * 2**level``); a level
         whose estimated memory (:func:`estimate_size`) exceeds 80 % of the available
         memory is refused with the numbers
-    base_ny : elements across the thickness at level 0, 1 .. 4096
-    block_length : length of each end block [m] (default r/2), > 0
-    block_stiffness_factor : block modulus over E [-], > 0 (default 1000: rigid-ish links)
+    base_ny : int
+        elements across the thickness at level 0, 1 .. 4096
+    block_length : float or array_like
+        length of each end block [m] (default r/2), > 0
+    block_stiffness_factor : float or array_like
+        block modulus over E [-], > 0 (default 1000: rigid-ish links)
 
     Returns
     -------

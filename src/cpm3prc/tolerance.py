@@ -305,24 +305,37 @@ def study(
 
     Parameters
     ----------
-    design : nominal design (default: TABLE2), SI.
-    tolerances : field -> :class:`Uniform` / :class:`Normal` [SI unit of the field]
+    design : CPMParameters | None
+        nominal design (default: TABLE2), SI.
+    tolerances : Mapping[str, Uniform | Normal] | None
+        field -> :class:`Uniform` / :class:`Normal` [SI unit of the field]
         (default: the paper's wire-EDM case, t +- 0.01 mm uniform).
-    samples : number of Monte-Carlo samples, an int >= 1.
-    seed : seed of the samples (same seed, same result; None: fresh entropy).
-    problem : the Section 7 problem whose constraints are checked (default:
+    samples : int
+        number of Monte-Carlo samples, an int >= 1.
+    seed : int | None
+        seed of the samples (same seed, same result; None: fresh entropy).
+    problem : Problem | None
+        the Section 7 problem whose constraints are checked (default:
         ``Problem(base=design)``); its ``base`` is replaced by ``design``.
-    outputs : outputs of :data:`cpm3prc.sweep.OUTPUTS` whose spread is reported.
-    percentiles : percentiles to report [%], each in [0, 100].
-    sensitivity_fields : fields of the sensitivity table (default: the toleranced
+    outputs : Sequence[str]
+        outputs of :data:`cpm3prc.sweep.OUTPUTS` whose spread is reported.
+    percentiles : Sequence[float]
+        percentiles to report [%], each in [0, 100].
+    sensitivity_fields : Sequence[str] | None
+        fields of the sensitivity table (default: the toleranced
         fields and the five design variables a, l1, t, r, w).
-    chunk_size : samples per block (memory is O(chunk_size)).
-    backend : ``"numpy"`` (default) or ``"dask"``: the same blocks as
+    chunk_size : int
+        samples per block (memory is O(chunk_size)).
+    backend : Literal["numpy", "dask"]
+        ``"numpy"`` (default) or ``"dask"``: the same blocks as
         ``dask.array.map_blocks`` tasks, run by dask's current scheduler (threads
         by default, or a ``dask.distributed`` Client if one is active).  Same result.
-    progress : called as ``progress(n)`` after each block of each of the two passes
+    progress : Callable[[int], object] | None
+        called as ``progress(n)`` after each block of each of the two passes
         with the block's ``n`` samples (so the calls add up to ``2 * samples``).
 
+    Notes
+    -----
     Ctrl-C (numpy backend) stops the study and returns the result of the blocks done
     so far, with ``interrupted=True``: during the first pass, the statistics of the
     samples done (``n_samples`` of them; percentiles NaN, they need the second pass);

@@ -69,7 +69,7 @@ def min_arm_length(
     ----------
     n_a : float
         safety factor [-] (1.25 in Section 7).
-    displacement : Literal[stroke, output]
+    displacement : Literal["stroke", "output"]
         ``"stroke"`` uses d = Q as the paper does; ``"output"`` uses
         d = A_p Q, the displacement the arms really turn through.
     """
