@@ -20,10 +20,6 @@ from . import _common as C
 
 __all__ = ["configure_parser", "run"]
 
-#: ``--set`` names of this command and the catalogue each one reads.
-_CATALOGUES = ("material", "actuator")
-
-
 class _DesignFile(argparse.Action):
     """``--design-file FILE``: appends [FILE, None] to ``args.sources`` (in order)."""
 
@@ -79,21 +75,11 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 
 def _catalogue_changes(items):
     """``--set material=NAME`` / ``actuator=NAME`` -> (label suffix, function on a design)."""
-    from .. import actuators, materials
+    from . import _catalogues
 
-    chosen = {name: text for _, name, text in C.parse_assignments(items, "--set", _CATALOGUES)}
-    for name, text in chosen.items():  # unknown names: the library's error lists the catalogue
-        (materials if name == "material" else actuators).get(text)
-
-    def apply(design):
-        if "material" in chosen:
-            design = design.with_material(chosen["material"])
-        if "actuator" in chosen:
-            design = design.with_actuator(chosen["actuator"])
-        return design
-
-    suffix = ", ".join(f"{k} {v}" for k, v in chosen.items())
-    return (f" ({suffix})" if suffix else ""), apply
+    rest, suffix, apply = _catalogues.split(items)
+    C.parse_assignments(rest, "--set", _catalogues.FIELDS)  # anything else: unknown field
+    return suffix, apply
 
 
 def _designs(args) -> dict:
