@@ -24,6 +24,8 @@ BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
 
 #: (heading, test on the row id), in page order; a row goes to the first group it fits.
 GROUPS = [
+    ("Parametric geometry: masses, modes, mobility and the consistent optimum",
+     lambda i: i.startswith(("geo_", "sec41_"))),
     ("Compliance-matrix model of the whole stage", lambda i: i.startswith("cm_")),
     ("Optimisation (Section 7)", lambda i: i.startswith(("table2_", "fig15_"))),
     ("Dynamics", lambda i: i.startswith("eq44_") or i.endswith("_natural_frequency")),

@@ -65,7 +65,18 @@ FEA_IDS = {
     "geo_table1_natural_frequency", "geo_table2_natural_frequency", "geo_table1_mass", "geo_table2_mass",
 }
 #: fea-kind rows the paper gives no number for (library values shown for context)
-NO_PAPER_VALUE = {"geo_table1_mass", "geo_table2_mass"}
+NO_PAPER_VALUE = {"geo_table1_mass", "geo_table2_mass", "geo_opt_frequency"}
+
+
+def test_geometric_optimum_rows(table):
+    """Issue 11: the consistent model's optimum, with no paper value, checked by the network."""
+    got = {r.id: r for r in table}
+    for name in ("a", "t", "r", "w", "cost"):
+        row = got[f"geo_opt_{name}"]
+        assert row.paper is None and row.model > 0
+    assert 60 <= got["geo_opt_a"].model <= 160 and 0.3 <= got["geo_opt_t"].model <= 2.0
+    f = got["geo_opt_frequency"]
+    assert f.paper is None and f.unit == "Hz" and "f >= 42.35 Hz" in f.note
 
 
 def test_fea_rows_are_reported_with_their_gap(table):

@@ -297,9 +297,52 @@ def _geometric() -> list[Row]:
     ]
 
 
+@functools.lru_cache(maxsize=2)
+def geometric_runs(runs: int = PROTOCOL_RUNS) -> tuple:
+    """The paper's protocol on ``Problem(model="geometric")``: ``runs`` PSO runs, seeds 0 .. runs-1."""
+    from .optimize import optimize_many
+
+    return tuple(optimize_many(Problem(model="geometric"), range(runs)))
+
+
+def _geometric_optimum() -> list[Row]:
+    """What Section 7's optimisation finds once its model is consistent (l2 = l1/A_p, masses from
+    the solids, no identified constant); the paper has no value for it."""
+    from . import stage
+
+    results = geometric_runs()
+    best = min((r for r in results if r.feasible), key=lambda r: r.cost, default=None)
+    if best is None:
+        best = min(results, key=lambda r: r.cost)
+    X = np.array([r.x for r in results])
+    out = []
+    for j, name in enumerate(VARIABLES):
+        if name == "l1":
+            continue  # l1 = a exactly (the equality is repaired)
+        out.append(_row(
+            f"geo_opt_{name}", f"Geometric optimum {name} (best of {len(results)} PSO runs)", "Sec. 7",
+            None, best.x[j], "mm", "analytic",
+            f"model='geometric'; seed {best.seed}; all runs: {X[:, j].min():.4g} to {X[:, j].max():.4g} mm"))
+    costs = [r.cost for r in results]
+    out.append(_row("geo_opt_cost", "Geometric optimum cost (Eq. 45)", "Sec. 7", None, best.cost, "-", "analytic",
+                    f"all runs: {min(costs):.6f} to {max(costs):.6f}; active: {', '.join(best.active)}"))
+    design = best.design
+    problem = best.problem
+    f_net = stage.modes(design, 1).frequencies[0]
+    bound = 2.0 * problem.f_ctrl / problem.eta
+    f_opt = float(np.ravel(problem.frequency(np.array(best.x)))[0])
+    out.append(_row(
+        "geo_opt_frequency", "Geometric optimum: first frequency, network with geometric masses", "Sec. 7.1",
+        None, f_net, "Hz", "fea",
+        f"constraint eta f >= 2 f_ctrl: f >= {bound:.2f} Hz (margin {100 * (f_net / bound - 1):+.1f} %); "
+        f"the optimiser's model (Eq. 39, exact hinges, Eq. 38 completed) gives {f_opt:.2f} Hz"))
+    return out
+
+
 #: The row groups, in display order.
 BUILDERS: tuple[Callable[[], list[Row]], ...] = (
     _buckling, _statics, _workspace, _dynamics, _optimisation, _compliance_model, _geometric,
+    _geometric_optimum,
 )
 
 
