@@ -237,3 +237,59 @@ def test_dxf_bad_directory_is_refused_and_failure_writes_nothing(tmp_path, monke
         cad.export_dxf(geom, out)
     assert list(out.iterdir()) == []  # all or nothing
     assert os.path.isdir(out)
+
+
+# --- the drawing --------------------------------------------------------------------
+
+
+def _texts(fig):
+    return [t.get_text() for a in fig.axes for t in a.texts] + [a.get_title() for a in fig.axes]
+
+
+def test_plot_geometry_three_views_label_the_main_dimensions():
+    from cpm3prc import plot
+    from matplotlib.patches import Rectangle, Wedge
+
+    p = DESIGNS["table2_l2_half"]
+    geom = geometry.build(p)
+    fig = plot.geometry(geom)
+    titles = [a.get_title() for a in fig.axes]
+    assert any("top view" in t for t in titles) and any("front view" in t for t in titles)
+    assert any("side view" in t for t in titles) and any("detail" in t for t in titles)
+    text = " ".join(_texts(fig))
+    for label, value in (("a = ", p.a), ("b = ", p.b), ("l = ", p.l), ("$l_1$ = ", p.l1),
+                         ("$l_2$ = ", p.l1 / p.amplification), ("$l_3$ = ", p.l3)):
+        assert f"{label}{value * 1e3:.4g}" in text, label
+    for label, value in (("t = ", p.t), ("r = ", p.r), ("2r = ", 2 * p.r)):
+        assert f"{label}{value * 1e3:.3g}" in text, label
+    assert f"cube of side {2 * geom.dims['s'] * 1e3:.4g}" in text
+    # every body box and hinge blank is drawn in each of the three views
+    n_solids = sum(len(b.boxes) for b in geom.bodies) + len(geom.hinges)
+    for a in fig.axes[:1] + fig.axes[2:]:
+        rects = [r for r in a.patches if isinstance(r, Rectangle)]
+        assert len(rects) >= n_solids
+    # the notches are drawn as half discs where a view looks along a hinge's axis
+    wedges = [w for a in fig.axes for w in a.patches if isinstance(w, Wedge)]
+    assert len(wedges) >= 2 * len(geom.hinges) // 3
+    assert fig.axes[0].get_legend() is None and fig.axes[1].get_legend() is not None
+    assert all("[mm]" in a.get_xlabel() for a in fig.axes)
+
+
+def test_plot_geometry_iso_and_given_axes_and_bad_view():
+    from cpm3prc import plot
+    from cpm3prc.errors import ParameterError
+    from matplotlib.figure import Figure
+
+    geom = geometry.build(TABLE1)
+    fig = plot.geometry(geom, view="iso")
+    assert len(fig.axes) == 1 and "isometric" in fig.axes[0].get_title()
+    assert len(fig.axes[0].patches) >= 3 * (sum(len(b.boxes) for b in geom.bodies) + len(geom.hinges))
+    f2 = Figure()
+    axes = f2.subplots(1, 3)
+    assert plot.geometry(geom, ax=axes) is f2
+    with pytest.raises(ParameterError, match="view"):
+        plot.geometry(geom, view="perspective")
+    with pytest.raises(ParameterError, match="three Axes"):
+        plot.geometry(geom, ax=axes[0])
+    with pytest.raises(ParameterError, match="StageGeometry"):
+        plot.geometry(TABLE1)
