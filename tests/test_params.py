@@ -2,6 +2,8 @@ import math
 
 import pytest
 
+from cpm3prc.params import DOMAIN
+
 import cpm3prc
 from cpm3prc import TABLE1, TABLE2, CPMParameters, ParameterError
 
@@ -36,7 +38,8 @@ def test_bad_dimension_is_a_clear_valueerror(name, value):
     msg = str(exc.value)
     assert name in msg and repr(value) in msg, msg  # the quantity and the value
     assert CPMParameters.field_unit(name) in msg, msg  # its unit
-    assert "allowed range" in msg and "> 0" in msg, msg  # the allowed range
+    lo, hi, _ = DOMAIN[name]
+    assert "allowed range" in msg and f"{lo:g}" in msg and f"{hi:g}" in msg, msg  # the allowed range
 
 
 def test_t_not_smaller_than_2r():

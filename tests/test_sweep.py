@@ -55,7 +55,7 @@ def test_evaluate_matches_the_formula_functions(rng):
     fmech = problem.frequency(X)
     np.testing.assert_array_equal(g[:, 1], 1.0 - problem.eta * fmech / (2.0 * problem.f_ctrl))
     f3, g3 = problem.evaluate(X[:60].reshape(3, 4, 5, 5))
-    assert f3.shape == (3, 4, 5) and g3.shape == (3, 4, 5, 7)
+    assert f3.shape == (3, 4, 5) and g3.shape == (3, 4, 5, len(CONSTRAINTS))
     np.testing.assert_array_equal(f3.ravel(), f[:60])
 
 

@@ -29,6 +29,7 @@ __all__ = [
     "GeometryError",
     "FormulaValidityWarning",
     "GeometryWarning",
+    "UnitsWarning",
 ]
 
 
@@ -63,3 +64,8 @@ class FormulaValidityWarning(UserWarning):
 
 class GeometryWarning(UserWarning):
     """A design's dimensions contradict each other (e.g. lever ratio l1/l2 != A_p)."""
+
+
+class UnitsWarning(UserWarning):
+    """Values look like they are in another unit than the API takes (e.g. metres given
+    to :meth:`CPMParameters.from_display_units`, which takes mm)."""

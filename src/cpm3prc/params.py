@@ -13,11 +13,13 @@ and reports convert back with :meth:`CPMParameters.to_display_units`.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .errors import ParameterError
+from .errors import ParameterError, UnitsWarning
 
 __all__ = ["CPMParameters", "DISPLAY_UNITS"]
 
@@ -34,12 +36,40 @@ DISPLAY_UNITS: dict[str, tuple[str, float]] = {
 }
 
 
+_LENGTH = (1e-6, 10.0, "1 um .. 10 m: the models' products of lengths and E stay inside double precision")
+#: Declared domain of each field [SI]: (lowest, highest, why).  Values outside raise
+#: ParameterError; sweeps and tolerance studies count them as ``outside_domain``.
+DOMAIN: dict[str, tuple[float, float, str]] = {
+    "a": _LENGTH, "b": _LENGTH, "l": _LENGTH, "l1": _LENGTH, "l2": _LENGTH, "l3": _LENGTH,
+    "r": _LENGTH, "w": _LENGTH, "leg_depth": _LENGTH,
+    "t": (1e-7, 10.0, "0.1 um .. 10 m (and t < 2r): see the other lengths"),
+    "amplification": (1e-3, 1e4, "a lever ratio of 1e-3 .. 1e4; beyond, the Eq. 39 stiffness "
+                      "(amplification squared times a compliance) leaves double precision with extreme hinges"),
+    "E": (1e6, 1e13, "1 MPa .. 10 TPa: the range of engineering solids (diamond is 1.2 TPa)"),
+    "sigma_y": (1e3, 1e11, "1 kPa .. 100 GPa, and below E (a yield strain above 1 is not an elastic solid)"),
+    "nu": (-1.0, 0.5, "-1 < nu < 0.5: an isotropic elastic solid (K > 0, G > 0)"),
+    "rho": (500.0, 25000.0, "500 .. 25000 kg/m^3: engineering solids lie between foams/wood and "
+            "osmium (22590 kg/m^3); outside, the value is almost surely in the wrong unit (g/cm^3?)"),
+    "stroke": (1e-9, 1.0, "1 nm .. 1 m of actuator stroke"),
+    "pzt_resolution": (1e-15, 1e-3, "1 fm .. 1 mm"),
+    "k_pzt": (1e-3, 1e12, "1e-3 .. 1e12 N/m: from a soft voice coil to a stack of steel"),
+    "platform_ratio": (1e-12, 1e3, "platform side over w, 1e-12 (a massless platform, as "
+                       "cpm3prc.identify uses) .. 1e3"),
+}
+
+
 def _field(description: str, unit: str, *, display: str | None = None, **limits: float) -> Any:
-    """A required float field with its SI unit and display-unit family recorded."""
+    """A required float field with its SI unit and display-unit family recorded.
+
+    The bounds come from :data:`DOMAIN` (entry of the field named by ``key``)."""
+    key = limits.pop("key")
+    lo, hi, why = DOMAIN[key]
+    bounds = {"gt": lo, "lt": hi} if key == "nu" else {"ge": lo, "le": hi}
     return Field(
-        description=f"{description} [{unit}]",
-        json_schema_extra={"unit": unit, "display": display or unit},
-        **limits,
+        description=f"{description} [{unit}]; domain {lo:g} .. {hi:g} {unit if unit != '1' else ''}: {why}".replace(
+            "  ", " "),
+        json_schema_extra={"unit": unit, "display": display or unit, "domain_reason": why},
+        **bounds,
     )
 
 
@@ -63,34 +93,34 @@ class CPMParameters(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     # --- geometry (Table 1, Figs. 4, 6, 11) -----------------------------------------
-    a: float = _field("limb distance: length of the parallel R-R leg (Fig. 4)", "m", gt=0)
-    b: float = _field("platform offset (Fig. 4)", "m", gt=0)
-    l: float = _field("leg length of the passive P joint (Figs. 4, 11; Eq. 4)", "m", gt=0)
-    l1: float = _field("output (lever) arm of the amplifier (Fig. 6)", "m", gt=0)
-    l2: float = _field("input arm of the amplifier, as used in Eq. 39 (Fig. 6)", "m", gt=0)
-    l3: float = _field("length of the amplifier (Fig. 6)", "m", gt=0)
+    a: float = _field("limb distance: length of the parallel R-R leg (Fig. 4)", "m", key="a")
+    b: float = _field("platform offset (Fig. 4)", "m", key="b")
+    l: float = _field("leg length of the passive P joint (Figs. 4, 11; Eq. 4)", "m", key="l")
+    l1: float = _field("output (lever) arm of the amplifier (Fig. 6)", "m", key="l1")
+    l2: float = _field("input arm of the amplifier, as used in Eq. 39 (Fig. 6)", "m", key="l2")
+    l3: float = _field("length of the amplifier (Fig. 6)", "m", key="l3")
     amplification: float = _field(
-        "kinematic amplification ratio A_p = d/q of the lever (Sec. 4.2)", "1", gt=0
+        "kinematic amplification ratio A_p = d/q of the lever (Sec. 4.2)", "1", key="amplification"
     )
     # --- right-circular notch hinge (Fig. 6) ---------------------------------------
-    t: float = _field("thinnest thickness of the notch hinge", "m", gt=0)
-    r: float = _field("notch radius", "m", gt=0)
-    w: float = _field("hinge width (out-of-plane thickness of the stage)", "m", gt=0)
+    t: float = _field("thinnest thickness of the notch hinge", "m", key="t")
+    r: float = _field("notch radius", "m", key="r")
+    w: float = _field("hinge width (out-of-plane thickness of the stage)", "m", key="w")
     # --- material --------------------------------------------------------------------
-    E: float = _field("Young's modulus", "Pa", gt=0)
-    sigma_y: float = _field("yield strength", "Pa", display="Pa_strength", gt=0)
-    nu: float = _field("Poisson's ratio", "1", gt=-1.0, lt=0.5)
-    rho: float = _field("density", "kg/m^3", gt=0)
+    E: float = _field("Young's modulus", "Pa", key="E")
+    sigma_y: float = _field("yield strength", "Pa", display="Pa_strength", key="sigma_y")
+    nu: float = _field("Poisson's ratio", "1", key="nu")
+    rho: float = _field("density", "kg/m^3", key="rho")
     # --- piezo actuator (P-178.50, Sec. 7) -------------------------------------------
-    stroke: float = _field("PZT stroke Q", "m", display="m_stroke", gt=0)
-    pzt_resolution: float = _field("PZT resolution", "m", display="m_resolution", gt=0)
-    k_pzt: float = _field("PZT stiffness K_PZT", "N/m", gt=0)
+    stroke: float = _field("PZT stroke Q", "m", display="m_stroke", key="stroke")
+    pzt_resolution: float = _field("PZT resolution", "m", display="m_resolution", key="pzt_resolution")
+    k_pzt: float = _field("PZT stiffness K_PZT", "N/m", key="k_pzt")
     # --- mass model (identified constants, see cpm3prc.identify and docs/mass_model.md) ---
     leg_depth: float = _field(
-        "in-plane depth of an R-R leg, a plate a x w x leg_depth (identified)", "m", gt=0
+        "in-plane depth of an R-R leg, a plate a x w x leg_depth (identified)", "m", key="leg_depth"
     )
     platform_ratio: float = _field(
-        "platform cube side over hinge width w (identified)", "1", gt=0
+        "platform cube side over hinge width w (identified)", "1", key="platform_ratio"
     )
 
     def __init__(self, /, **data: Any) -> None:
@@ -99,8 +129,29 @@ class CPMParameters(BaseModel):
         except ValidationError as exc:
             raise ParameterError(_format_validation_error(type(self), exc)) from None
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _a_real_number(cls, value: Any, info: Any) -> Any:
+        """Every field is one real number: unit-carrying objects are converted to the
+        field's SI unit; bools, strings, complex numbers and arrays are refused."""
+        from . import _validate
+
+        unit = cls.model_fields[info.field_name].json_schema_extra["unit"]  # type: ignore[index]
+        name = f"{info.field_name} ({_describe(cls.model_fields[info.field_name])})"
+        arr = _validate.as_float(name, value, "" if unit == "1" else unit)
+        if arr.ndim:
+            raise ValueError(f"{name} = {value!r} is an array of shape {arr.shape}: a field is one number"
+                             " (use cpm3prc.sweep for many designs)")
+        return float(arr)
+
     @model_validator(mode="after")
     def _check_consistency(self) -> "CPMParameters":
+        if not self.sigma_y < self.E:
+            raise ValueError(
+                f"sigma_y (yield strength) = {self.sigma_y!r} Pa is invalid for E = {self.E!r} Pa: "
+                "allowed range is sigma_y < E (a yield strain sigma_y/E >= 1 is not an elastic solid; "
+                "metals have sigma_y/E ~ 0.001 .. 0.01)"
+            )
         if not self.t < 2.0 * self.r:
             raise ValueError(
                 f"t (notch thinnest thickness) = {self.t!r} m must be smaller than "
@@ -176,12 +227,52 @@ class CPMParameters(BaseModel):
     def from_display_units(cls, **values: float) -> "CPMParameters":
         """Build a design from values in display units (mm, GPa, MPa, g/cm^3, um, nm, N/um).
 
-        These are the units of the paper's tables; see :data:`DISPLAY_UNITS`.
+        These are the units of the paper's tables; see :data:`DISPLAY_UNITS`.  Each value
+        is a real number (a unit-carrying object is converted to the display unit).
+
+        Raises
+        ------
+        ParameterError
+            For an unknown field, a value that is not a real number (strings, bools,
+            complex), a value outside the field's domain (the message says when the
+            value would fit in SI: the wrong API), and lengths that all look like
+            metres: every length given below 1 mm, for a stage whose parts are machined.
         """
+        from . import _validate
+
         unknown = sorted(set(values) - set(cls.model_fields))
         if unknown:
             raise ParameterError(_unknown_message(cls, unknown))
-        return cls(**{k: v * cls.display_unit(k)[1] for k, v in values.items()})
+        si = {}
+        for k, value in values.items():
+            unit, factor = cls.display_unit(k)
+            if isinstance(value, str):
+                raise ParameterError(f"{k} = {value!r} is a string: from_display_units takes numbers "
+                                     f"(in {unit or '-'}), e.g. {k}={_example(k)}")
+            arr = _validate.as_float(k, value, unit or "dimensionless")
+            if arr.ndim:
+                raise ParameterError(f"{k} = {value!r} is an array: a field is one number (in {unit or '-'})")
+            x = float(arr) * factor
+            lo, hi, _ = DOMAIN[k]
+            if np.isfinite(x) and not lo <= x <= hi and factor != 1.0 and lo <= float(arr) <= hi:
+                raise ParameterError(
+                    f"{k} = {float(arr)!r} {unit} is outside the domain {lo / factor:g} .. {hi / factor:g} {unit}; "
+                    f"it looks like a value in SI ({cls.field_unit(k)}): from_display_units takes {unit} "
+                    f"(pass {k}={float(arr) / factor:g}), or build CPMParameters({k}={float(arr)!r}) in SI")
+            si[k] = x
+        lengths = {k: values[k] for k in si if cls.display_unit(k)[0] == "mm"}
+        if len(lengths) >= 3 and max(si[k] for k in lengths) < 1e-6:
+            raise ParameterError(
+                "every length given is below 1 um in mm: "
+                + ", ".join(f"{k}={float(_validate.as_float(k, x, 'mm'))!r}" for k, x in lengths.items())
+                + " mm; these look like metres: from_display_units takes mm (e.g. a=120), "
+                  "CPMParameters(...) takes metres")
+        if len(lengths) >= 3 and max(si[k] for k in lengths) < 1e-3:
+            warnings.warn(
+                "every length given is below 1 mm (largest "
+                f"{max(si[k] for k in lengths) * 1e3:g} mm): if these are metres, from_display_units takes mm",
+                UnitsWarning, stacklevel=2)
+        return cls(**si)
 
     def to_display_units(self) -> dict[str, tuple[float, str]]:
         """Every field as ``{name: (value in display unit, display unit)}``."""
@@ -223,8 +314,15 @@ class CPMParameters(BaseModel):
         )
 
 
+def _example(name: str) -> str:
+    from .presets import TABLE2
+
+    unit, factor = CPMParameters.display_unit(name)
+    return f"{getattr(TABLE2, name) / factor:g}"
+
+
 def _describe(info: Any) -> str:
-    return (info.description or "").rsplit(" [", 1)[0]
+    return (info.description or "").split(" [", 1)[0]
 
 
 def _range_text(info: Any, unit: str) -> str:
@@ -254,7 +352,7 @@ def _format_validation_error(cls: type[CPMParameters], exc: ValidationError) -> 
             unknown.append(name)
             continue
         info = cls.model_fields.get(name)
-        if info is None:  # model-level check (t < 2r)
+        if info is None or err["type"] == "value_error":  # our own checks: their message says it all
             msgs.append(str(err["msg"]).removeprefix("Value error, "))
             continue
         unit = info.json_schema_extra["unit"]  # type: ignore[index]
@@ -264,7 +362,7 @@ def _format_validation_error(cls: type[CPMParameters], exc: ValidationError) -> 
         else:
             msgs.append(
                 f"{name} ({_describe(info)}) = {err.get('input')!r}{' ' + unit if unit else ''} is invalid: "
-                f"allowed range is {_range_text(info, unit)}"
+                f"allowed range is {_range_text(info, unit)} ({info.json_schema_extra['domain_reason']})"
             )
     if unknown:
         msgs.append(_unknown_message(cls, unknown))
