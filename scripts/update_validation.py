@@ -31,7 +31,7 @@ GROUPS = [
     ("Dynamics", lambda i: i.startswith("eq44_") or i.endswith("_natural_frequency")),
     ("Static models: flexure, kinematics, workspace, statics, parasitic motion", lambda i: True),
 ]
-ORDER = [GROUPS[3][0], GROUPS[2][0], GROUPS[1][0], GROUPS[0][0]]
+ORDER = [GROUPS[4][0], GROUPS[3][0], GROUPS[2][0], GROUPS[1][0], GROUPS[0][0]]
 
 KINDS = (
     "**kind**: *analytic* = the paper's own formula result, which the library must match; "
