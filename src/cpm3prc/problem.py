@@ -46,7 +46,7 @@ from . import dynamics, flexure, statics
 from .errors import ParameterError
 from .paper import FIG15_COST, TABLE2_OPTIMUM
 from .params import CPMParameters
-from .units import MM
+from .units import FACTOR, MM
 
 __all__ = [
     "Problem",
@@ -485,7 +485,8 @@ def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
     return geometry.effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
 
 
-_DISPLAY = {"m": ("mm", 1e-3), "Hz": ("Hz", 1.0), "1": ("", 1.0)}
+#: Display unit of each SI unit of a Problem field (the CLI's --set), factors from cpm3prc.units.
+_DISPLAY = {"m": ("mm", FACTOR["mm"]), "Hz": ("Hz", FACTOR["Hz"]), "1": ("", FACTOR[""])}
 
 
 def _format(exc: ValidationError) -> str:
