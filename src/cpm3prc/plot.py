@@ -143,7 +143,7 @@ def parasitic_motion(
     ax.grid(alpha=0.3)
     ax.set_xlim(0, x[-1])
     ax.legend(fontsize=8, loc="upper left")
-    if axc is not None:
+    if axc is not None and fea:
         _fea_panel(axc, e, fea, d2_max)
     return fig
 
@@ -248,7 +248,7 @@ def design_space(
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles = [Patch(color="tab:green", alpha=0.3, label="feasible region (all $g \\leq 0$)")]
+    handles: list = [Patch(color="tab:green", alpha=0.3, label="feasible region (all $g \\leq 0$)")]
     palette = ["tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:gray", "tab:pink"]
     drawn, inactive = 0, []
     for name, label in _CONSTRAINT_LABELS.items():
@@ -424,15 +424,15 @@ def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
     colors = {"analytic": "tab:blue", "fea": "tab:red"}
     labels = {"analytic": "analytic: the paper's own formula result",
               "fea": "fea: the paper's ANSYS result (PRB model gap)"}
+    pct = [100.0 * float(r.rel_error or 0.0) for r in rows]  # every row left has a paper value
     for kind in ("analytic", "fea"):
         sel = [i for i, r in enumerate(rows) if r.kind == kind]
         if sel:
-            ax.plot([100 * rows[i].rel_error for i in sel], y[sel], "o", color=colors[kind],
-                    ms=7, label=labels[kind])
-            ax.hlines(y[sel], 0, [100 * rows[i].rel_error for i in sel], color=colors[kind], lw=1.5)
-    for yi, r in zip(y, rows):
-        ax.annotate(f"{100 * r.rel_error:+.2f} %", (100 * r.rel_error, yi), xytext=(6 if r.rel_error >= 0 else -6, 0),
-                    textcoords="offset points", ha="left" if r.rel_error >= 0 else "right", va="center",
+            ax.plot([pct[i] for i in sel], y[sel], "o", color=colors[kind], ms=7, label=labels[kind])
+            ax.hlines(y[sel], 0, [pct[i] for i in sel], color=colors[kind], lw=1.5)
+    for yi, p in zip(y, pct):
+        ax.annotate(f"{p:+.2f} %", (p, yi), xytext=(6 if p >= 0 else -6, 0),
+                    textcoords="offset points", ha="left" if p >= 0 else "right", va="center",
                     fontsize=7)
     ax.axvline(0, color="k", lw=0.8)
     ax.set_xscale("symlog", linthresh=1.0)

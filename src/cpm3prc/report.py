@@ -45,7 +45,7 @@ import io
 import os
 import warnings
 from pathlib import Path
-from typing import Mapping
+from typing import IO, Mapping
 
 import numpy as np
 
@@ -237,9 +237,13 @@ def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *
     """
     from ._io import write_atomic
 
-    page = html_page(designs, title=title, figures=figures, problem=problem)
+    page = html_page(designs, title=title, figures=figures, problem=problem).encode("utf-8")
+
+    def write(fh: IO[bytes]) -> None:
+        fh.write(page)
+
     out = Path(path)
-    write_atomic(out, lambda fh: fh.write(page.encode("utf-8")))
+    write_atomic(out, write)
     return out
 
 
@@ -298,13 +302,13 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
     perf = {n: performance(designs[n]) for n in names}
     parts.append(f"<h2>Performance</h2><table><tr><th>quantity</th><th>unit</th>{head}</tr>")
     for key, (label, _, unit, factor, fmt) in QUANTITIES.items():
-        cells = []
+        row = []
         for n in names:
             v = perf[n][key]
             cls = ("bad" if v < 1.0 else "ok") if key.endswith("_margin") else ""
-            cells.append(_td(v, fmt, factor, key, n, cls))
+            row.append(_td(v, fmt, factor, key, n, cls))
         parts.append(f"<tr><th>{html.escape(label)}</th><td class='unit'>{html.escape(unit)}</td>"
-                     f"{''.join(cells)}</tr>")
+                     f"{''.join(row)}</tr>")
     parts.append("</table><p>Margins are ratios: above 1 is safe, below 1 (red) is not.</p>")
 
     # constraints

@@ -113,10 +113,15 @@ def run(args: argparse.Namespace) -> int:
     out = C.check_output_path(args.html, "--html")
     suffix, apply = _catalogue_changes(args.set)
     designs = {label + suffix: apply(d) for label, d in _designs(args).items()}
-    page = html_page(designs, figures=not args.no_figures)
-    assert out is not None
-    written = C.write_output(out, lambda p: write_atomic(p, lambda fh: fh.write(page.encode("utf-8"))),
-                             what="report")
+    page = html_page(designs, figures=not args.no_figures).encode("utf-8")
+    assert out is not None  # --html is required
+
+    def write(path) -> None:
+        def dump(fh) -> None:
+            fh.write(page)
+        write_atomic(path, dump)
+
+    written = C.write_output(out, write, what="report")
     if args.json:
         C.emit_json({"html": str(out), "written": written,
                      "designs": {n: {"parameters": d.model_dump(), "performance": performance(d),
