@@ -112,7 +112,12 @@ def test_t_ge_2r_and_eps_undefined_reasons():
         ({"samples": 1000.0}, r"samples = 1000.0 is invalid: it must be a whole number"),
         ({"samples": True}, r"whole number"),
         ({"tolerances": {"t": 0.01}}, r"must be a Uniform or Normal"),
-        ({"percentiles": (50, 101)}, r"\[0, 100\]"),
+        ({"percentiles": (50, 101)}, r"percentiles = 101.0 % at index 1 is invalid: allowed range is finite and 0 % <= percentiles <= 100 %"),
+        ({"seed": -1}, r"seed = -1 is invalid: give a whole number >= 0"),
+        ({"seed": "a"}, r"seed = 'a' is invalid"),
+        ({"seed": 1.5}, r"seed = 1.5 is invalid"),
+        ({"design": {"t": 1e-3}}, r"design must be a CPMParameters, not dict"),
+        ({"backend": "ray"}, r"backend = 'ray' is invalid: allowed values are 'numpy', 'dask'"),
         ({"chunk_size": -3}, r"chunk_size = -3"),
     ],
 )

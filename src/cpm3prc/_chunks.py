@@ -7,15 +7,14 @@ rows, so a block's results do not depend on where the block boundaries fall.
 
 from __future__ import annotations
 
-import numbers
 from typing import Iterator
 
 import numpy as np
 
-from . import _kernels
+from . import _kernels, _validate
 from .flexure import EPS_BETA_MAX
 from .errors import ParameterError
-from .params import CPMParameters
+from .params import DOMAIN, CPMParameters
 
 #: Default rows per block: 65536 rows x ~40 temporaries x 8 B ~ 20 MB of scratch.
 DEFAULT_CHUNK = 65536
@@ -23,15 +22,11 @@ DEFAULT_CHUNK = 65536
 FIELDS: tuple[str, ...] = tuple(CPMParameters.model_fields)
 
 
-def check_count(name: str, value, *, minimum: int = 1) -> int:
+def check_count(name: str, value, *, minimum: int = 1, maximum: int | None = None) -> int:
     """``value`` as an int >= ``minimum``; raise ParameterError for 0, negatives, floats, bools."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ParameterError(
-            f"{name} = {value!r} is invalid: it must be a whole number (int) >= {minimum}"
-        )
-    if value < minimum:
-        raise ParameterError(f"{name} = {value!r} is invalid: allowed range is >= {minimum}")
-    return int(value)
+    if name == "chunk_size":
+        return _validate.chunk_size(value)
+    return _validate.whole(name, value, minimum, maximum)
 
 
 def blocks(n: int, chunk_size: int) -> Iterator[tuple[int, int]]:
@@ -51,7 +46,11 @@ def check_fields(names, what: str) -> None:
 
 
 #: Reasons a design leaves the domain of the model, in the order they are tested.
-INVALID_REASONS = ("not_finite", "not_positive", "nu_out_of_range", "t_ge_2r", "eps_undefined")
+#: The last one is found after evaluation: a design inside every declared domain
+#: whose formulas still give a non-finite number (e.g. an arm shorter than the
+#: output stroke makes asin in the e-terms of Eq. 29 undefined).
+INVALID_REASONS = ("not_finite", "not_positive", "nu_out_of_range", "t_ge_2r", "eps_undefined",
+                   "outside_domain", "sigma_y_ge_E", "arm_shorter_than_stroke", "output_not_finite")
 
 
 def domain_masks(cols: dict) -> dict[str, np.ndarray]:
@@ -62,7 +61,12 @@ def domain_masks(cols: dict) -> dict[str, np.ndarray]:
     beta = t/(2r) < 1 is inside Smith's 0 < beta < 2.3); and, as
     :func:`cpm3prc.flexure.eps1` requires, t/(2r) < 0.7467 where the stiffness
     ratios of Eqs. 18-19 (and so the objective, Eq. 45) are defined
-    (``"eps_undefined"``).  A design counts once, under the first reason it meets.
+    (``"eps_undefined"``); every field inside its declared range
+    (:data:`cpm3prc.params.DOMAIN`, ``"outside_domain"``); sigma_y < E; and each arm
+    l, l1, a at least the output stroke d = A_p Q it turns through (Eqs. 12-14:
+    asin(d / L) needs d <= L; ``"arm_shorter_than_stroke"``).
+    A design counts once, under the first reason it meets.  ``"output_not_finite"``
+    is set by :func:`evaluate_rows` (False here).
     """
     arrays = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
     shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
@@ -71,30 +75,45 @@ def domain_masks(cols: dict) -> dict[str, np.ndarray]:
     scalar_pos = all(a > 0 for n, a in arrays.items() if a.ndim == 0 and n != "nu")
     bad_finite = np.full(shape, not scalar_finite)
     bad_pos = np.full(shape, not scalar_pos)
+    bad_dom = np.zeros(shape, dtype=bool)
     for name, a in arrays.items():
+        lo, hi, _ = DOMAIN[name]
+        out = ~((a > lo) & (a < hi)) if name == "nu" else ~((a >= lo) & (a <= hi))
         if a.ndim == 0:
+            bad_dom |= bool(out)
             continue
         bad_finite |= ~np.isfinite(a)
         if name != "nu":
             bad_pos |= ~(a > 0)
+        bad_dom |= out
     nu = arrays["nu"]
-    bad_nu = ~((nu > -1.0) & (nu < 0.5)) & np.ones(shape, dtype=bool)
-    bad_t = ~(arrays["t"] < 2.0 * arrays["r"]) & np.ones(shape, dtype=bool)
-    bad_eps = ~(arrays["t"] < 2.0 * EPS_BETA_MAX * arrays["r"]) & np.ones(shape, dtype=bool)
+    ones = np.ones(shape, dtype=bool)
+    bad_nu = ~((nu > -1.0) & (nu < 0.5)) & ones
+    bad_t = ~(arrays["t"] < 2.0 * arrays["r"]) & ones
+    bad_eps = ~(arrays["t"] < 2.0 * EPS_BETA_MAX * arrays["r"]) & ones
+    bad_sy = ~(arrays["sigma_y"] < arrays["E"]) & ones
+    d = arrays["amplification"] * arrays["stroke"]
+    bad_arm = ~((arrays["l"] >= d) & (arrays["l1"] >= d) & (arrays["a"] >= d)) & ones
     taken = bad_finite.copy()
     out = {"not_finite": bad_finite}
-    reasons = (("not_positive", bad_pos), ("nu_out_of_range", bad_nu), ("t_ge_2r", bad_t), ("eps_undefined", bad_eps))
+    reasons = (("not_positive", bad_pos), ("nu_out_of_range", bad_nu), ("t_ge_2r", bad_t),
+               ("eps_undefined", bad_eps), ("outside_domain", bad_dom), ("sigma_y_ge_E", bad_sy),
+               ("arm_shorter_than_stroke", bad_arm))
     for reason, bad in reasons:
         out[reason] = bad & ~taken
         taken |= bad
+    out["output_not_finite"] = np.zeros(shape, dtype=bool)
     return out
 
 
-def evaluate_rows(problem, cols: dict, names) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def evaluate_rows(problem, cols: dict, names, *, with_reasons: bool = False):
     """Outputs ``names`` of a block of designs given as 1-D columns (or scalars).
 
-    Returns (outputs of the valid rows only, validity mask of all rows).  Invalid
-    rows are not evaluated (no NaN, no warning): the caller counts them.
+    Returns (outputs of the valid rows only, validity mask of all rows), and with
+    ``with_reasons`` also the masks of :func:`domain_masks` (``"output_not_finite"``
+    filled in).  Rows outside the domain are not evaluated (no NaN, no warning);
+    rows whose outputs are not all finite are marked invalid afterwards.  The
+    caller counts them.
     """
     masks = domain_masks(cols)
     valid = np.atleast_1d(~np.logical_or.reduce(list(masks.values())))
@@ -104,5 +123,20 @@ def evaluate_rows(problem, cols: dict, names) -> tuple[dict[str, np.ndarray], np
         a = np.asarray(v, dtype=float)
         sub[k] = float(a) if a.ndim == 0 else (a if every else a[valid])
     m = int(valid.sum())
-    out = _kernels.outputs(problem, sub, names)
-    return {k: np.broadcast_to(v, (m,)) if np.ndim(v) == 0 else v for k, v in out.items()}, valid
+    with np.errstate(all="ignore"):  # non-finite results are marked invalid just below
+        out = _kernels.outputs(problem, sub, names) if m else {k: np.empty(0) for k in names}
+    out = {k: np.broadcast_to(v, (m,)) if np.ndim(v) == 0 else v for k, v in out.items()}
+    finite = np.ones(m, dtype=bool)
+    for v in out.values():
+        finite &= np.isfinite(v)
+    if not finite.all():
+        idx = np.flatnonzero(valid)[~finite]
+        valid = valid.copy()
+        valid[idx] = False
+        nf = np.zeros(valid.shape, dtype=bool)
+        nf[idx] = True
+        masks["output_not_finite"] = nf if np.shape(masks["not_finite"]) == valid.shape else nf
+        out = {k: v[finite] for k, v in out.items()}
+    if with_reasons:
+        return out, valid, masks
+    return out, valid

@@ -256,6 +256,6 @@ def finite_result(name: str, result, unit: str, because: str) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if bad.any():
         idx = np.argwhere(bad)[0]
-        raise FormulaDomainError(f"{name} is not finite{_where(arr, idx)} ({arr[tuple(idx)]!r}{_u(unit)}): "
+        raise FormulaDomainError(f"{name} is not finite{_where(arr, idx)} ({float(arr[tuple(idx)])!r}{_u(unit)}): "
                                  f"{because}")
     return result

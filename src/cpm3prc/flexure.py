@@ -314,17 +314,20 @@ def p_cr(E, w, t, r):
 # --- design-level functions --------------------------------------------------------
 
 
+@v.takes_params
 def rotational_stiffness(params: CPMParameters) -> float:
     """Rotational stiffness k of the design's notch hinges, Eq. 27 [N m/rad]."""
     return float(k_rot(params.E, params.w, params.t, params.r))
 
 
+@v.takes_params
 def stiffness_ratios(params: CPMParameters) -> tuple[float, float]:
     """(eps1 [m^2], eps2 [-]) of Eqs. 18-19; warns if t/(2r) > 0.2 (Eq. 20)."""
     check_validity(params.t, params.r, stacklevel=3)
     return float(eps1(params.t, params.r)), float(eps2(params.t, params.r, params.w))
 
 
+@v.takes_params
 def allowable_rotation(params: CPMParameters, n_a: float = 1.25) -> float:
     """Largest hinge rotation with peak stress sigma_y / n_a, Eqs. 21-23 [rad].
 
@@ -333,11 +336,13 @@ def allowable_rotation(params: CPMParameters, n_a: float = 1.25) -> float:
     return float(alpha_max(params.E, params.sigma_y, params.t, params.r, n_a))
 
 
+@v.takes_params
 def buckling_load(params: CPMParameters) -> float:
     """Critical buckling load of one notch hinge, Eq. 1 [N] (Table 1: 468 N)."""
     return float(p_cr(params.E, params.w, params.t, params.r))
 
 
+@v.takes_params
 def buckling_stroke(params: CPMParameters, stiffness: float) -> float:
     """Actuation displacement at which the buckling load is reached [m].
 

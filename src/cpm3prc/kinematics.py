@@ -74,6 +74,7 @@ def _check_stroke(params: CPMParameters, d: np.ndarray, what: str) -> None:
         )
 
 
+@v.takes_params
 def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarray:
     """Actuated P-joint displacements d for platform position p, Eq. 4.
 
@@ -111,6 +112,7 @@ def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarr
     return d
 
 
+@v.takes_params
 def pzt_displacement(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarray:
     """PZT displacements q = d / A_p [m] for platform position p [m], shape (..., 3)."""
     return inverse(params, p, within_stroke=within_stroke) / params.amplification
@@ -124,6 +126,7 @@ def _jacobian_from_roots(p: np.ndarray, s: np.ndarray) -> np.ndarray:
     return jac
 
 
+@v.takes_params
 def jacobian(params: CPMParameters, p) -> np.ndarray:
     r"""Exact Jacobian J = dd/dp of Eq. 5 at position p, shape (..., 3, 3).
 
@@ -153,6 +156,7 @@ def jacobian_micro() -> np.ndarray:
     return -np.eye(3)
 
 
+@v.takes_params
 def forward(
     params: CPMParameters,
     d,
@@ -176,9 +180,9 @@ def forward(
     within_stroke : bool
         if True (default), raise unless 0 <= d_i <= A_p Q.
     rtol : float
-        convergence tolerance on the residual, relative to l [-].
+        convergence tolerance on the residual, relative to l [-], 0 < rtol <= 1e-2.
     max_iter : int
-        iteration limit.
+        iteration limit, a whole number 1 .. 10000.
 
     Returns
     -------
@@ -200,6 +204,9 @@ def forward(
     array([-1.e-04, -5.e-05, -2.e-05])
     """
     d = v.finite("d (P-joint displacement)", d, "m", shape_last=3)
+    rtol = float(v.in_range("rtol (relative residual tolerance)", rtol, 0.0, 1e-2, "", low_open=True,
+                            why="relative to the leg length l"))
+    max_iter = v.whole("max_iter (Newton iteration limit)", max_iter, 1, 10_000)
     if within_stroke:
         _check_stroke(params, d, "displacement")
     p = -d.copy()

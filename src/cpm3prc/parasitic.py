@@ -79,6 +79,7 @@ def arm_error(length, d):
     return length * _kernels.one_minus_cos_asin(u)
 
 
+@v.takes_params
 def translations(params: CPMParameters, d2) -> ParasiticTranslations:
     """Parasitic translations e1, e2, e3 [m] for limb 2 driven by ``d2`` [m], Eqs. 9-14.
 

@@ -82,6 +82,7 @@ class LimbStiffness(NamedTuple):
         return self.K1y + self.K2y + self.K3y
 
 
+@v.takes_params
 def limb_stiffness(params: CPMParameters) -> LimbStiffness:
     """Limb stiffnesses K1y, K2y, K3y per unit P-joint displacement [N/m], Eqs. 26-30."""
     k = flexure.rotational_stiffness(params)
@@ -100,6 +101,7 @@ def _check_model(model: str) -> None:
         )
 
 
+@v.takes_params
 def actuation_stiffness(params: CPMParameters, model: StiffnessModel = "eq39") -> float:
     """Actuation stiffness per unit PZT displacement q [N/m].
 
@@ -124,6 +126,7 @@ def actuation_stiffness(params: CPMParameters, model: StiffnessModel = "eq39") -
     return float(stiffness_eq39(p.E, p.w, p.t, p.r, p.l, p.l2, p.a, p.amplification))
 
 
+@v.takes_params
 def actuation_force(
     params: CPMParameters, F, q, *, stiffness: StiffnessModel = "eq33"
 ) -> np.ndarray:
@@ -166,5 +169,9 @@ def actuation_force(
     p = kinematics.forward(params, params.amplification * q, within_stroke=False)
     jac = kinematics.jacobian(params, p)
     # J^{-T} F solved, not inverted: J^T x = F.
-    f_ext = np.linalg.solve(np.swapaxes(jac, -1, -2), F[..., None])[..., 0]
-    return -params.amplification * f_ext + actuation_stiffness(params, stiffness) * q
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below, by name
+        f_ext = np.linalg.solve(np.swapaxes(jac, -1, -2), F[..., None])[..., 0]
+        f = -params.amplification * f_ext + actuation_stiffness(params, stiffness) * q
+    return v.finite_result("f (actuation force)", f, "N",
+                           f"F (largest |F| {np.max(np.abs(F), initial=0.0):.3g} N) or q are too large for "
+                           "double precision; allowed is a force whose Eq. 35 balance is finite")

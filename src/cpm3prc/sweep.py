@@ -59,7 +59,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import _chunks, _kernels
+from . import _chunks, _kernels, _validate
 from ._io import write_atomic
 from .errors import ParameterError
 from .params import CPMParameters
@@ -84,8 +84,11 @@ class SweepResult:
     dims: tuple[str, ...]  #: grid axes (swept field names), or ("sample",)
     inputs: dict  #: grid: each swept field's values (1-D); sample: each given column
     outputs: dict  #: output name -> array of shape :attr:`shape` (NaN where not valid)
-    valid: np.ndarray  #: True where the design is inside the model's domain
+    valid: np.ndarray  #: True where the design is inside the model's domain and every output is finite
     units: dict = field(repr=False)  #: output name -> SI unit
+    #: reason -> number of invalid designs (:data:`cpm3prc._chunks.INVALID_REASONS`);
+    #: empty for a dask-backed result (the counts would need a pass of their own)
+    invalid_reasons: dict = field(default_factory=dict)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -104,7 +107,7 @@ class SweepResult:
         """Write the result as a NumPy ``.npz`` archive, atomically; see :meth:`load`."""
         res = self.compute()
         meta = {"names": list(res.names), "dims": list(res.dims), "units": res.units,
-                "inputs": list(res.inputs)}
+                "inputs": list(res.inputs), "invalid_reasons": res.invalid_reasons}
         arrays = {f"input:{k}": np.asarray(v) for k, v in res.inputs.items()}
         arrays.update({f"output:{k}": np.asarray(v) for k, v in res.outputs.items()})
         write_atomic(path, lambda fh: np.savez(fh, valid=res.valid, meta=np.array(json.dumps(meta)), **arrays))
@@ -121,6 +124,7 @@ class SweepResult:
                 outputs={k: data[f"output:{k}"] for k in meta["names"]},
                 valid=data["valid"],
                 units=meta["units"],
+                invalid_reasons=meta.get("invalid_reasons", {}),
             )
 
     def compute(self, **kwargs) -> "SweepResult":
@@ -137,9 +141,7 @@ def _setup(base, problem, outputs, chunk_size):
     problem = Problem() if problem is None else problem
     if not isinstance(problem, Problem):
         raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
-    base = problem.base if base is None else base
-    if not isinstance(base, CPMParameters):
-        raise ParameterError(f"base must be a CPMParameters, not {type(base).__name__}")
+    base = _validate.params(problem.base if base is None else base, "base")
     names = tuple(outputs)
     unknown = [n for n in names if n not in OUTPUTS]
     if unknown or not names:
@@ -185,7 +187,7 @@ def grid(
     _chunks.check_fields(list(axes), "swept field(s)")
     values = {}
     for k, v in axes.items():
-        a = np.asarray(v, dtype=float)
+        a = _validate.as_float(f"values of swept field {k!r}", v, CPMParameters.field_unit(k))
         if a.ndim != 1 or a.size == 0:
             raise ParameterError(
                 f"values of swept field {k!r} have shape {a.shape}: give a non-empty 1-D sequence "
@@ -196,11 +198,13 @@ def grid(
     n = int(np.prod(shape, dtype=np.int64))
     flat = {name: np.full(n, np.nan) for name in names}
     valid = np.empty(n, dtype=bool)
+    reasons: dict[str, int] = {}
     fixed = base.model_dump()
     for start, stop in _chunks.blocks(n, chunk_size):
         idx = np.unravel_index(np.arange(start, stop), shape)
         cols = {**fixed, **{k: a[i] for (k, a), i in zip(values.items(), idx)}}
-        out, ok = _chunks.evaluate_rows(problem, cols, names)
+        out, ok, masks = _chunks.evaluate_rows(problem, cols, names, with_reasons=True)
+        _count(reasons, masks)
         valid[start:stop] = ok
         for name in names:
             flat[name][start:stop][ok] = out[name]
@@ -211,7 +215,13 @@ def grid(
         outputs={k: v.reshape(shape) for k, v in flat.items()},
         valid=valid.reshape(shape),
         units={n: OUTPUTS[n] for n in names},
+        invalid_reasons=reasons,
     )
+
+
+def _count(reasons: dict, masks: dict) -> None:
+    for r in _chunks.INVALID_REASONS:
+        reasons[r] = reasons.get(r, 0) + int(np.count_nonzero(masks[r]))
 
 
 def sample(
@@ -245,7 +255,7 @@ def sample(
     _chunks.check_fields(list(designs), "design field(s)")
     if any(_is_dask(v) for v in designs.values()):
         return _sample_dask(designs, base, problem, names)
-    cols = {k: np.asarray(v, dtype=float) for k, v in designs.items()}
+    cols = {k: _validate.as_float(f"design column {k!r}", v, CPMParameters.field_unit(k)) for k, v in designs.items()}
     lengths = {k: a.shape[0] for k, a in cols.items() if a.ndim == 1}
     bad = [k for k, a in cols.items() if a.ndim > 1]
     if bad or len(set(lengths.values())) > 1:
@@ -256,16 +266,18 @@ def sample(
     n = next(iter(lengths.values()), 1)
     flat = {name: np.full(n, np.nan) for name in names}
     valid = np.empty(n, dtype=bool)
+    reasons: dict[str, int] = {}
     fixed = base.model_dump()
     for start, stop in _chunks.blocks(n, chunk_size):
         block = {**fixed, **{k: (a[start:stop] if a.ndim else a) for k, a in cols.items()}}
         if not lengths:  # every column scalar: one design
             block["a"] = np.full(stop - start, block["a"])
-        out, ok = _chunks.evaluate_rows(problem, block, names)
+        out, ok, masks = _chunks.evaluate_rows(problem, block, names, with_reasons=True)
+        _count(reasons, masks)
         valid[start:stop] = ok
         for name in names:
             flat[name][start:stop][ok] = out[name]
-    return SweepResult(names, ("sample",), cols, flat, valid, {n: OUTPUTS[n] for n in names})
+    return SweepResult(names, ("sample",), cols, flat, valid, {n: OUTPUTS[n] for n in names}, reasons)
 
 
 # --- dask -----------------------------------------------------------------------------------

@@ -57,7 +57,7 @@ from typing import Callable, Literal, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from . import _chunks
+from . import _chunks, _validate
 from ._io import write_json_atomic
 from ._text import text_table
 from .errors import ParameterError
@@ -351,11 +351,14 @@ def study(
     """
     from .presets import TABLE2
 
-    design = TABLE2 if design is None else design
-    if not isinstance(design, CPMParameters):
-        raise ParameterError(f"design must be a CPMParameters, not {type(design).__name__}")
+    design = _validate.params(TABLE2 if design is None else design, "design")
+    seed = _validate.seed(seed)
+    if tolerances is not None and not isinstance(tolerances, Mapping):
+        raise ParameterError(f"tolerances must be a mapping field -> Uniform/Normal, not {type(tolerances).__name__}")
     tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
     _chunks.check_fields(list(tolerances), "toleranced field(s)")
+    if progress is not None and not callable(progress):
+        raise ParameterError(f"progress must be a callable progress(n) or None, not {type(progress).__name__}")
     for k, d in tolerances.items():
         if not isinstance(d, (Uniform, Normal)):
             raise ParameterError(f"tolerance of {k!r} must be a Uniform or Normal, not {d!r}")
@@ -365,11 +368,8 @@ def study(
     bad = [o for o in outputs if o not in OUTPUTS]
     if bad or not outputs:
         raise ParameterError(f"unknown output(s) {bad}; valid outputs: {', '.join(OUTPUTS)}")
-    pcts = tuple(float(p) for p in percentiles)
-    if not all(0.0 <= p <= 100.0 for p in pcts):
-        raise ParameterError(f"percentiles {pcts} must each lie in [0, 100] %")
-    if backend not in ("numpy", "dask"):
-        raise ParameterError(f"backend {backend!r} is not known: use 'numpy' or 'dask'")
+    pcts = tuple(float(p) for p in _validate.in_range("percentiles", percentiles, 0.0, 100.0, "%").ravel())
+    _validate.backend(backend, ("numpy", "dask"))
     problem = (Problem() if problem is None else problem).replace(base=design)
     sens_fields = list(sensitivity_fields) if sensitivity_fields is not None else list(
         dict.fromkeys([*tolerances, "a", "l1", "t", "r", "w"]))
@@ -473,9 +473,7 @@ def estimate(
 
     from .presets import TABLE2
 
-    design = TABLE2 if design is None else design
-    if not isinstance(design, CPMParameters):
-        raise ParameterError(f"design must be a CPMParameters, not {type(design).__name__}")
+    design = _validate.params(TABLE2 if design is None else design, "design")
     tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
     _chunks.check_fields(list(tolerances), "toleranced field(s)")
     samples = _chunks.check_count("samples", samples)
@@ -502,6 +500,7 @@ def sensitivities(
     Each field is scaled by 1 +- :data:`SENSITIVITY_STEP`; an output that does not
     depend on a field gets 0.  ``problem`` as in :func:`study`.
     """
+    _validate.params(design, "design")
     _chunks.check_fields(list(fields), "sensitivity field(s)")
     problem = (Problem() if problem is None else problem).replace(base=design)
     h = SENSITIVITY_STEP
@@ -552,9 +551,8 @@ class _Plan:
 def _pass1(plan: _Plan, start: int, stop: int) -> dict:
     """Block statistics: count, mean, M2, min, max per output; violation counts; invalid counts."""
     cols = plan.columns(start, stop)
-    masks = _chunks.domain_masks(cols)
     gnames = tuple(f"g_{c}" for c in CONSTRAINTS)
-    out, ok = _chunks.evaluate_rows(plan.problem, cols, plan.outputs + gnames)
+    out, ok, masks = _chunks.evaluate_rows(plan.problem, cols, plan.outputs + gnames, with_reasons=True)
     m = int(ok.sum())
     k = len(plan.outputs)
     res = {"n": m, "invalid": np.array([int(np.count_nonzero(masks[r])) for r in _chunks.INVALID_REASONS])}
@@ -594,7 +592,8 @@ def _merge(parts: list, outputs) -> dict:
 def _pass2(plan: _Plan, start: int, stop: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Block histograms (n_outputs, HIST_BINS) of the outputs between lo and hi."""
     cols = plan.columns(start, stop)
-    out, ok = _chunks.evaluate_rows(plan.problem, cols, plan.outputs)
+    gnames = tuple(f"g_{c}" for c in CONSTRAINTS)  # the same rows valid as in pass 1
+    out, ok = _chunks.evaluate_rows(plan.problem, cols, plan.outputs + gnames)
     m = int(ok.sum())
     H = np.zeros((len(plan.outputs), HIST_BINS), dtype=np.int64)
     for j, o in enumerate(plan.outputs):

@@ -17,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import _validate as v
 from . import flexure
 from .errors import ParameterError
 from .kinematics import _others_sq, _outside_stroke
@@ -32,16 +33,19 @@ __all__ = [
 ]
 
 
+@v.takes_params
 def workspace_edge(params: CPMParameters) -> float:
     """Edge length A_p Q of the cubic workspace [m] (Section 4.4: 160 um for Q = 80 um)."""
     return params.amplification * params.stroke
 
 
+@v.takes_params
 def workspace_volume(params: CPMParameters) -> float:
     """Workspace volume V = (A_p Q)^3 [m^3] (Section 4.4)."""
     return workspace_edge(params) ** 3
 
 
+@v.takes_params
 def output_resolution(params: CPMParameters) -> float:
     """Platform resolution A_p x PZT resolution [m] (FEA of Table 2: 2.8 nm)."""
     return params.amplification * params.pzt_resolution
@@ -58,6 +62,7 @@ def _displacement(params: CPMParameters, displacement: str) -> float:
     )
 
 
+@v.takes_params
 def min_arm_length(
     params: CPMParameters,
     n_a: float = 1.25,
@@ -77,6 +82,7 @@ def min_arm_length(
     return d / flexure.allowable_rotation(params, n_a)
 
 
+@v.takes_params
 def elastic_stroke_limit(params: CPMParameters, n_a: float = 1.25) -> float:
     """Largest output displacement [m] keeping every hinge within sigma_y / n_a (Eqs. 12-14, 22).
 
@@ -85,6 +91,7 @@ def elastic_stroke_limit(params: CPMParameters, n_a: float = 1.25) -> float:
     return min(params.l, params.l1, params.a) * flexure.allowable_rotation(params, n_a)
 
 
+@v.takes_params
 def contains(params: CPMParameters, p) -> np.ndarray:
     """True where position p [m], shape (..., 3), is reachable within the strokes.
 
