@@ -98,14 +98,6 @@ def test_step_round_trip_volume(geom, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["stage.step"]  # no temporary file left
 
 
-def test_step_fragmented_round_trip(tmp_path):
-    geom = geometry.build(DESIGNS["table2_l2_half"])
-    path = cad.export_step(geom, tmp_path / "parts.step", solids="fragmented")
-    volume, n = cad.read_step_volume(path)
-    assert n == len(geom.hinges) + sum(len(b.boxes) for b in geom.bodies)
-    assert volume == pytest.approx(geom.volume, rel=1e-6)
-
-
 @pytest.mark.parametrize("case", ["missing_parent", "parent_is_file", "is_directory", "empty"])
 def test_step_bad_path_is_refused_before_work(tmp_path, monkeypatch, case):
     (tmp_path / "afile").write_text("x")
@@ -293,3 +285,116 @@ def test_plot_geometry_iso_and_given_axes_and_bad_view():
         plot.geometry(geom, ax=axes[0])
     with pytest.raises(ParameterError, match="StageGeometry"):
         plot.geometry(TABLE1)
+
+
+# --- the command line -----------------------------------------------------------------
+
+import json  # noqa: E402
+
+from cpm3prc.cli import main  # noqa: E402
+
+
+def _cli(argv, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def design_file(tmp_path_factory):
+    from cpm3prc.optimize import PSOSettings, optimize_many, save_design_file
+    from cpm3prc.problem import Problem
+
+    problem = Problem()
+    runs = optimize_many(problem, seeds=[0], settings=PSOSettings(max_iter=5))
+    path = tmp_path_factory.mktemp("designs") / "runs.json"
+    save_design_file(path, runs, problem)
+    return path
+
+
+def test_cli_cad_writes_and_verifies_step_and_dxf(tmp_path, capsys):
+    step, plates = tmp_path / "stage.step", tmp_path / "plates"
+    code, out, err = _cli(["cad", "--design", "table1", "--step", str(step), "--dxf", str(plates),
+                           "--solids", "fragmented", "--json"], capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    geom = geometry.build(TABLE1)
+    assert data["volume_m3"] == pytest.approx(geom.volume, rel=1e-12)
+    # fragmented: one solid per body box and per hinge, the union's volume still geom.volume
+    assert data["step"]["n_solids"] == len(geom.hinges) + sum(len(b.boxes) for b in geom.bodies)
+    assert abs(data["step"]["volume_rel_error"]) < 1e-6
+    umask = os.umask(0)
+    os.umask(umask)
+    assert step.is_file() and step.stat().st_mode & 0o777 == 0o666 & ~umask  # not mkstemp's 0600
+    files = data["dxf"]["files"]
+    assert len(files) == len(geom.profiles) == len(list(plates.iterdir()))
+    assert all(f["closed"] and abs(f["area_rel_error"]) < 1e-6 and f["arcs"] == f["notches"] for f in files)
+    assert data["round_trip_problems"] == []
+
+
+def test_cli_cad_design_file_and_missing_run(design_file, tmp_path, capsys):
+    code, out, err = _cli(["cad", "--design-file", str(design_file), "--run", "0", "--dxf", str(tmp_path / "d")],
+                          capsys)
+    assert code == 0, err
+    assert "run 0" in out and len(list((tmp_path / "d").iterdir())) == 6
+    code, out, err = _cli(["cad", "--design-file", str(design_file), "--run", "5", "--dxf", str(tmp_path / "e"),
+                           "--json"], capsys)
+    assert code == 2
+    assert "run = 5 is not in design file" in json.loads(out)["error"]["message"]
+    assert not (tmp_path / "e").exists()
+
+
+@pytest.mark.parametrize("option", ["--step", "--dxf"])
+def test_cli_cad_unwritable_output_is_refused_before_work(tmp_path, capsys, monkeypatch, option):
+    (tmp_path / "afile").write_text("x")
+    monkeypatch.setattr(geometry, "build", lambda *a, **k: pytest.fail("built before the path check"))
+    bad = str(tmp_path / "afile" / "out") if option == "--step" else str(tmp_path / "afile")
+    code, out, err = _cli(["cad", "--design", "table2", option, bad, "--json"], capsys)
+    assert code == 2
+    error = json.loads(out)["error"]
+    assert error["field"] == option.lstrip("-") and bad in error["message"]
+    code, out, err = _cli(["cad", "--design", "table2"], capsys)
+    assert code == 2 and "nothing to write" in err
+
+
+def test_cli_cad_interfering_geometry_is_a_geometry_error(design_file, tmp_path, capsys):
+    data = json.loads(design_file.read_text())
+    data["problem"]["base"]["b"] = 0.004  # R-R legs 4 mm apart: deeper than that, they overlap
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    from cpm3prc.errors import GeometryWarning
+    from cpm3prc.optimize import read_design
+
+    with pytest.raises(GeometryError) as exc_info, pytest.warns(GeometryWarning, match="l1/l2"):
+        geometry.build(read_design(bad, run=0))
+    code, out, err = _cli(["cad", "--design-file", str(bad), "--run", "0", "--step", str(tmp_path / "s.step"),
+                           "--json"], capsys)
+    assert code == 2
+    error = json.loads(out)["error"]
+    assert error["type"] == "GeometryError" and error["message"] == str(exc_info.value)
+    assert "overlap by" in error["message"] and not (tmp_path / "s.step").exists()
+
+
+def test_cli_cad_interrupt_and_write_failure(tmp_path, capsys, monkeypatch):
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cad, "export_step", interrupted)
+    code, out, err = _cli(["cad", "--design", "table2", "--step", str(tmp_path / "s.step")], capsys)
+    assert code == 130 and "interrupted" in err and not (tmp_path / "s.step").exists()
+
+    calls = []
+
+    def fails_once(geom, path, **k):
+        calls.append(path)
+        if len(calls) == 1:
+            raise OSError(28, "No space left on device")
+        path.write_text("a STEP file")
+
+    monkeypatch.setattr(cad, "export_step", fails_once)
+    code, out, err = _cli(["cad", "--design", "table2", "--step", str(tmp_path / "s.step"), "--no-verify"], capsys)
+    assert code == 1 and "saved to" in err
+    assert calls[1].name.startswith("s.step.saved-") and calls[1].is_file()

@@ -75,6 +75,19 @@ def _probe(directory: Path, label: str) -> None:
                             f"({exc.strerror or exc})") from None
 
 
+def _publish(tmp: Path, final: Path) -> None:
+    """Rename ``tmp`` to ``final`` with the mode a new file would get (mkstemp makes
+    0600 files): an existing file's mode, else 0666 less the umask."""
+    try:
+        mode = final.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
+    os.chmod(tmp, mode)
+    os.replace(tmp, final)
+
+
 def _temp_beside(path: Path, suffix: str) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
     os.close(fd)
@@ -161,7 +174,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
                 gmsh.write(str(tmp))
         if tmp.stat().st_size == 0:
             raise OSError(f"gmsh wrote an empty STEP file for {str(target)!r}")
-        os.replace(tmp, target)
+        _publish(tmp, target)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -402,7 +415,7 @@ def export_dxf(geom: Any, directory: str | os.PathLike) -> list[Path]:
             temps.append((tmp, final))
             doc.saveas(tmp)
         for tmp, final in temps:
-            os.replace(tmp, final)
+            _publish(tmp, final)
     except BaseException:
         for tmp, _ in temps:
             tmp.unlink(missing_ok=True)
