@@ -160,3 +160,42 @@ def test_unknown_mass_model_lists_the_models():
         dynamics.natural_frequencies(TABLE1, mass_model="fea")
     with pytest.raises(ParameterError, match="apply only to mass_model='geometric'"):
         dynamics.natural_frequencies(TABLE1, links="rigid")
+
+
+# --- the control model (issue 13) ---------------------------------------------------------------
+
+
+def test_state_space_poles_and_dc_gain():
+    import control
+
+    zeta = 0.02
+    sys = dynamics.state_space(TABLE1, zeta=zeta, inputs="pzt_force")
+    assert (sys.ninputs, sys.noutputs, sys.nstates) == (3, 3, 6)
+    wn = np.abs(control.poles(sys))
+    f = dynamics.natural_frequencies(TABLE1)[0]
+    assert np.allclose(wn / (2 * np.pi), f, rtol=1e-9)  # |pole| = omega_n for a damped oscillator
+    assert np.allclose(-np.real(control.poles(sys)) / wn, zeta, rtol=1e-9)
+    K = statics.actuation_stiffness(TABLE1, "eq39")
+    assert np.allclose(control.dcgain(sys), TABLE1.amplification / K * np.eye(3), rtol=1e-9)  # p = A_p F / K
+
+
+def test_state_space_with_the_stack_in_series_and_with_coupling():
+    import control
+
+    sys = dynamics.state_space(TABLE1)  # pzt_displacement
+    K = statics.actuation_stiffness(TABLE1, "eq39")
+    gain = TABLE1.amplification * TABLE1.k_pzt / (TABLE1.k_pzt + K)
+    assert np.allclose(control.dcgain(sys), gain * np.eye(3), rtol=1e-9)
+    coupled = dynamics.state_space(TABLE2.replace(l2=TABLE2.l1 / 2), coupling=True, inputs="pzt_force")
+    G = control.dcgain(coupled)
+    off = G - np.diag(np.diag(G))
+    assert np.all(np.abs(np.diag(G)) > 0) and 0 < np.abs(off).max() < 0.05 * np.abs(np.diag(G)).min()
+
+
+def test_state_space_bad_input():
+    with pytest.raises(ParameterError, match="zeta"):
+        dynamics.state_space(TABLE1, zeta=1.5)
+    with pytest.raises(ParameterError, match="inputs = 'volts' is not known"):
+        dynamics.state_space(TABLE1, inputs="volts")
+    with pytest.raises(ParameterError, match="params must be a CPMParameters"):
+        dynamics.state_space({"a": 1})

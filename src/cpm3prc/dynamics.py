@@ -53,6 +53,8 @@ __all__ = [
     "frequency",
     "MASS_COEFFICIENTS",
     "MASS_MODELS",
+    "state_space",
+    "DEFAULT_DAMPING_RATIO",
     "mass_coefficients",
     "GRAVITY_COEFFICIENTS",
     "STANDARD_GRAVITY",
@@ -239,3 +241,98 @@ def natural_frequencies(params: CPMParameters, mass_model: str = "identified", *
     array([12.6, 12.6, 12.6])
     """
     return modal_analysis(params, mass_model, **stage_options).frequencies
+
+
+#: Default damping ratio of each translation mode [-] (see :func:`state_space`).
+DEFAULT_DAMPING_RATIO = 0.02
+#: Input kinds of :func:`state_space`.
+STATE_SPACE_INPUTS = ("pzt_displacement", "pzt_force")
+
+
+def state_space(
+    params: CPMParameters,
+    zeta: float = DEFAULT_DAMPING_RATIO,
+    inputs: str = "pzt_displacement",
+    *,
+    coupling: bool = False,
+    mass_model: str = "identified",
+):
+    r"""The stage as a linear control model: a python-control ``StateSpace`` (extra ``[control]``).
+
+    Per axis, Eq. 37 with modal damping, :math:`M\ddot q + C\dot q + Kq = F`,
+    :math:`C = 2\zeta\sqrt{KM}`; states ``[q1, q2, q3, dq1, dq2, dq3]`` [m, m/s]; three
+    outputs, the platform position ``[x, y, z]`` [m].
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    zeta : float
+        Damping ratio of each translation mode [-], 0 <= zeta < 1.  Default 0.02: monolithic
+        metal flexure stages are lightly damped (the structural loss factor of aluminium and
+        titanium alloys is of order 1e-3, and the first-mode damping ratios measured on
+        flexure-guided piezo nanopositioners are of order 0.01; Fleming & Leang, *Design,
+        Modeling and Control of Nanopositioning Systems*, Springer 2014, ch. 1-2).  It is an
+        assumption: identify it from a measured resonance peak of your stage.
+    inputs : str
+        ``"pzt_displacement"`` (default): the PZTs' commanded free strokes u [m], each stack a
+        spring of ``params.k_pzt`` [N/m] in series, F = k_pzt (u - q); or ``"pzt_force"``:
+        the PZT forces F [N].
+    coupling : bool
+        False (default): the platform moves by A_p q along each axis (Eq. 8 with Sec. 4.2,
+        signs as magnitudes).  True: the platform translation per unit input of each PZT from
+        the compliance network (:func:`cpm3prc.stage.analyse`'s transmission), with its
+        cross-coupling, and the network's actuation stiffness in place of Eq. 39.
+    mass_model : str
+        ``"identified"`` (default, Eq. 38) or ``"geometric"`` (:func:`cpm3prc.geometry.effective_mass`).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``u1..u3`` (m) or ``F1..F3`` (N); outputs ``x, y, z`` (m).
+    """
+    try:
+        import control
+    except ImportError:  # pragma: no cover - the [control] extra is in [test]
+        from .errors import ParameterError
+
+        raise ParameterError('state_space needs python-control: pip install "cpm3prc[control]"') from None
+    from .errors import ParameterError
+
+    if not isinstance(params, CPMParameters):
+        raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
+    zeta = float(v.finite("zeta (damping ratio)", zeta, ""))
+    if not 0.0 <= zeta < 1.0:
+        raise ParameterError(f"zeta (damping ratio) = {zeta!r} is invalid: allowed range is 0 <= zeta < 1")
+    if inputs not in STATE_SPACE_INPUTS:
+        raise ParameterError(f"inputs = {inputs!r} is not known: use one of {', '.join(STATE_SPACE_INPUTS)}")
+    _check_mass_model(mass_model)
+    if mass_model == "geometric":
+        from . import geometry
+
+        M = float(geometry.effective_mass(params))
+    else:
+        M = float(mass_matrix(params)[0, 0])
+    if coupling:
+        from . import stage
+
+        res = stage.analyse(params)
+        K = np.diag(res.actuation_stiffness)
+        Cout = res.transmission[3:6, :] * np.sign(np.diag(res.transmission[3:6, :]))[None, :]
+    else:
+        K = stiffness_matrix(params)
+        Cout = params.amplification * np.eye(3)
+    Mm = M * np.eye(3)
+    Kin = np.eye(3)
+    if inputs == "pzt_displacement":
+        K = K + params.k_pzt * np.eye(3)
+        Kin = params.k_pzt * np.eye(3)
+    Cd = 2.0 * zeta * np.sqrt(np.diag(K) * M)
+    Minv = np.linalg.inv(Mm)
+    A = np.block([[np.zeros((3, 3)), np.eye(3)], [-Minv @ K, -Minv @ np.diag(Cd)]])
+    B = np.vstack([np.zeros((3, 3)), Minv @ Kin])
+    C = np.hstack([Cout, np.zeros((3, 3))])
+    D = np.zeros((3, 3))
+    names_in = ["u1", "u2", "u3"] if inputs == "pzt_displacement" else ["F1", "F2", "F3"]
+    return control.ss(A, B, C, D, inputs=names_in, outputs=["x", "y", "z"],
+                      states=["q1", "q2", "q3", "dq1", "dq2", "dq3"], name="cpm3prc")
