@@ -31,6 +31,7 @@ nav:
       - Stage compliance model: theory/stage.md
       - Parametric geometry and mobility: theory/geometry.md
   - Mass model: mass_model.md
+  - CAD export (STEP, DXF): cad.md
   - Optimisation: optimisation.md
   - Performance: performance.md
   - Validation: validation.md
