@@ -329,8 +329,8 @@ def profile_outline(profile: Any) -> list[Loop]:
         for k in range(n):
             d0 = pts[k] - pts[k - 1]
             d1 = pts[(k + 1) % n] - pts[k]
-            turn = abs(d0[0] * d1[1] - d0[1] * d1[0]) > 0
-            if turn or is_end(pts[k]):
+            corner = abs(d0[0] * d1[1] - d0[1] * d1[0]) > 0
+            if corner or is_end(pts[k]):
                 keep.append(k)
         pts = pts[keep]
         bulges = np.zeros(len(pts))

@@ -24,6 +24,7 @@ import argparse
 import sys
 import time
 import warnings
+from typing import Any
 
 from . import _common as C
 
@@ -87,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
         warnings.simplefilter("always")
         geom = geometry.build(design)  # GeometryError (a CPMValueError) -> exit 2 with its message
     notes = [str(w.message) for w in caught]
-    for n in notes:
-        print(f"cpm3prc cad: warning: {n}", file=sys.stderr)
+    for note in notes:
+        print(f"cpm3prc cad: warning: {note}", file=sys.stderr)
     out: dict = {"design": label, "volume_m3": geom.volume, "mass_kg": geom.mass,
                  "n_bodies": len(geom.bodies), "n_hinges": len(geom.hinges), "warnings": notes}
     code = C.EXIT_OK
@@ -98,12 +99,13 @@ def run(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         ok = C.write_output(step, _as_oserror(lambda p: cad.export_step(geom, p, solids=args.solids)),
                             what="STEP file")
-        info = {"path": str(step), "solids": args.solids, "written": ok, "seconds": time.perf_counter() - t0}
+        info: dict[str, Any] = {"path": str(step), "solids": args.solids, "written": ok,
+                                "seconds": time.perf_counter() - t0}
         if not ok:
             code = C.EXIT_WRITE
         elif args.verify:
-            volume, n = cad.read_step_volume(step)
-            info.update(volume_m3=volume, n_solids=n, volume_rel_error=volume / geom.volume - 1.0)
+            volume, n_solids = cad.read_step_volume(step)
+            info.update(volume_m3=volume, n_solids=n_solids, volume_rel_error=volume / geom.volume - 1.0)
             if abs(volume / geom.volume - 1.0) > ROUND_TRIP_TOL:
                 bad.append(f"the STEP file's volume {volume:.9g} m^3 differs from the geometry's "
                            f"{geom.volume:.9g} m^3 by more than {ROUND_TRIP_TOL:g} relative")
