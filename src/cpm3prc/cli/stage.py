@@ -1,0 +1,100 @@
+"""``cpm3prc stage``: the compliance network of the whole stage, its modes and its mobility.
+
+Builds the design's parametric solid (:func:`cpm3prc.geometry.build`) and reports what
+:mod:`cpm3prc.stage` and :mod:`cpm3prc.mobility` compute on it: the actuation
+stiffness and amplification of each PZT, the parasitic motion at full stroke, the
+lowest six natural frequencies with the solids' masses, the total and moving mass,
+and the screw-theory DOF.  SI in ``--json`` (keys carry their units); mm, um, N/mm,
+Hz in the text.
+
+Examples::
+
+    cpm3prc stage --design table1
+    cpm3prc stage --design-file runs.json --run 0 --hinge-state plane_strain --json
+
+Exit codes: 0 ok; 2 bad input (an interfering geometry is a GeometryError);
+130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+import numpy as np
+
+from . import _common as C
+
+__all__ = ["configure_parser", "run"]
+
+
+def configure_parser(subparsers) -> argparse.ArgumentParser:
+    p = C.add_command(
+        subparsers, "stage", run,
+        help="compliance network, modes and mobility of the whole stage (from its geometry)",
+        description="Build the design's parametric solid and run the compliance network of the whole "
+        "stage on it: actuation stiffness and amplification of each PZT, parasitic motion at full stroke, "
+        "the lowest six natural frequencies with the solids' masses, and the screw-theory mobility.",
+        json_help="print the results as JSON (SI; keys carry their units)",
+    )
+    C.add_design_arguments(p)
+    p.add_argument("--hinge-model", choices=("exact_euler_bernoulli", "prb"), default="exact_euler_bernoulli",
+                   help="hinge compliance: the full 6x6 exact Euler-Bernoulli (default) or Eq. 27 alone")
+    p.add_argument("--hinge-state", choices=("plane_stress", "plane_strain"), default="plane_stress",
+                   help="E (default) or E/(1 - nu^2) in the hinges")
+    p.add_argument("--links", choices=("lever_beams", "rigid"), default="lever_beams",
+                   help="lever arms as beams (default) or every link rigid")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import geometry, mobility, stage
+
+    design, label = C.load_design(args)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        geom = geometry.build(design)
+        opts = dict(hinge_state=args.hinge_state, links=args.links)
+        res = stage.analyse(design, args.hinge_model, geometry=geom, **opts)
+        modes = stage.modes(design, 6, hinge_model=args.hinge_model, geometry=geom, **opts)
+        mob = mobility.analyse(geom)
+    notes = sorted({str(w.message) for w in caught})
+    for n in notes:
+        print(f"cpm3prc stage: warning: {n}", file=sys.stderr)
+    par = res.parasitic_at_full_stroke(1)
+    out = {
+        "design": label,
+        "hinge_model": args.hinge_model, "hinge_state": args.hinge_state, "links": args.links,
+        "actuation_stiffness_N_per_m": res.actuation_stiffness.tolist(),
+        "amplification": res.amplification.tolist(),
+        "workspace_edge_m": float(res.amplification[1] * design.stroke),
+        "resolution_m": float(res.amplification[1] * design.pzt_resolution),
+        "parasitic_at_full_stroke": {("%s_rad" if k.startswith("theta") else "%s_m") % k: v
+                                     for k, v in par.items()},
+        "frequencies_Hz": modes.frequencies.tolist(),
+        "mode_kinds": list(modes.kinds),
+        "mass_kg": geom.mass, "moving_mass_kg": geom.moving_mass,
+        "effective_mass_kg": float(geometry.effective_mass(design)),
+        "mobility_dof": mob.dof, "mobility_kinds": list(mob.kinds),
+        "warnings": notes,
+    }
+    if args.json:
+        C.emit_json(out)
+        return C.EXIT_OK
+    k = res.actuation_stiffness * 1e-3
+    print(f"{label}: compliance network of the whole stage ({args.hinge_model}, {args.hinge_state}, {args.links})")
+    print(f"  actuation stiffness   {', '.join(f'{x:.2f}' for x in k)} N/mm (PZT 1, 2, 3)")
+    print(f"  amplification         {', '.join(f'{x:.4f}' for x in res.amplification)}")
+    print(f"  workspace edge        {out['workspace_edge_m'] * 1e6:.2f} um; resolution "
+          f"{out['resolution_m'] * 1e9:.3f} nm")
+    deg = 180.0 / np.pi
+    print("  parasitic, PZT 2 at full stroke: "
+          f"u_x {par['u_x'] * 1e6:+.3f} um, u_z {par['u_z'] * 1e6:+.3f} um, theta_x {par['theta_x'] * deg:+.5f} deg, "
+          f"theta_y {par['theta_y'] * deg:+.5f} deg, theta_z {par['theta_z'] * deg:+.5f} deg")
+    print(f"  modes                 {', '.join(f'{f:.2f}' for f in modes.frequencies)} Hz "
+          f"({', '.join(modes.kinds)})")
+    print(f"  mass                  {geom.mass:.4g} kg in all, {geom.moving_mass:.4g} kg moving; "
+          f"effective {out['effective_mass_kg']:.4g} kg")
+    print(f"  mobility              {mob.dof} DOF ({', '.join(mob.kinds)})")
+    return C.EXIT_OK

@@ -1,0 +1,42 @@
+"""cpm3prc stage: the compliance network, modes and mobility from the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cpm3prc import TABLE1, geometry, stage
+from cpm3prc.cli import main
+
+
+def test_stage_json_matches_the_api(capsys):
+    assert main(["stage", "--design", "table1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    res = stage.analyse(TABLE1)
+    assert np.allclose(out["actuation_stiffness_N_per_m"], res.actuation_stiffness, rtol=1e-12)
+    assert np.allclose(out["frequencies_Hz"], stage.modes(TABLE1).frequencies, rtol=1e-12)
+    assert out["mass_kg"] == pytest.approx(geometry.build(TABLE1).mass)
+    assert out["mobility_dof"] == 3 and out["mobility_kinds"] == ["3 translations"]
+    assert set(out["parasitic_at_full_stroke"]) == {"theta_x_rad", "theta_y_rad", "theta_z_rad",
+                                                   "u_x_m", "u_y_m", "u_z_m"}
+
+
+def test_stage_text_and_options(capsys):
+    assert main(["stage", "--design", "table1", "--hinge-model", "prb", "--links", "rigid"]) == 0
+    text = capsys.readouterr().out
+    assert "113.5" in text and "N/mm" in text and "3 DOF (3 translations)" in text
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["stage", "--design", "table3"], "invalid choice"),
+    (["stage", "--links", "rigid", "--links", "rigid"], "given twice"),
+    (["stage", "--run", "2"], "--run needs --design-file"),
+])
+def test_stage_bad_input_exits_2_with_json_error(capsys, argv, message):
+    try:
+        code = main(argv + ["--json"])
+    except SystemExit as exc:  # argparse-level errors leave through SystemExit, with the same code
+        code = exc.code
+    assert code == 2
+    err = json.loads(capsys.readouterr().out)["error"]
+    assert message in err["message"]
