@@ -1,0 +1,1191 @@
+r"""Three-dimensional finite-element model of notch hinges and of the whole stage.
+
+Optional extra ``[fe]`` (scikit-fem, gmsh, pyamg); every import of those happens
+inside the functions, so ``import cpm3prc.fe3d`` works without them.
+
+The counterpart of the paper's ANSYS check (Li & Xu 2009, Secs. 3.2, 5.2, 7.3:
+SOLID186/187 elements, the six fixing holes clamped) built from free libraries:
+
+* **elements**: quadratic tetrahedra (``skfem.ElementTetP2``, 10 nodes, the analogue of
+  SOLID187), isoparametric on gmsh's second-order meshes (``skfem.MeshTet2``), 3D linear
+  isotropic elasticity :math:`\sigma = \lambda\,\mathrm{tr}(\varepsilon) I + 2\mu\varepsilon`
+  (``skfem.models.elasticity.linear_elasticity``), consistent mass
+  :math:`M = \int \rho\, u \cdot v`;
+* **constraints**: clamps (DOFs removed) and *rigid couplings* of a face to a master
+  node of 6 DOFs, :math:`u_i = U + \Theta \times (x_i - x_0)` (the kinematic coupling of
+  ANSYS' CERIG / Abaqus' \*KINEMATIC COUPLING), applied by exact elimination
+  :math:`u = P q` -- symmetric positive definite, no penalty number to choose, no
+  Lagrange multipliers (the system stays SPD, so CG and AMG apply);
+* **springs**: a master DOF may carry a spring to ground (each PZT: ``k_pzt`` along its
+  axis, see :func:`stage`), be held (rigid guide) or free;
+* **rigid fit**: the platform's motion is the least-squares rigid motion
+  :math:`\min_{U,\Theta} \sum_i |u_i - U - \Theta \times (x_i - c)|^2` over its nodes;
+* **solvers**: ``"direct"`` (SuperLU, ``scipy.sparse.linalg.splu``: one factorisation
+  serves every load case and the shift-invert of the modal solve) and ``"amg"``
+  (conjugate gradient preconditioned by ``pyamg.smoothed_aggregation_solver`` with the
+  six rigid-body modes as near-null space, Vanek, Mandel & Brezina 1996); modes by
+  ``scipy.sparse.linalg.eigsh`` in shift-invert mode about 0 (direct), or LOBPCG
+  preconditioned by the AMG hierarchy (amg).  docs/fe3d.md gives the measurements
+  behind the default.
+
+Units: SI throughout (m, N, Pa, kg/m^3); results in SI.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import _validate as v
+from .errors import CPMValueError, ParameterError
+
+__all__ = [
+    "require_fe",
+    "Solid",
+    "Coupling",
+    "StaticSolution",
+    "ModalSolution",
+    "Model",
+    "rigid_fit",
+    "von_mises",
+    "box_mesh",
+    "hinge_mesh",
+    "HingeResult",
+    "hinge",
+    "hinge_compliance",
+    "HINGE_MODELS",
+    "HINGE_MAX_LEVEL",
+    "SOLVERS",
+    "FESolveError",
+    "available_memory",
+]
+
+#: Linear solvers offered (see the module docstring and docs/fe3d.md).
+SOLVERS = ("direct", "amg")
+#: Largest refinement level of :func:`hinge` (``ny = 2 + level`` elements across t).
+HINGE_MAX_LEVEL = 4
+
+
+class FESolveError(RuntimeError):
+    """A mesh or a solve failed (gmsh error, singular stiffness, CG not converged)."""
+
+
+def require_fe(gmsh: bool = False):
+    """Import and return scikit-fem (and check gmsh when ``gmsh``), or raise an ImportError
+    that says how to install the ``[fe]`` extra."""
+    try:
+        import skfem  # noqa: F401
+        if gmsh:
+            import gmsh as _g  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - exercised only without the extra
+        raise ImportError(
+            "cpm3prc.fe3d needs scikit-fem, gmsh and pyamg, an optional extra: "
+            f"pip install 'cpm3prc[fe]' (import failed: {exc})"
+        ) from exc
+    return skfem
+
+
+def available_memory() -> int | None:
+    """Bytes available to a new allocation (Linux MemAvailable), or None if unknown."""
+    from .fe import available_memory as _avail
+
+    return _avail()
+
+
+# --------------------------------------------------------------------------------------
+# Meshes
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class Solid:
+    """A tetrahedral mesh with named regions and faces (SI).
+
+    ``mesh`` is a scikit-fem ``MeshTet`` or ``MeshTet2``; ``region`` (n_elements,) the
+    region index of each element, named by ``region_names``; ``faces`` face name ->
+    facet indices of ``mesh`` (boundary facets); ``E``, ``nu``, ``rho`` per region
+    [Pa, -, kg/m^3].
+    """
+
+    mesh: Any
+    region: np.ndarray
+    region_names: tuple[str, ...]
+    faces: dict[str, np.ndarray]
+    E: np.ndarray
+    nu: np.ndarray
+    rho: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.mesh.t.shape[1])
+
+    def elements_of(self, names: Sequence[str] | str) -> np.ndarray:
+        """Element indices of the regions ``names`` (a name or a sequence of names)."""
+        names = [names] if isinstance(names, str) else list(names)
+        idx = [self.region_names.index(n) for n in names]
+        return np.nonzero(np.isin(self.region, idx))[0]
+
+
+def _prisms_to_tets(bottom: np.ndarray, offset: int) -> np.ndarray:
+    """Split the prisms over triangles ``bottom`` (3, m) (top = bottom + offset) into three
+    tetrahedra each, conformingly: each quadrilateral face is cut along the diagonal
+    from its lower-numbered bottom vertex to the other's top vertex."""
+    a, b, c = np.sort(bottom, axis=0)
+    A, B, C = a + offset, b + offset, c + offset
+    return np.hstack([np.array([a, b, c, C]), np.array([a, b, B, C]), np.array([a, A, B, C])])
+
+
+def _extrude(points2: np.ndarray, tri: np.ndarray, xs: np.ndarray):
+    """Extrude a 2D triangle mesh in (z, y) along x at the layer positions ``xs``:
+    returns vertices (3, n) ordered [x, y, z] and tetrahedra (4, m)."""
+    n2 = points2.shape[1]
+    P = np.vstack([np.repeat(xs, n2), np.tile(points2[1], xs.size), np.tile(points2[0], xs.size)])
+    tets = [_prisms_to_tets(tri + k * n2, n2) for k in range(xs.size - 1)]
+    return P, np.hstack(tets)
+
+
+def _orient(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Reorder tetrahedra to positive volume."""
+    d1, d2, d3 = (p[:, t[i]] - p[:, t[0]] for i in (1, 2, 3))
+    vol = np.einsum("ij,ij->j", d1, np.cross(d2, d3, axis=0))
+    t = t.copy()
+    neg = vol < 0
+    t[1, neg], t[2, neg] = t[2, neg].copy(), t[1, neg].copy()
+    return t
+
+
+def _layers(w: float, dx_edge: float, dx_max: float, growth: float = 1.25) -> np.ndarray:
+    """Layer positions across a width w [m], centred on 0, graded from ``dx_edge`` at both
+    free faces (the anticlastic boundary layers) to at most ``dx_max`` inside."""
+    half, x, dx, out = w / 2.0, 0.0, dx_edge, [0.0]
+    while x + dx < half - 1e-12:
+        x += dx
+        out.append(x)
+        dx = min(dx * growth, dx_max)
+    edge = np.array(out)
+    if half - edge[-1] < 0.3 * dx_edge and edge.size > 1:
+        edge = edge[:-1]
+    edge = np.append(edge, half)
+    xs = half - edge[::-1]  # from the centre line to the face, fine at the face
+    return np.unique(np.concatenate([-xs[::-1], xs]))
+
+
+def box_mesh(L: float, b: float, h: float, n: tuple[int, int, int]):
+    """Structured tetrahedral mesh of the beam box x in [0, L], y in [-b/2, b/2],
+    z in [-h/2, h/2] [m] with ``n`` = (nx, ny, nz) cells; returns a scikit-fem MeshTet."""
+    skfem = require_fe()
+    nx, ny, nz = (int(k) for k in n)
+    # 2D mesh of the (x, z) section... extrude along y: reuse the prism splitter
+    X, Z = np.meshgrid(np.linspace(0.0, L, nx + 1), np.linspace(-h / 2, h / 2, nz + 1), indexing="ij")
+    p2 = np.vstack([X.ravel(), Z.ravel()])  # (x, z)
+    idx = np.arange((nx + 1) * (nz + 1)).reshape(nx + 1, nz + 1)
+    i, j = np.meshgrid(np.arange(nx), np.arange(nz), indexing="ij")
+    a, bb, c, d = idx[i, j], idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1]
+    tri = np.hstack([np.array([a, bb, c]).reshape(3, -1), np.array([a, c, d]).reshape(3, -1)])
+    ys = np.linspace(-b / 2, b / 2, ny + 1)
+    n2 = p2.shape[1]
+    P = np.vstack([np.tile(p2[0], ys.size), np.repeat(ys, n2), np.tile(p2[1], ys.size)])
+    t = np.hstack([_prisms_to_tets(tri + k * n2, n2) for k in range(ys.size - 1)])
+    return skfem.MeshTet(P, _orient(P, t))
+
+
+def hinge_mesh(t: float, r: float, w: float, *, ny: int, block_length: float | None = None):
+    """Structured P2-ready tetrahedral mesh of one right-circular notch hinge with its two
+    end blocks, in the frame of :mod:`cpm3prc.hinges` (x along the width w, y across the
+    notch, z along the hinge, thinnest section at z = 0) [m].
+
+    The (z, y) section is :func:`cpm3prc.fe._mesh` (``ny`` elements across the thickness at
+    every section, element length along z ~ h(z)/ny); it is extruded along x in layers
+    graded from t/ny at the two free faces (where the anticlastic boundary layer of a wide
+    hinge sits) to at most 2 t inside, each prism split into three tetrahedra.
+
+    Returns ``(MeshTet, is_block)``: ``is_block`` marks the elements of the end blocks.
+    """
+    skfem = require_fe()
+    from .fe import _mesh
+
+    block_length = 0.5 * r if block_length is None else float(block_length)
+    p2, tri = _mesh(t, r, int(ny), block_length)
+    xs = _layers(w, min(t / ny, w / 2.0), max(2.0 * t, t / ny))
+    P, tets = _extrude(p2, tri, xs)
+    tets = _orient(P, tets)
+    mesh = skfem.MeshTet(P, tets)
+    zc = P[2, tets].mean(axis=0)
+    return mesh, np.abs(zc) > r
+
+
+# --------------------------------------------------------------------------------------
+# The linear model: K, M, clamps, couplings, springs
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """A rigid coupling of a set of DOF locations to a 6-DOF master at ``point`` [m].
+
+    ``dofs``: the global DOF numbers tied to the master (all three components of each
+    node); ``point``: the master's reference point; ``stiffness`` (6,) per master DOF
+    [ux, uy, uz, thx, thy, thz]: ``0`` free, ``np.inf`` held (rigid), a positive number a
+    spring to ground [N/m or N m/rad] -- in the frame ``axes`` (3x3, columns: the master's
+    local x, y, z; default global).
+    """
+
+    name: str
+    dofs: np.ndarray
+    point: np.ndarray
+    stiffness: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    axes: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+
+@dataclass(frozen=True)
+class StaticSolution:
+    """Displacements of the load cases (SI): ``u`` (n_dofs, n_cases) full field [m];
+    ``master`` name -> (6, n_cases) master motion [U (m); Theta (rad)] in global axes."""
+
+    u: np.ndarray
+    master: dict[str, np.ndarray]
+    solver: str
+    seconds: float
+    iterations: list[int]
+
+
+@dataclass(frozen=True)
+class ModalSolution:
+    """Lowest natural frequencies [Hz] and mass-normalised mode shapes (n_dofs, n)."""
+
+    frequencies: np.ndarray
+    shapes: np.ndarray
+    solver: str
+    seconds: float
+
+
+def _rigid_block(d: np.ndarray) -> np.ndarray:
+    """(3, 6) map of [U; Theta] to the displacement of a point at offset d (3,):
+    u = U + Theta x d."""
+    dx, dy, dz = d
+    return np.array([[1, 0, 0, 0, dz, -dy], [0, 1, 0, -dz, 0, dx], [0, 0, 1, dy, -dx, 0]], dtype=float)
+
+
+class Model:
+    """3D linear elasticity of a :class:`Solid` with clamps, rigid couplings and springs.
+
+    Parameters
+    ----------
+    solid : Solid
+        Mesh, regions, per-region E [Pa], nu [-], rho [kg/m^3].
+    clamped_faces : sequence of str
+        Face names of ``solid.faces`` whose DOFs are all held at zero.
+    couplings : sequence of (face name, point [m], stiffness (6,), axes (3, 3))
+        Each face tied rigidly to a master at ``point``; stiffness per master DOF in the
+        master's axes (0 free, inf held, > 0 a spring to ground).
+    mass : bool
+        Assemble the consistent mass matrix too (for :meth:`modes`).
+    """
+
+    def __init__(self, solid: Solid, clamped_faces: Sequence[str] = (), couplings: Sequence[tuple] = (),
+                 *, mass: bool = False, intorder: int | None = None):
+        skfem = require_fe()
+        from scipy import sparse
+        from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+        t0 = time.perf_counter()
+        self.solid = solid
+        mesh = solid.mesh
+        elem = skfem.ElementVector(skfem.ElementTetP2())
+        order = intorder if intorder is not None else (2 if isinstance(mesh, skfem.MeshTet1) and
+                                                       not isinstance(mesh, skfem.MeshTet2) else 3)
+        self.basis = skfem.Basis(mesh, elem, intorder=order)
+        N = self.basis.N
+        K = sparse.csr_matrix((N, N))
+        M = sparse.csr_matrix((N, N)) if mass else None
+        for k, _name in enumerate(solid.region_names):
+            els = np.nonzero(solid.region == k)[0]
+            if els.size == 0:
+                continue
+            b = skfem.Basis(mesh, elem, elements=els, intorder=order)
+            lam, mu = lame_parameters(float(solid.E[k]), float(solid.nu[k]))
+            K = K + skfem.asm(linear_elasticity(lam, mu), b)
+            if mass:
+                rho = float(solid.rho[k])
+
+                @skfem.BilinearForm
+                def _mass(u, w_, _w, rho=rho):
+                    return rho * skfem.helpers.dot(u, w_)
+
+                M = M + skfem.asm(_mass, b)
+        self.K = K.tocsr()
+        self.M = M.tocsr() if mass else None
+        self.assembly_seconds = time.perf_counter() - t0
+
+        # DOF bookkeeping: component and location of every DOF
+        self.doflocs = self.basis.doflocs  # (3, N)
+        comp = np.empty(N, dtype=int)
+        for c in range(3):
+            comp[self.basis.nodal_dofs[c]] = c
+            comp[self.basis.edge_dofs[c]] = c
+        self.comp = comp
+        held = np.zeros(N, dtype=bool)
+        for name in clamped_faces:
+            held[self.face_dofs(name)] = True
+        coupled = np.zeros(N, dtype=bool)
+        self.couplings: list[Coupling] = []
+        for face, point, stiff, axes in couplings:
+            dofs = self.face_dofs(face)
+            dofs = dofs[~held[dofs]]
+            if np.any(coupled[dofs]):
+                raise ParameterError(f"face {face!r} shares nodes with another coupled face")
+            coupled[dofs] = True
+            self.couplings.append(Coupling(face, dofs, np.asarray(point, float),
+                                           np.asarray(stiff, float), np.asarray(axes, float)))
+        free = np.nonzero(~held & ~coupled)[0]
+        self.n_free = free.size
+        # u = P q; q = [u_free; masters' kept DOFs]
+        rows, cols, vals = [free], [np.arange(free.size)], [np.ones(free.size)]
+        col = free.size
+        self.master_cols: dict[str, np.ndarray] = {}
+        self.master_T: dict[str, np.ndarray] = {}  # global [U; Theta] = T @ local
+        springs = []
+        for cp in self.couplings:
+            R = cp.axes
+            T = np.zeros((6, 6))
+            T[:3, :3], T[3:, 3:] = R, R
+            keep = np.nonzero(~np.isinf(cp.stiffness))[0]
+            d = self.doflocs[:, cp.dofs] - cp.point[:, None]  # (3, n)
+            # u_i(component c) = sum_j G[c, j](d_i) * (T @ local)_j
+            G = np.stack([_rigid_block(d[:, i]) for i in range(d.shape[1])])  # (n, 3, 6)
+            Gc = G[np.arange(cp.dofs.size), self.comp[cp.dofs]] @ T  # (n, 6) in the master's axes
+            cols_k = col + np.arange(keep.size)
+            for j, kk in enumerate(keep):
+                nz = np.abs(Gc[:, kk]) > 0
+                rows.append(cp.dofs[nz])
+                cols.append(np.full(int(nz.sum()), cols_k[j]))
+                vals.append(Gc[nz, kk])
+                if cp.stiffness[kk] > 0:
+                    springs.append((cols_k[j], float(cp.stiffness[kk])))
+            self.master_cols[cp.name] = np.full(6, -1)
+            self.master_cols[cp.name][keep] = cols_k
+            self.master_T[cp.name] = T
+            col += keep.size
+        self.n_q = col
+        self.P = sparse.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                                   shape=(N, col)).tocsr()
+        Kq = (self.P.T @ self.K @ self.P).tocsr()
+        if springs:
+            idx = np.array([s[0] for s in springs])
+            Kq = Kq + sparse.csr_matrix((np.array([s[1] for s in springs]), (idx, idx)), shape=Kq.shape)
+        self.Kq = Kq.tocsc()
+        self.Mq = (self.P.T @ self.M @ self.P).tocsc() if mass else None
+        self._lu = None
+        self._amg = None
+        self.setup_seconds = time.perf_counter() - t0
+
+    # --- look-ups ---------------------------------------------------------------
+    @property
+    def n_dofs(self) -> int:
+        """Displacement unknowns of the mesh (3 per P2 node)."""
+        return int(self.basis.N)
+
+    def face_dofs(self, name: str) -> np.ndarray:
+        if name not in self.solid.faces:
+            raise ParameterError(f"no face named {name!r}; faces: {', '.join(self.solid.faces)}")
+        return np.unique(self.basis.get_dofs(facets=self.solid.faces[name]).flatten())
+
+    def region_dofs(self, names) -> np.ndarray:
+        """DOF numbers of the elements of regions ``names``."""
+        els = self.solid.elements_of(names)
+        return np.unique(self.basis.element_dofs[:, els])
+
+    # --- loads ----------------------------------------------------------------------
+    def master_load(self, name: str, load: np.ndarray) -> np.ndarray:
+        """Reduced load vector of a load [F (N); M (N m)] in global axes on master ``name``."""
+        f = np.zeros(self.n_q)
+        local = self.master_T[name].T @ np.asarray(load, float)  # work-conjugate to local DOFs
+        cols = self.master_cols[name]
+        for j in range(6):
+            if cols[j] >= 0:
+                f[cols[j]] += local[j]
+        return f
+
+    def master_motion(self, name: str, q: np.ndarray) -> np.ndarray:
+        """Master motion [U (m); Theta (rad)] in global axes from reduced solution(s) q."""
+        q = np.atleast_2d(q.T).T
+        local = np.zeros((6, q.shape[1]))
+        cols = self.master_cols[name]
+        for j in range(6):
+            if cols[j] >= 0:
+                local[j] = q[cols[j]]
+        return self.master_T[name] @ local
+
+    # --- solvers --------------------------------------------------------------------
+    def near_null_space(self) -> np.ndarray:
+        """The six rigid-body modes in the reduced unknowns q, (n_q, 6) (for pyamg)."""
+        B = np.zeros((self.n_q, 6))
+        free = self.P[:, : self.n_free].tocoo()
+        dofs = np.empty(self.n_free, dtype=int)
+        dofs[free.col] = free.row
+        B[: self.n_free] = _rigid_columns(self.doflocs[:, dofs], self.comp[dofs])
+        for cp in self.couplings:
+            T = self.master_T[cp.name]
+            G0 = np.zeros((6, 6))
+            G0[:3] = _rigid_block(cp.point)
+            G0[3:, 3:] = np.eye(3)
+            loc = T.T @ G0  # local master DOFs of each rigid mode
+            cols = self.master_cols[cp.name]
+            for j in range(6):
+                if cols[j] >= 0:
+                    B[cols[j]] = loc[j]
+        return B
+
+    def solve(self, F: np.ndarray, *, solver: str = "direct", tol: float = 1e-10,
+              maxiter: int = 2000) -> StaticSolution:
+        """Solve K q = F for reduced load vectors F (n_q,) or (n_q, n_cases)."""
+        if solver not in SOLVERS:
+            raise ParameterError(f"solver = {solver!r} is invalid: allowed values are {', '.join(SOLVERS)}")
+        F = np.asarray(F, float)
+        F2 = F.reshape(self.n_q, -1)
+        t0 = time.perf_counter()
+        iters: list[int] = []
+        if solver == "direct":
+            Q = self._direct().solve(F2)
+        else:
+            from scipy.sparse.linalg import cg
+
+            ml = self._amg_solver()
+            Mprec = ml.aspreconditioner(cycle="V")
+            Q = np.empty_like(F2)
+            for k in range(F2.shape[1]):
+                count = [0]
+
+                def cb(_x, count=count):
+                    count[0] += 1
+
+                norm = float(np.linalg.norm(F2[:, k]))
+                if norm == 0.0:
+                    Q[:, k] = 0.0
+                    iters.append(0)
+                    continue
+                x, info = cg(self.Kq, F2[:, k], rtol=tol, maxiter=maxiter, M=Mprec, callback=cb)
+                if info != 0:
+                    raise FESolveError(f"AMG-preconditioned CG did not converge to rtol = {tol:g} in "
+                                       f"{maxiter} iterations (info = {info}); use solver='direct'")
+                Q[:, k] = x
+                iters.append(count[0])
+        if not np.all(np.isfinite(Q)):
+            raise FESolveError("the solve produced non-finite displacements: the model is not held "
+                               "(a rigid-body motion is free) or the mesh is degenerate")
+        u = self.P @ Q
+        masters = {cp.name: self.master_motion(cp.name, Q) for cp in self.couplings}
+        return StaticSolution(u=u, master=masters, solver=solver, seconds=time.perf_counter() - t0,
+                              iterations=iters)
+
+    def _direct(self):
+        if self._lu is None:
+            from scipy.sparse.linalg import splu
+
+            try:
+                self._lu = splu(self.Kq, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                options={"SymmetricMode": True})
+            except RuntimeError as exc:  # "Factor is exactly singular"
+                raise FESolveError(f"the stiffness matrix could not be factorised ({exc}): the model "
+                                   "is not held against a rigid-body motion") from None
+        return self._lu
+
+    def _amg_solver(self):
+        if self._amg is None:
+            import pyamg
+
+            self._amg = pyamg.smoothed_aggregation_solver(self.Kq.tocsr(), B=self.near_null_space(),
+                                                          max_coarse=500)
+        return self._amg
+
+    def modes(self, n: int = 6, *, solver: str = "direct", tol: float = 1e-8) -> ModalSolution:
+        """Lowest ``n`` natural frequencies [Hz]: K phi = omega^2 M phi."""
+        if self.Mq is None:
+            raise ParameterError("this Model was built without mass=True; cannot compute modes")
+        if solver not in SOLVERS:
+            raise ParameterError(f"solver = {solver!r} is invalid: allowed values are {', '.join(SOLVERS)}")
+        from scipy.sparse.linalg import LinearOperator, eigsh, lobpcg
+
+        t0 = time.perf_counter()
+        n = int(n)
+        if solver == "direct":
+            lu = self._direct()
+            op = LinearOperator(self.Kq.shape, matvec=lu.solve, dtype=float)
+            lam, phi = eigsh(self.Kq, k=n, M=self.Mq, sigma=0.0, which="LM", OPinv=op, tol=tol)
+        else:
+            ml = self._amg_solver()
+            rng = np.random.default_rng(0)
+            X = rng.standard_normal((self.n_q, max(2 * n, n + 4)))
+            lam, phi = lobpcg(self.Kq, X, B=self.Mq, M=ml.aspreconditioner(), largest=False,
+                              tol=tol ** 0.5, maxiter=400)
+            lam, phi = lam[:n], phi[:, :n]
+        order = np.argsort(lam)
+        lam, phi = lam[order], phi[:, order]
+        if np.any(~np.isfinite(lam)):
+            raise FESolveError("the eigen-solve produced non-finite eigenvalues")
+        # mass-normalise
+        phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, self.Mq @ phi))
+        freqs = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
+        return ModalSolution(frequencies=freqs, shapes=self.P @ phi, solver=solver,
+                             seconds=time.perf_counter() - t0)
+
+    # --- post-processing ------------------------------------------------------------
+    def von_mises_max(self, u: np.ndarray, elements: np.ndarray | None = None) -> float:
+        """Largest von Mises stress [Pa] of the field u, read at the element vertices
+        (the P2 stress is linear in each element, extreme at a vertex) of ``elements``."""
+        return float(np.max(von_mises(self, u, elements)))
+
+
+def _rigid_columns(x: np.ndarray, comp: np.ndarray) -> np.ndarray:
+    """(n, 6) rigid-body modes [U; Theta about the origin] at DOFs of component ``comp``
+    located at x (3, n)."""
+    n = comp.size
+    B = np.zeros((n, 6))
+    B[np.arange(n), comp] = 1.0
+    dx, dy, dz = x
+    # u = Theta x p: ux = thy z - thz y; uy = thz x - thx z; uz = thx y - thy x
+    B[:, 3] = np.where(comp == 1, -dz, np.where(comp == 2, dy, 0.0))
+    B[:, 4] = np.where(comp == 0, dz, np.where(comp == 2, -dx, 0.0))
+    B[:, 5] = np.where(comp == 0, -dy, np.where(comp == 1, dx, 0.0))
+    return B
+
+
+def von_mises(model: Model, u: np.ndarray, elements: np.ndarray | None = None) -> np.ndarray:
+    """von Mises stress [Pa] at the 4 vertices of each element of ``elements`` (default
+    all), shape (n_elements, 4), for the displacement field u [m] (n_dofs,)."""
+    skfem = require_fe()
+    from skfem.models.elasticity import lame_parameters
+
+    solid = model.solid
+    els = np.arange(solid.n_elements) if elements is None else np.asarray(elements)
+    X = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    out = np.empty((els.size, 4))
+    for k in range(len(solid.region_names)):
+        mask = solid.region[els] == k
+        sel = els[mask]
+        if sel.size == 0:
+            continue
+        b = skfem.Basis(solid.mesh, model.basis.elem, elements=sel, quadrature=(X, np.ones(4) / 24))
+        g = b.interpolate(u).grad  # (3, 3, nel, 4)
+        lam, mu = lame_parameters(float(solid.E[k]), float(solid.nu[k]))
+        eps = 0.5 * (g + np.swapaxes(g, 0, 1))
+        tr = eps[0, 0] + eps[1, 1] + eps[2, 2]
+        s = 2 * mu * eps
+        for i in range(3):
+            s[i, i] += lam * tr
+        vm = np.sqrt(0.5 * ((s[0, 0] - s[1, 1]) ** 2 + (s[1, 1] - s[2, 2]) ** 2 + (s[2, 2] - s[0, 0]) ** 2)
+                     + 3.0 * (s[0, 1] ** 2 + s[1, 2] ** 2 + s[0, 2] ** 2))
+        out[mask] = vm
+    return out
+
+
+def rigid_fit(x: np.ndarray, u: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Least-squares rigid motion of points x (3, n) [m] displaced by u (3, n) [m]:
+    ``[U (m); Theta (rad)]`` (6,) minimising sum |u_i - U - Theta x (x_i - centre)|^2,
+    U the translation of ``centre`` [m] (small rotations)."""
+    x, u = np.asarray(x, float), np.asarray(u, float)
+    d = x - np.asarray(centre, float)[:, None]
+    n = x.shape[1]
+    A = np.zeros((3 * n, 6))
+    A[0::3, 0] = A[1::3, 1] = A[2::3, 2] = 1.0
+    # u = U + Theta x d
+    A[0::3, 4], A[0::3, 5] = d[2], -d[1]
+    A[1::3, 3], A[1::3, 5] = -d[2], d[0]
+    A[2::3, 3], A[2::3, 4] = d[1], -d[0]
+    sol, *_ = np.linalg.lstsq(A, u.T.reshape(-1), rcond=None)
+    return sol
+
+
+# --------------------------------------------------------------------------------------
+# One notch hinge in 3D
+# --------------------------------------------------------------------------------------
+
+#: Catalogue names of the 3D FE hinge model (Sec. "fe3d" of cpm3prc.hinges): the level
+#: is the suffix; "fe3d" is the default level.
+HINGE_MODELS = ("fe3d",) + tuple(f"fe3d_level{k}" for k in range(HINGE_MAX_LEVEL + 1))
+#: Default level of :func:`hinge` (docs/fe3d.md: within 0.5 % of level 3 on k_rot).
+HINGE_DEFAULT_LEVEL = 1
+#: Peak memory per displacement unknown of :func:`hinge` with the direct solver [B]
+#: (SuperLU factors of the thin, plate-like hinge meshes; measured in benchmarks/fe3d.py).
+HINGE_BYTES_PER_DOF = 6000
+
+
+@dataclass(frozen=True)
+class HingeResult:
+    """The 3D FE compliance of one notch hinge (SI).
+
+    ``compliance`` (6, 6): rows [ux, uy, uz, thx, thy, thz] [m, rad], columns
+    [Fx, Fy, Fz, Mx, My, Mz] [N, N m] of a rigid master at the hinge centre (z = 0)
+    tied to the free end block, the other block clamped -- the frame and the
+    ``at="centre"`` convention of :func:`cpm3prc.hinges.compliance_matrix`.
+    """
+
+    E: float
+    nu: float
+    t: float
+    r: float
+    w: float
+    level: int
+    ny: int
+    n_elements: int
+    n_dofs: int
+    compliance: np.ndarray
+    seconds: float
+
+    @property
+    def k_rot(self) -> float:
+        """Working-axis rotational stiffness 1/C_thx-Mx [N m/rad]."""
+        return float(1.0 / self.compliance[3, 3])
+
+    def entries(self) -> dict[str, float]:
+        """Compliance entries by the names of :data:`cpm3prc.hinges.ENTRIES` (SI)."""
+        from .hinges import ENTRIES
+
+        return {k: float(self.compliance[i, j]) for k, (i, j, _u) in ENTRIES.items()}
+
+
+def _check_int(name: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= int(value) <= hi:
+        raise ParameterError(f"{name} = {value!r} is invalid: allowed range is an integer {lo} .. {hi}")
+    return int(value)
+
+
+def hinge(E, nu, t, r, w, *, level: int = HINGE_DEFAULT_LEVEL, block_length: float | None = None,
+          block_stiffness_factor: float = 1000.0, solver: str = "direct") -> HingeResult:
+    """Full 6x6 compliance of one right-circular notch hinge from a 3D solid.
+
+    Parameters
+    ----------
+    E : Young's modulus [Pa]
+    nu : Poisson's ratio [-], -1 < nu < 0.5
+    t : thinnest thickness [m], 0 < t < 2r
+    r : notch radius [m]
+    w : width along the working axis [m]
+    level : 0 .. :data:`HINGE_MAX_LEVEL`; ``ny = 2 + level`` quadratic elements across
+        the thickness at every section (default :data:`HINGE_DEFAULT_LEVEL`)
+    block_length : end blocks' length [m] (default r/2), modulus ``block_stiffness_factor``
+        x E (default 1000: the rigid links of the beam models, as :mod:`cpm3prc.fe`)
+    solver : ``"direct"`` or ``"amg"``
+
+    Model: the block face at z = -r - block_length clamped, the face at z = +r +
+    block_length tied to a rigid master at the centre (0, 0, 0); six unit loads on the
+    master give the compliance column by column (symmetrised).  Includes what a 2D model
+    cannot: out-of-plane bending (thy-My), the lateral shear ux-Fx and torsion (thz-Mz),
+    and the anticlastic plate effect across w.
+
+    Raises
+    ------
+    ParameterError
+        Invalid input, a level outside 0 .. HINGE_MAX_LEVEL, or a model estimated larger
+        than 80 % of the available memory (before any meshing).
+    """
+    from .hinges import check_hinge
+
+    require_fe()
+    E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
+    level = _check_int("level (3D hinge mesh level)", level, 0, HINGE_MAX_LEVEL)
+    factor = float(v.positive("block_stiffness_factor", block_stiffness_factor, ""))
+    bl = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))
+    ny = 2 + level
+    n_dofs, need = hinge_size(t, r, w, level=level, block_length=bl)
+    avail = available_memory()
+    if avail is not None and need > 0.8 * avail:
+        raise ParameterError(
+            f"level (3D hinge mesh level) = {level} is too large for this machine: about {n_dofs} unknowns, "
+            f"~{need / 2**30:.3g} GiB estimated, {avail / 2**30:.3g} GiB available (allowed: <= 80 % of it)")
+    t0 = time.perf_counter()
+    mesh, is_block = hinge_mesh(t, r, w, ny=ny, block_length=bl)
+    zf = mesh.facets_satisfying(lambda x: np.isclose(x[2], -r - bl, atol=1e-9 * r), boundaries_only=True)
+    zt = mesh.facets_satisfying(lambda x: np.isclose(x[2], r + bl, atol=1e-9 * r), boundaries_only=True)
+    solid = Solid(mesh, is_block.astype(int), ("hinge", "block"), {"clamp": zf, "tip": zt},
+                  np.array([E, factor * E]), np.array([nu, nu]), np.array([1.0, 1.0]))
+    model = Model(solid, ["clamp"], [("tip", np.zeros(3), np.zeros(6), np.eye(3))])
+    F = np.column_stack([model.master_load("tip", e) for e in np.eye(6)])
+    sol = model.solve(F, solver=solver)
+    C = sol.master["tip"]
+    C = 0.5 * (C + C.T)
+    return HingeResult(E=E, nu=nu, t=t, r=r, w=w, level=level, ny=ny, n_elements=solid.n_elements,
+                       n_dofs=model.n_dofs, compliance=C, seconds=time.perf_counter() - t0)
+
+
+def hinge_size(t: float, r: float, w: float, *, level: int = HINGE_DEFAULT_LEVEL,
+               block_length: float | None = None) -> tuple[int, int]:
+    """(displacement unknowns, estimated peak memory [B]) of :func:`hinge`, without meshing."""
+    from .fe import _mesh
+
+    level = _check_int("level (3D hinge mesh level)", level, 0, HINGE_MAX_LEVEL)
+    bl = 0.5 * r if block_length is None else float(block_length)
+    ny = 2 + level
+    p2, tri = _mesh(float(t), float(r), ny, bl)  # 2D section only: cheap
+    nl = _layers(float(w), min(t / ny, w / 2.0), max(2.0 * t, t / ny)).size
+    n_v2, n_e2 = p2.shape[1], p2.shape[1] + tri.shape[1] - 1  # Euler: E = V + F - 1 (2D)
+    # P2 nodes: vertices and edges of the extruded mesh: each layer's vertices and edges,
+    # each prism's vertical edges and the diagonals of its quad faces and interior
+    nodes = nl * (n_v2 + n_e2) + (nl - 1) * (n_v2 + n_e2)
+    n_dofs = 3 * nodes
+    return n_dofs, n_dofs * HINGE_BYTES_PER_DOF
+
+
+def hinge_compliance(name: str, E, nu, t, r, w, *, at: str = "centre") -> np.ndarray:
+    """6x6 compliance of the catalogue model ``name`` (one of :data:`HINGE_MODELS`) at the
+    hinge centre, for :mod:`cpm3prc.hinges` (SI; scalar inputs only)."""
+    if name not in HINGE_MODELS:
+        raise ParameterError(f"hinge model {name!r} is unknown: allowed values are {', '.join(HINGE_MODELS)}")
+    if at != "centre":
+        raise ParameterError(f"at = {at!r}: the 3D FE hinge gives the compliance at the centre only")
+    level = HINGE_DEFAULT_LEVEL if name == "fe3d" else int(name.rsplit("level", 1)[1])
+    return hinge(E, nu, t, r, w, level=level).compliance
+
+
+# --------------------------------------------------------------------------------------
+# The whole stage
+# --------------------------------------------------------------------------------------
+
+#: Mesh levels of :func:`stage`: level L puts ``1 + L`` quadratic elements across t at
+#: every neck (:data:`STAGE_ACROSS_T`), grading to the body size ``w / (2 + L)``.
+STAGE_MAX_LEVEL = 3
+#: Elements across t at each level.
+STAGE_ACROSS_T = tuple(1 + L for L in range(STAGE_MAX_LEVEL + 1))
+#: Quadratic tetrahedra per unit of V/s^3 in a region meshed at size s (gmsh's
+#: frontal-Delaunay; calibrated on Table 2 levels 0 and 1, benchmarks/fe3d.py).
+_TETS_PER_V_S3 = 9.6
+#: Displacement unknowns per tetrahedron of a P2 mesh (3 components x ~1.95 nodes; Table 2 level 0).
+_DOFS_PER_TET = 5.9
+#: SuperLU peak memory model [B] = _LU_A * n_dofs ** _LU_P (fit on the stage meshes, benchmarks).
+_LU_A, _LU_P = 185.0, 1.33
+#: Default safety factor n_a of Eq. 24 (cpm3prc.problem.Problem.n_a).
+N_A = 1.25
+
+
+def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.ndarray, float]]]:
+    """Body size [m] and the refinement boxes (lo, hi, size) around each notch."""
+    p = geom.params
+    n = STAGE_ACROSS_T[level]
+    s_body = p.w / (2.0 + level)
+    boxes = []
+    a = math.sqrt(p.r * p.t)
+    for hg in geom.hinges:
+        for reach, size in ((min(a, p.r), p.t / n), (min(2.0 * a, p.r), 2.0 * p.t / n), (p.r, 4.0 * p.t / n)):
+            size = min(size, s_body)
+            half = (np.abs(hg.along) * reach + np.abs(hg.across) * (p.t / 2.0 + (hg.blank_depth - p.t) / 2.0)
+                    + np.abs(hg.axis) * hg.w / 2.0)
+            boxes.append((hg.centre - half, hg.centre + half, size))
+    return s_body, boxes
+
+
+def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[str, float]:
+    """Estimate the mesh of :func:`stage` at ``level`` without meshing: tetrahedra,
+    displacement unknowns, peak memory [B] of the direct solver.  ``level`` 0 ..
+    :data:`STAGE_MAX_LEVEL`."""
+    level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    from . import stage as _stage
+
+    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    s_body, boxes = _stage_sizes(geom, level)
+    V = geom.volume
+    tets = 0.0
+    # each hinge's three nested boxes: volume of the solid in each shell at its size
+    p = geom.params
+    Vh = sum(h.volume for h in geom.hinges)
+    n_h = len(geom.hinges)
+    shells = []
+    prev = 0.0
+    for k in range(3):
+        lo, hi, size = boxes[k]
+        frac = float(np.prod(hi - lo)) / float(np.prod(geom.hinges[0].blank.size))
+        shells.append((max(frac - prev, 0.0), size))
+        prev = frac
+    for frac, size in shells:
+        tets += _TETS_PER_V_S3 * frac * (Vh / n_h) * n_h / size**3
+    tets += _TETS_PER_V_S3 * (V - Vh) / s_body**3
+    n_dofs = int(_DOFS_PER_TET * tets)
+    return {"tetrahedra": int(tets), "n_dofs": n_dofs, "memory_bytes": float(_LU_A * n_dofs**_LU_P),
+            "across_t": STAGE_ACROSS_T[level], "body_size_m": s_body}
+
+
+def _gmsh_solid(gmsh, occm, geom) -> Solid:
+    """Read the current gmsh mesh (order 2) into a :class:`Solid`: regions ``platform``,
+    ``hinge``, ``body``; faces ``hole:<name>`` and ``pzt:<limb>``."""
+    skfem = require_fe()
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    coords = coords.reshape(-1, 3).T
+    index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+    index[tags.astype(np.int64)] = np.arange(tags.size)
+    t_all, reg_all = [], []
+    groups = [("platform", occm.platform_volumes),
+              ("hinge", [v for tags_ in occm.hinge_volumes.values() for v in tags_]),
+              ("body", [v for name, tags_ in occm.body_volumes.items() if name != geom.platform for v in tags_])]
+    for k, (_name, vols) in enumerate(groups):
+        for vol in vols:
+            types, _etags, enodes = gmsh.model.mesh.getElements(3, vol)
+            for typ, nodes in zip(types, enodes):
+                if typ != 11:  # 10-node tetrahedron
+                    raise FESolveError(f"gmsh produced element type {typ} in volume {vol}, not 10-node tetrahedra")
+                t10 = index[nodes.astype(np.int64)].reshape(-1, 10).T
+                t_all.append(t10)
+                reg_all.append(np.full(t10.shape[1], k))
+    t10 = np.hstack(t_all)
+    region = np.concatenate(reg_all)
+    # gmsh's edge order (01, 12, 20, 30, 32, 31) -> scikit-fem's (01, 12, 02, 03, 13, 23)
+    t10 = t10[[0, 1, 2, 3, 4, 5, 6, 7, 9, 8]]
+    used = np.unique(t10)
+    remap = np.full(coords.shape[1], -1, dtype=np.int64)
+    remap[used] = np.arange(used.size)
+    t10 = remap[t10]
+    pts = coords[:, used]
+    # orientation: scikit-fem wants positive volumes
+    d1, d2, d3 = (pts[:, t10[i]] - pts[:, t10[0]] for i in (1, 2, 3))
+    neg = np.einsum("ij,ij->j", d1, np.cross(d2, d3, axis=0)) < 0
+    if np.any(neg):  # swap vertices 1, 2: edges 01<->02, 13<->23, 12 stays
+        t10[:, neg] = t10[[0, 2, 1, 3, 6, 5, 4, 7, 9, 8]][:, neg]
+    # check the edge order: each mid-node near its edge's midpoint
+    mid = 0.5 * (pts[:, t10[0]] + pts[:, t10[1]])
+    L01 = np.linalg.norm(pts[:, t10[1]] - pts[:, t10[0]], axis=0)
+    if np.max(np.linalg.norm(pts[:, t10[4]] - mid, axis=0) / L01) > 0.25:
+        raise FESolveError("gmsh's 10-node tetrahedra do not have the expected node order")
+    mesh = skfem.MeshTet2(pts, t10)
+    # faces: boundary triangles of the physical surfaces -> facet indices
+    nv = mesh.p.shape[1] if hasattr(mesh, "p") else pts.shape[1]
+    f = np.sort(mesh.facets, axis=0).astype(np.int64)
+    key = (f[0] * (nv + 1) + f[1]) * (nv + 1) + f[2]
+    order = np.argsort(key)
+    skey = key[order]
+    # vertex numbering of the mesh: MeshTet2 puts the vertices first, in the order of
+    # np.unique(t[:4]) (its __post_init__); map our point numbers to it
+    vert_of = np.full(pts.shape[1], -1, dtype=np.int64)
+    uniq = np.unique(t10[:4])
+    vert_of[uniq] = np.arange(uniq.size)
+
+    def facets_of(surfaces):
+        out = []
+        for s in surfaces:
+            types, _e, enodes = gmsh.model.mesh.getElements(2, s)
+            for typ, nodes in zip(types, enodes):
+                tri = index[nodes.astype(np.int64)].reshape(-1, 6 if typ == 9 else 3).T[:3]
+                tri = vert_of[remap[tri]]
+                if np.any(tri < 0):
+                    raise FESolveError(f"surface {s} has nodes outside the volume mesh")
+                tri = np.sort(tri, axis=0)
+                k = (tri[0] * (nv + 1) + tri[1]) * (nv + 1) + tri[2]
+                pos = np.searchsorted(skey, k)
+                if np.any(pos >= skey.size) or np.any(skey[np.minimum(pos, skey.size - 1)] != k):
+                    raise FESolveError(f"surface {s}'s triangles are not facets of the volume mesh")
+                out.append(order[pos])
+        return np.unique(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
+
+    faces = {f"hole:{name}": facets_of(s) for name, s in occm.hole_surfaces.items()}
+    faces.update({f"pzt:{limb}": facets_of(s) for limb, s in occm.pzt_contact.items()})
+    p = geom.params
+    return Solid(mesh, region, ("platform", "hinge", "body"), faces,
+                 np.full(3, p.E), np.full(3, p.nu), np.full(3, p.rho))
+
+
+def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True) -> Solid:
+    """Mesh the stage's solid (:func:`cpm3prc._occ.build_occ`) with gmsh in 10-node
+    tetrahedra, refined at every neck to ``STAGE_ACROSS_T[level]`` elements across t.
+
+    ``curved``: mid-side nodes on the curved notch and hole surfaces (isoparametric);
+    when gmsh leaves an element with a non-positive Jacobian the mesh is remade with
+    straight edges.  Raises :class:`FESolveError` when gmsh fails."""
+    require_fe(gmsh=True)
+    level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    from . import stage as _stage
+    from ._occ import build_occ, gmsh_session
+
+    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    s_body, boxes = _stage_sizes(geom, level)
+    t0 = time.perf_counter()
+    with gmsh_session("cpm3prc-fe3d") as gmsh:
+        try:
+            occm = build_occ(geom)
+            fields = []
+            for lo, hi, size in boxes:
+                fb = gmsh.model.mesh.field.add("Box")
+                for name, val in zip(("XMin", "YMin", "ZMin"), lo):
+                    gmsh.model.mesh.field.setNumber(fb, name, float(val))
+                for name, val in zip(("XMax", "YMax", "ZMax"), hi):
+                    gmsh.model.mesh.field.setNumber(fb, name, float(val))
+                gmsh.model.mesh.field.setNumber(fb, "VIn", float(size))
+                gmsh.model.mesh.field.setNumber(fb, "VOut", float(s_body))
+                gmsh.model.mesh.field.setNumber(fb, "Thickness", float(2.0 * size))
+                fields.append(fb)
+            fmin = gmsh.model.mesh.field.add("Min")
+            gmsh.model.mesh.field.setNumbers(fmin, "FieldsList", fields)
+            gmsh.model.mesh.field.setAsBackgroundMesh(fmin)
+            for opt, val in (("Mesh.MeshSizeExtendFromBoundary", 0), ("Mesh.MeshSizeFromPoints", 0),
+                             ("Mesh.MeshSizeFromCurvature", 0), ("Mesh.Algorithm", 6),
+                             ("Mesh.Algorithm3D", 1), ("General.NumThreads", 1),
+                             ("Mesh.SecondOrderLinear", 0 if curved else 1)):
+                gmsh.option.setNumber(opt, val)
+            gmsh.model.mesh.generate(3)
+            gmsh.model.mesh.setOrder(2)
+            if curved:
+                _types, etags, _n = gmsh.model.mesh.getElements(3)
+                q = gmsh.model.mesh.getElementQualities(np.concatenate(etags), "minSJ")
+                if np.min(q) <= 0.0:
+                    gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
+                    gmsh.model.mesh.setOrder(1)
+                    gmsh.model.mesh.setOrder(2)
+                    curved = False
+            solid = _gmsh_solid(gmsh, occm, geom)
+        except FESolveError:
+            raise
+        except Exception as exc:  # gmsh raises plain Exceptions
+            raise FESolveError(f"meshing the stage at level {level} failed: {exc}") from exc
+    solid.info.update({"level": level, "across_t": STAGE_ACROSS_T[level], "body_size_m": s_body,
+                       "curved": curved, "mesh_seconds": time.perf_counter() - t0})
+    return solid
+
+
+@dataclass(frozen=True)
+class FE3DResult:
+    """3D FE results of the whole stage (SI; frozen).  Build with :func:`stage`.
+
+    ``actuation_stiffness`` (3,) [N/m]: force over input displacement of each PZT, the
+    other two PZTs springs of k_pzt; ``transmission`` (6, 3): the platform's rigid-fit
+    [u (m); theta (rad)] per unit input of each PZT; ``frequencies`` (n,) [Hz] and
+    ``mode_platform`` (6, n): the platform's rigid-fit motion in each mass-normalised mode;
+    ``von_mises_max`` (3,) [Pa] at full stroke of each PZT; ``mesh``: statistics.
+    """
+
+    design: dict[str, float]
+    level: int
+    across_t: int
+    solver: str
+    pzt_modes: str
+    actuation_stiffness: np.ndarray
+    transmission: np.ndarray
+    frequencies: np.ndarray
+    mode_platform: np.ndarray
+    von_mises_max: np.ndarray
+    sigma_allowed: float
+    stroke: float
+    pzt_resolution: float
+    mesh: dict[str, Any]
+    n_dofs: int
+    wall_seconds: float
+    peak_memory_bytes: int
+    timings: dict[str, float]
+
+    @property
+    def amplification(self) -> np.ndarray:
+        """Output translation along each limb's axis per unit input [-], (3,)."""
+        return np.array([self.transmission[k, k] for k in range(3)])
+
+    @property
+    def workspace_edge(self) -> float:
+        """Edge of the workspace cube at full stroke [m]: A Q (mean over the limbs)."""
+        return float(np.mean(self.amplification) * self.stroke)
+
+    @property
+    def resolution(self) -> float:
+        """Platform resolution [m]: A times the PZT resolution."""
+        return float(np.mean(self.amplification) * self.pzt_resolution)
+
+    def parasitic_at_full_stroke(self, limb: int = 1) -> dict[str, float]:
+        """Platform motion when PZT ``limb`` (0, 1, 2; default 1, the y axis) moves by its
+        full stroke: translations u_x, u_y, u_z [m], rotations theta_x.. [rad]."""
+        limb = _check_int("limb", limb, 0, 2)
+        q = self.transmission[:, limb] * self.stroke
+        names = ("u_x", "u_y", "u_z", "theta_x", "theta_y", "theta_z")
+        return dict(zip(names, (float(x) for x in q)))
+
+    @property
+    def stress_ok(self) -> bool:
+        """True when the largest von Mises stress at full stroke is below sigma_y / n_a."""
+        return bool(np.max(self.von_mises_max) <= self.sigma_allowed)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict; keys carry their units."""
+        return {
+            "design": self.design, "level": self.level, "elements_across_t": self.across_t,
+            "solver": self.solver, "pzt_in_modes": self.pzt_modes,
+            "actuation_stiffness_N_per_m": self.actuation_stiffness.tolist(),
+            "amplification": self.amplification.tolist(),
+            "transmission_platform_u_m_theta_rad_per_m_input": self.transmission.tolist(),
+            "workspace_edge_m": self.workspace_edge, "resolution_m": self.resolution,
+            "parasitic_at_full_stroke": {f"limb{k}": {(n + ("_m" if n.startswith("u") else "_rad")): val
+                                                      for n, val in self.parasitic_at_full_stroke(k).items()}
+                                         for k in range(3)},
+            "frequencies_Hz": self.frequencies.tolist(),
+            "mode_platform_u_m_theta_rad": self.mode_platform.tolist(),
+            "von_mises_max_at_full_stroke_Pa": self.von_mises_max.tolist(),
+            "sigma_allowed_Pa": self.sigma_allowed, "stroke_m": self.stroke,
+            "pzt_resolution_m": self.pzt_resolution, "mesh": self.mesh, "n_dofs": self.n_dofs,
+            "wall_seconds": self.wall_seconds, "peak_memory_bytes": self.peak_memory_bytes,
+            "timings_s": self.timings,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "FE3DResult":
+        return cls(design=dict(d["design"]), level=int(d["level"]), across_t=int(d["elements_across_t"]),
+                   solver=d["solver"], pzt_modes=d["pzt_in_modes"],
+                   actuation_stiffness=np.array(d["actuation_stiffness_N_per_m"]),
+                   transmission=np.array(d["transmission_platform_u_m_theta_rad_per_m_input"]),
+                   frequencies=np.array(d["frequencies_Hz"]),
+                   mode_platform=np.array(d["mode_platform_u_m_theta_rad"]),
+                   von_mises_max=np.array(d["von_mises_max_at_full_stroke_Pa"]),
+                   sigma_allowed=float(d["sigma_allowed_Pa"]), stroke=float(d["stroke_m"]),
+                   pzt_resolution=float(d["pzt_resolution_m"]), mesh=dict(d["mesh"]),
+                   n_dofs=int(d["n_dofs"]), wall_seconds=float(d["wall_seconds"]),
+                   peak_memory_bytes=int(d["peak_memory_bytes"]), timings=dict(d["timings_s"]))
+
+    def save(self, path) -> None:
+        """Write :meth:`to_dict` as JSON atomically (no partial file on failure)."""
+        from ._io import write_json_atomic
+
+        write_json_atomic(path, self.to_dict())
+
+    @classmethod
+    def load(cls, path) -> "FE3DResult":
+        import json
+
+        with open(path) as fh:
+            return cls.from_dict(json.load(fh))
+
+    def to_pandas(self):
+        """One row per limb (stiffness, amplification, parasitic motion at full stroke,
+        peak stress) as a pandas DataFrame (needs pandas)."""
+        import pandas as pd
+
+        rows = []
+        for k in range(3):
+            row = {"limb": k, "actuation_stiffness_N_per_m": self.actuation_stiffness[k],
+                   "amplification": self.amplification[k], "von_mises_max_Pa": self.von_mises_max[k]}
+            row.update({(n + ("_m" if n.startswith("u") else "_rad")): val
+                        for n, val in self.parasitic_at_full_stroke(k).items()})
+            rows.append(row)
+        return pd.DataFrame(rows).set_index("limb")
+
+
+def _peak_rss() -> int:
+    import resource
+
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+def _design_dict(p) -> dict[str, float]:
+    return {k: float(getattr(p, k)) for k in ("a", "b", "l", "l1", "l2", "l3", "t", "r", "w", "E", "nu", "rho",
+                                               "k_pzt", "stroke", "amplification")}
+
+
+def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
+          pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8) -> FE3DResult:
+    """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI); its solid is :func:`cpm3prc.geometry.build` ``(params, layout)``.
+    level : int
+        Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t).
+    solver : ``"direct"`` (default) or ``"amg"``.
+    n_modes : number of natural frequencies [-], 1 .. 20.
+    pzt_modes : ``"free"`` (the mechanism alone, as :func:`cpm3prc.stage.modes` and the
+        paper's modal results) or ``"spring"`` (each PZT a spring of k_pzt).
+    n_a : safety factor of Eq. 24 [-] for the allowed stress sigma_y / n_a.
+    memory_fraction : refuse (before meshing) a model whose estimated memory exceeds this
+        fraction of the available memory.
+
+    Boundary conditions: the walls of the six fixing holes clamped; each PZT's contact
+    face on its input block tied to a rigid master at the contact point: along the PZT
+    axis a spring of k_pzt to ground (free for the PZT that is driven), held out of the
+    lever's plane and in rotation, free across the axis in the lever's plane -- the
+    stack's guide as in :mod:`cpm3prc.stage` (ASSUMPTIONS["PZT"]); the platform free.
+
+    One factorisation serves everything: with K0 the stiffness with all PZTs free
+    axially and B the three axial master DOFs, the response with springs k on the others
+    is Phi (I + k C)^-1 e_i, Phi = K0^-1 B, C = B^T Phi (Woodbury identity).
+    """
+    t_start = time.perf_counter()
+    require_fe(gmsh=True)
+    level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    if solver not in SOLVERS:
+        raise ParameterError(f"solver = {solver!r} is invalid: allowed values are {', '.join(SOLVERS)}")
+    if pzt_modes not in ("free", "spring"):
+        raise ParameterError(f"pzt_modes = {pzt_modes!r} is invalid: allowed values are 'free', 'spring'")
+    n_modes = _check_int("n_modes", n_modes, 1, 20)
+    n_a = float(v.positive("n_a (safety factor)", n_a, ""))
+    from . import stage as _stage
+
+    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    p = geom.params
+    est = stage_size(p, level, geometry=geom)
+    avail = available_memory()
+    if avail is not None and est["memory_bytes"] > memory_fraction * avail:
+        raise ParameterError(
+            f"level (stage mesh level) = {level} is too large for this machine: about {est['n_dofs']} unknowns "
+            f"({est['tetrahedra']} tetrahedra), ~{est['memory_bytes'] / 2**30:.3g} GiB estimated, "
+            f"{avail / 2**30:.3g} GiB available (allowed: <= {memory_fraction:.0%} of it); use a lower level")
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    solid = stage_mesh(p, level, geometry=geom)
+    timings["mesh"] = time.perf_counter() - t0
+    clamps = [f"hole:{h.name}" for h in geom.holes]
+    couplings = []
+    for seat in geom.pzt:
+        R = np.linalg.matrix_power(np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), seat.limb)
+        # master axes: x along the PZT, y out of the lever's plane, z across in the plane
+        couplings.append((f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]), R))
+    t0 = time.perf_counter()
+    model = Model(solid, clamps, couplings, mass=True)
+    timings["assembly"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
+    sol = model.solve(B, solver=solver)
+    Phi = sol.u  # full fields for a unit force along each PZT axis, all PZTs free
+    C = np.array([[float(geom.pzt[i].axis @ sol.master[f"pzt:{i}"][:3, j]) for j in range(3)] for i in range(3)])
+    timings["static"] = time.perf_counter() - t0
+    # platform nodes
+    pdofs = model.region_dofs("platform")
+    loc = model.doflocs
+    comp_dofs = [pdofs[model.comp[pdofs] == c] for c in range(3)]
+    order = [np.lexsort(np.round(loc[:, cd] * 1e9)) for cd in comp_dofs]
+    cd = [c[o] for c, o in zip(comp_dofs, order)]
+    xp = loc[:, cd[0]]
+
+    def platform_motion(u):
+        U = np.vstack([u[cd[0]], u[cd[1]], u[cd[2]]])
+        return rigid_fit(xp, U, geom.reference_point)
+
+    stiffness = np.empty(3)
+    transmission = np.empty((6, 3))
+    vm = np.empty(3)
+    for i in range(3):
+        k = np.full(3, p.k_pzt)
+        k[i] = 0.0
+        coef = np.linalg.solve(np.eye(3) + np.diag(k) @ C, np.eye(3)[:, i])
+        u = Phi @ coef
+        delta = float(C[i] @ coef)
+        stiffness[i] = 1.0 / delta
+        transmission[:, i] = platform_motion(u) / delta
+        vm[i] = model.von_mises_max(u * (p.stroke / delta))
+    timings["post"] = time.perf_counter() - t0 - timings["static"]
+    t0 = time.perf_counter()
+    if pzt_modes == "spring":
+        from scipy import sparse
+
+        idx = [model.master_cols[f"pzt:{k}"][0] for k in range(3)]
+        model.Kq = (model.Kq + sparse.csc_matrix((np.full(3, p.k_pzt), (idx, idx)), shape=model.Kq.shape)).tocsc()
+        model._lu = None
+        model._amg = None
+    modal = model.modes(n_modes, solver=solver)
+    mode_platform = np.column_stack([platform_motion(modal.shapes[:, j]) for j in range(n_modes)])
+    timings["modes"] = time.perf_counter() - t0
+    mesh_stats = {"tetrahedra": solid.n_elements, "vertices": int(solid.mesh.nvertices),
+                  "tetrahedra_in_hinges": int(np.sum(solid.region == 1)),
+                  "tetrahedra_in_platform": int(np.sum(solid.region == 0)),
+                  "elements_across_t": STAGE_ACROSS_T[level], "body_size_m": solid.info["body_size_m"],
+                  "curved": bool(solid.info["curved"]), "estimated_n_dofs": est["n_dofs"],
+                  "estimated_memory_bytes": est["memory_bytes"]}
+    return FE3DResult(design=_design_dict(p), level=level, across_t=STAGE_ACROSS_T[level], solver=solver,
+                      pzt_modes=pzt_modes, actuation_stiffness=stiffness, transmission=transmission,
+                      frequencies=modal.frequencies, mode_platform=mode_platform, von_mises_max=vm,
+                      sigma_allowed=p.sigma_y / n_a, stroke=p.stroke, pzt_resolution=p.pzt_resolution,
+                      mesh=mesh_stats, n_dofs=model.n_dofs, wall_seconds=time.perf_counter() - t_start,
+                      peak_memory_bytes=_peak_rss(), timings=timings)
