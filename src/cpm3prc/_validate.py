@@ -259,3 +259,56 @@ def finite_result(name: str, result, unit: str, because: str) -> np.ndarray:
         raise FormulaDomainError(f"{name} is not finite{_where(arr, idx)} ({float(arr[tuple(idx)])!r}{_u(unit)}): "
                                  f"{because}")
     return result
+
+
+def _all_finite(out) -> bool:
+    if isinstance(out, dict):
+        return all(_all_finite(x) for x in out.values())
+    if isinstance(out, tuple):
+        return all(_all_finite(x) for x in out)
+    try:
+        arr = np.asarray(out, dtype=float)
+    except (TypeError, ValueError):
+        return True  # not numeric (e.g. a result object): nothing to check
+    return bool(np.all(np.isfinite(arr)))
+
+
+def _short(x) -> str:
+    arr = np.asarray(x) if not isinstance(x, (dict, str)) else None
+    if arr is not None and arr.dtype.kind in "iuf" and arr.size > 3:
+        return f"array{arr.shape} in [{float(np.min(arr)):.3g}, {float(np.max(arr)):.3g}]"
+    text = repr(x)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def finite_output(name: str, unit: str) -> Callable[[F], F]:
+    """Decorator of a public formula function: evaluate it with numpy's floating-point
+    warnings silenced and raise FormulaDomainError, naming the function's arguments,
+    if any number of the result is not finite (an overflow, 0/0, a square root of a
+    negative number...).  A result is finite, or the call raises."""
+    import inspect
+
+    def deco(func: F) -> F:
+        sig = inspect.signature(func)
+
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            with np.errstate(over="ignore", divide="ignore", invalid="ignore", under="ignore"):
+                out = func(*args, **kwargs)
+            if not _all_finite(out):
+                try:
+                    bound = sig.bind(*args, **kwargs)
+                    given = ", ".join(f"{k}={_short(val)}" for k, val in bound.arguments.items()
+                                      if type(val).__name__ != "CPMParameters")
+                except TypeError:
+                    given = "(arguments as given)"
+                raise FormulaDomainError(
+                    f"{name} is not finite{' [' + unit + ']' if unit else ''} for {given or 'this design'}: "
+                    "the inputs are too extreme for double precision (an overflow or 0/0); "
+                    "allowed are inputs whose result is a finite number"
+                )
+            return out
+
+        return wrapper  # type: ignore[return-value]
+
+    return deco

@@ -64,6 +64,7 @@ def _hinge_args(E, w, t, r):
     )
 
 
+@v.finite_output('k_rot (rotational stiffness, Eq. 16)', 'N m/rad')
 def k_rot(E, w, t, r):
     r"""Rotational stiffness of a right-circular notch hinge about its working axis, Eq. 27.
 
@@ -99,6 +100,7 @@ def k_rot(E, w, t, r):
     return _kernels.k_rot(*_hinge_args(E, w, t, r))
 
 
+@v.finite_output('eps1 (Eq. 18)', 'm^2')
 def eps1(t, r):
     r"""Stiffness ratio :math:`\varepsilon_1 = K_{\theta x-Mx}/K_{uz-Fz}`, Eqs. 16 and 18.
 
@@ -140,6 +142,7 @@ def eps1(t, r):
     return _kernels.eps1(t, r)
 
 
+@v.finite_output('eps2 (Eq. 19)', '')
 def eps2(t, r, w):
     r"""Stiffness ratio :math:`\varepsilon_2 = K_{\theta x-Mx}/K_{\theta y-My}`, Eqs. 17 and 19.
 
@@ -172,6 +175,7 @@ def eps2(t, r, w):
     return 12.0 / w**2 * eps1(t, r)
 
 
+@v.finite_output('t/(2r)', '')
 def validity_ratio(t, r):
     """t/(2r) [-], the quantity bounded by Eq. 20 (0 < t/(2r) <= 0.2)."""
     return v.positive("t (hinge thickness)", t, "m") / (2.0 * v.positive("r (notch radius)", r, "m"))
@@ -199,6 +203,7 @@ def check_validity(t, r, *, stacklevel: int = 2) -> bool:
     return ok
 
 
+@v.finite_output('f(beta) (Eq. 23)', '')
 def f_beta(beta):
     r"""Dimensionless compliance factor :math:`f(\beta)` of Smith, Eq. 23.
 
@@ -229,6 +234,7 @@ def _stress_per_rad(E, t, r):
     return _kernels.stress_per_rad(E, t, r)
 
 
+@v.finite_output('sigma_max (Eq. 22)', 'Pa')
 def sigma_max(E, t, r, alpha):
     r"""Maximum bending stress of a notch hinge rotated by ``alpha``, Eq. 22.
 
@@ -258,6 +264,7 @@ def sigma_max(E, t, r, alpha):
     return _stress_per_rad(E, t, r) * np.abs(alpha)
 
 
+@v.finite_output('alpha_max (allowable rotation)', 'rad')
 def alpha_max(E, sigma_y, t, r, n_a):
     r"""Allowable hinge rotation, Eqs. 21-22: :math:`\sigma_{max} = \sigma_y/n_a`.
 
@@ -281,6 +288,7 @@ def alpha_max(E, sigma_y, t, r, n_a):
     return sigma_y / n_a / _stress_per_rad(E, t, r)
 
 
+@v.finite_output('P_cr (buckling load)', 'N')
 def p_cr(E, w, t, r):
     r"""Euler buckling load of a notch hinge taken as a fixed-free column, Eq. 1.
 
@@ -315,12 +323,14 @@ def p_cr(E, w, t, r):
 
 
 @v.takes_params
+@v.finite_output('k_rot (rotational stiffness)', 'N m/rad')
 def rotational_stiffness(params: CPMParameters) -> float:
     """Rotational stiffness k of the design's notch hinges, Eq. 27 [N m/rad]."""
     return float(k_rot(params.E, params.w, params.t, params.r))
 
 
 @v.takes_params
+@v.finite_output('eps1, eps2 (Eqs. 18-19)', '')
 def stiffness_ratios(params: CPMParameters) -> tuple[float, float]:
     """(eps1 [m^2], eps2 [-]) of Eqs. 18-19; warns if t/(2r) > 0.2 (Eq. 20)."""
     check_validity(params.t, params.r, stacklevel=3)
@@ -328,6 +338,7 @@ def stiffness_ratios(params: CPMParameters) -> tuple[float, float]:
 
 
 @v.takes_params
+@v.finite_output('alpha_max (allowable rotation)', 'rad')
 def allowable_rotation(params: CPMParameters, n_a: float = 1.25) -> float:
     """Largest hinge rotation with peak stress sigma_y / n_a, Eqs. 21-23 [rad].
 
@@ -337,12 +348,14 @@ def allowable_rotation(params: CPMParameters, n_a: float = 1.25) -> float:
 
 
 @v.takes_params
+@v.finite_output('P_cr (buckling load)', 'N')
 def buckling_load(params: CPMParameters) -> float:
     """Critical buckling load of one notch hinge, Eq. 1 [N] (Table 1: 468 N)."""
     return float(p_cr(params.E, params.w, params.t, params.r))
 
 
 @v.takes_params
+@v.finite_output('buckling stroke', 'm')
 def buckling_stroke(params: CPMParameters, stiffness: float) -> float:
     """Actuation displacement at which the buckling load is reached [m].
 

@@ -156,32 +156,32 @@ def check_hinge(E, nu, t, r, w):
     Parameters
     ----------
     E : float or array_like
-        Young's modulus [Pa], finite and > 0
+        Young's modulus [Pa], 1 .. 1e15 Pa
     nu : float or array_like
         Poisson's ratio [-], -1 < nu < 0.5
     t : float or array_like
-        thinnest thickness [m], finite and > 0
+        thinnest thickness [m], 1e-12 .. 1e3 m (:data:`HINGE_LIMITS`)
     r : float or array_like
-        notch radius [m], finite and > 0, with t < 2r
+        notch radius [m], 1e-12 .. 1e3 m, with t < 2r
     w : float or array_like
-        hinge width [m], finite and > 0
+        hinge width [m], 1e-12 .. 1e3 m
 
     Raises
     ------
     ParameterError
         Naming the quantity, its value, unit and allowed range.
     """
-    E = v.positive("E (Young's modulus)", E, "Pa")
-    nu = np.asarray(nu, dtype=float)
+    E = _in_domain("E (Young's modulus)", "E", E, "Pa")
+    nu = v.as_float("nu (Poisson's ratio)", nu, "")
     bad = ~((nu > -1.0) & (nu < 0.5))
     if bad.any():
         raise ParameterError(
             f"nu (Poisson's ratio) = {v._first_bad(nu, bad)} is invalid: "
             "allowed range is -1 < nu < 0.5"
         )
-    t = v.positive("t (hinge thinnest thickness)", t, "m")
-    r = v.positive("r (notch radius)", r, "m")
-    w = v.positive("w (hinge width)", w, "m")
+    t = _in_domain("t (hinge thinnest thickness)", "t", t, "m")
+    r = _in_domain("r (notch radius)", "r", r, "m")
+    w = _in_domain("w (hinge width)", "w", w, "m")
     bad = ~(t < 2.0 * r) & np.ones(np.broadcast(t, r).shape, dtype=bool)
     if bad.any():
         tt, rr = np.broadcast_arrays(t, r)
@@ -191,6 +191,18 @@ def check_hinge(E, nu, t, r, w):
             "(t/(2r) < 1, else the notch removes no material)"
         )
     return E, nu, t, r, w
+
+
+#: Magnitude guard of the hinge formulas' inputs (SI): inside it every closed form and
+#: compliance stays inside double precision (k ~ E w t^2.5 / r^0.5 at most ~1e26).
+HINGE_LIMITS = {"E": (1.0, 1e15), "t": (1e-12, 1e3), "r": (1e-12, 1e3), "w": (1e-12, 1e3)}
+
+
+def _in_domain(label: str, field: str, value, unit: str) -> np.ndarray:
+    """``value`` checked finite and > 0, then within :data:`HINGE_LIMITS`."""
+    arr = v.positive(label, value, unit)
+    lo, hi = HINGE_LIMITS[field]
+    return v.in_range(label, arr, lo, hi, unit, why="beyond, the closed forms leave double precision")
 
 
 def thickness(z, t, r):

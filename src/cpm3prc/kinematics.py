@@ -75,6 +75,7 @@ def _check_stroke(params: CPMParameters, d: np.ndarray, what: str) -> None:
 
 
 @v.takes_params
+@v.finite_output('d (P-joint displacement, Eq. 4)', 'm')
 def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarray:
     """Actuated P-joint displacements d for platform position p, Eq. 4.
 
@@ -113,6 +114,7 @@ def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarr
 
 
 @v.takes_params
+@v.finite_output('q (PZT displacement)', 'm')
 def pzt_displacement(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarray:
     """PZT displacements q = d / A_p [m] for platform position p [m], shape (..., 3)."""
     return inverse(params, p, within_stroke=within_stroke) / params.amplification
@@ -127,6 +129,7 @@ def _jacobian_from_roots(p: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 @v.takes_params
+@v.finite_output('J (Jacobian, Eq. 6)', '')
 def jacobian(params: CPMParameters, p) -> np.ndarray:
     r"""Exact Jacobian J = dd/dp of Eq. 5 at position p, shape (..., 3, 3).
 
@@ -157,6 +160,7 @@ def jacobian_micro() -> np.ndarray:
 
 
 @v.takes_params
+@v.finite_output('p (platform position)', 'm')
 def forward(
     params: CPMParameters,
     d,

@@ -48,6 +48,7 @@ class ParasiticTranslations(NamedTuple):
         return self.e2 - self.e3
 
 
+@v.finite_output('1 - cos(asin u)', '')
 def one_minus_cos_asin(u):
     """1 - cos(asin(u)) for |u| <= 1, without cancellation [-]."""
     u = v.finite("u (sine of the arm angle)", u, "")
@@ -56,6 +57,7 @@ def one_minus_cos_asin(u):
     return _kernels.one_minus_cos_asin(u)
 
 
+@v.finite_output('arm error (Eqs. 12-14)', 'm')
 def arm_error(length, d):
     r"""Shortening L(1 - cos(asin(d/L))) of an arm of length L whose tip moves d sideways [m].
 
@@ -80,6 +82,7 @@ def arm_error(length, d):
 
 
 @v.takes_params
+@v.finite_output('parasitic translations (Eqs. 12-14)', 'm')
 def translations(params: CPMParameters, d2) -> ParasiticTranslations:
     """Parasitic translations e1, e2, e3 [m] for limb 2 driven by ``d2`` [m], Eqs. 9-14.
 

@@ -48,6 +48,7 @@ StiffnessModel = Literal["eq33", "eq39"]
 STIFFNESS_MODELS: tuple[str, ...] = ("eq33", "eq39")
 
 
+@v.finite_output('K (Eq. 33)', 'N/m')
 def stiffness_eq33(E, w, t, r, l, l1, a, amplification):
     """K_q of Eq. 33 as printed, A_p k (4/l^2 + 5/l1^2 + 4/a^2) [N/m], broadcasting.
 
@@ -58,6 +59,7 @@ def stiffness_eq33(E, w, t, r, l, l1, a, amplification):
     return _kernels.stiffness_eq33(flexure.k_rot(E, w, t, r), l, l1, a, ap)
 
 
+@v.finite_output('K (Eq. 39)', 'N/m')
 def stiffness_eq39(E, w, t, r, l, l2, a, amplification):
     """K of Eq. 39, k (4 A_p^2/l^2 + 5/l2^2 + 4 A_p^2/a^2) [N/m], broadcasting.
 
@@ -83,6 +85,7 @@ class LimbStiffness(NamedTuple):
 
 
 @v.takes_params
+@v.finite_output('limb stiffness', '')
 def limb_stiffness(params: CPMParameters) -> LimbStiffness:
     """Limb stiffnesses K1y, K2y, K3y per unit P-joint displacement [N/m], Eqs. 26-30."""
     k = flexure.rotational_stiffness(params)
@@ -102,6 +105,7 @@ def _check_model(model: str) -> None:
 
 
 @v.takes_params
+@v.finite_output('K (actuation stiffness)', 'N/m')
 def actuation_stiffness(params: CPMParameters, model: StiffnessModel = "eq39") -> float:
     """Actuation stiffness per unit PZT displacement q [N/m].
 

@@ -34,18 +34,21 @@ __all__ = [
 
 
 @v.takes_params
+@v.finite_output('workspace edge', 'm')
 def workspace_edge(params: CPMParameters) -> float:
     """Edge length A_p Q of the cubic workspace [m] (Section 4.4: 160 um for Q = 80 um)."""
     return params.amplification * params.stroke
 
 
 @v.takes_params
+@v.finite_output('workspace volume', 'm^3')
 def workspace_volume(params: CPMParameters) -> float:
     """Workspace volume V = (A_p Q)^3 [m^3] (Section 4.4)."""
     return workspace_edge(params) ** 3
 
 
 @v.takes_params
+@v.finite_output('output resolution', 'm')
 def output_resolution(params: CPMParameters) -> float:
     """Platform resolution A_p x PZT resolution [m] (FEA of Table 2: 2.8 nm)."""
     return params.amplification * params.pzt_resolution
@@ -63,6 +66,7 @@ def _displacement(params: CPMParameters, displacement: str) -> float:
 
 
 @v.takes_params
+@v.finite_output('minimum arm length (Eq. 24)', 'm')
 def min_arm_length(
     params: CPMParameters,
     n_a: float = 1.25,
@@ -83,6 +87,7 @@ def min_arm_length(
 
 
 @v.takes_params
+@v.finite_output('elastic stroke limit', 'm')
 def elastic_stroke_limit(params: CPMParameters, n_a: float = 1.25) -> float:
     """Largest output displacement [m] keeping every hinge within sigma_y / n_a (Eqs. 12-14, 22).
 
@@ -98,10 +103,9 @@ def contains(params: CPMParameters, p) -> np.ndarray:
     Uses the exact inverse kinematics (Eq. 4); returns a boolean array of shape (...).
     Non-finite positions are reported as not contained.
     """
-    p = np.asarray(p, dtype=float)
-    if p.ndim == 0 or p.shape[-1] != 3:
-        raise ParameterError(f"p has shape {p.shape}; expected (..., 3) positions in m")
-    arg = params.l**2 - _others_sq(p)
-    real = np.all(arg > 0, axis=-1) & np.all(np.isfinite(p), axis=-1)
-    d = -p - params.l + np.sqrt(np.where(arg > 0, arg, params.l**2))
-    return real & ~np.any(_outside_stroke(params, d), axis=-1)
+    p = v.shape("p (platform position)", v.as_float("p (platform position)", p, "m"), 3, "m")
+    with np.errstate(over="ignore", invalid="ignore"):  # huge positions: inf, reported as not contained
+        arg = params.l**2 - _others_sq(p)
+        real = np.all(arg > 0, axis=-1) & np.all(np.isfinite(p), axis=-1)
+        d = -p - params.l + np.sqrt(np.where(arg > 0, arg, params.l**2))
+        return real & ~np.any(_outside_stroke(params, d), axis=-1)
