@@ -609,7 +609,7 @@ def _lean_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=Non
         history: list[float] = []
         stop: StopReason = "max_iter"
         rule = _StopRule(settings)
-        uniform, where = np.random.uniform, np.where
+        uniform, where, minimum, maximum = np.random.uniform, np.where, np.minimum, np.maximum
         shape = (n, ndim)
         inertia = [settings.inertia(it) for it in range(settings.max_iter)]
         try:
@@ -617,8 +617,8 @@ def _lean_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=Non
                 w = inertia[it]
                 current = cost(pos)
                 better = current < pbest_cost  # compute_pbest
-                pbest_pos = where(~better[:, None], pbest_pos, pos)
-                pbest_cost = where(~better, pbest_cost, current)
+                pbest_pos = where(better[:, None], pos, pbest_pos)
+                pbest_cost = where(better, current, pbest_cost)
                 k = int(pbest_cost.argmin())  # Star.compute_gbest
                 if pbest_cost[k] < best_cost:
                     best_pos, best_cost = pbest_pos[k], pbest_cost[k]
@@ -635,8 +635,7 @@ def _lean_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=Non
                 cognitive = c1 * uniform(0, 1, shape) * (pbest_pos - pos)  # compute_velocity
                 social = c2 * uniform(0, 1, shape) * (best_pos - pos)
                 v = (w * vel) + cognitive + social
-                v = where(v <= vmin, vmin, v)
-                vel = where(v >= vmax, vmax, v)
+                vel = minimum(maximum(v, vmin), vmax)  # the "unmodified" clamp (vmin < 0 < vmax)
                 x = pos + vel  # compute_position, "nearest"
                 x = where(x < lo_u, lo_u, x)
                 pos = where(x > hi_u, hi_u, x)
