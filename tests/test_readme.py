@@ -16,7 +16,8 @@ NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 
 
 #: The example blocks whose comments say what they print: (file, heading above the block).
-EXAMPLES = [("README.md", "## Example"), ("docs/getting_started.md", "## A first session")]
+EXAMPLES = [("README.md", "## Example"), ("README.md", "## Designing a new stage"),
+            ("docs/getting_started.md", "## A first session")]
 
 
 def _example(path: str = "README.md", heading: str = "## Example") -> str:
@@ -55,7 +56,7 @@ def _half_unit(literal: str) -> float:
     return 0.5 * 10.0 ** d.as_tuple().exponent
 
 
-@pytest.mark.parametrize("path, heading", EXAMPLES, ids=[p for p, _ in EXAMPLES])
+@pytest.mark.parametrize("path, heading", EXAMPLES, ids=[f"{p} {h}" for p, h in EXAMPLES])
 def test_example_comments_match_what_it_prints(path, heading):
     printed = _run(_example(path, heading))
     assert len(printed) >= 5, printed
