@@ -17,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import _kernels
 from . import _validate as v
 from . import flexure
 from .errors import ParameterError
@@ -55,14 +56,12 @@ def output_resolution(params: CPMParameters) -> float:
 
 
 def _displacement(params: CPMParameters, displacement: str) -> float:
-    if displacement == "stroke":
-        return params.stroke
-    if displacement == "output":
-        return params.amplification * params.stroke
-    raise ParameterError(
-        f"displacement = {displacement!r} is not known: use 'stroke' (Q, as the paper "
-        "substitutes into Eq. 24) or 'output' (A_p Q, what the arms turn through)"
-    )
+    if displacement not in ("stroke", "output"):
+        raise ParameterError(
+            f"displacement = {displacement!r} is not known: use 'stroke' (Q, as the paper "
+            "substitutes into Eq. 24) or 'output' (A_p Q, what the arms turn through)"
+        )
+    return _kernels.eq24_displacement(params.stroke, params.amplification, displacement == "output")
 
 
 @v.takes_params
@@ -83,7 +82,7 @@ def min_arm_length(
         d = A_p Q, the displacement the arms really turn through.
     """
     d = _displacement(params, displacement)
-    return d / flexure.allowable_rotation(params, n_a)
+    return _kernels.l_min(d, flexure.allowable_rotation(params, n_a))
 
 
 @v.takes_params

@@ -18,7 +18,9 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     C.add_seed_argument(p, help="seed of the first run, a whole number 0 .. 2**32-1 (default 0)")
     p.add_argument("--runs", type=C.whole(1, 10_000), default=1, help="independent runs, seeds S, S+1, ... (1 .. 10000)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="change a problem field, in mm / Hz / N/um (e.g. f_ctrl=25, w_min=12); each NAME once")
+                   help="change a problem field, in mm / Hz / N/um (e.g. f_ctrl=25, w_min=12), or the "
+                   "material=NAME / actuator=NAME of the design (cpm3prc.materials, cpm3prc.actuators); "
+                   "each NAME once")
     p.add_argument("--model", choices=("paper", "geometric"), default="paper",
                    help="paper: the paper's reading (Table 2 is its optimum; default); geometric: l2 = l1/A_p, "
                         "exact hinges, masses of the parametric geometry, no identified constant")
@@ -35,10 +37,16 @@ def _problem(items, model: str = "paper"):
     from ..errors import CPMValueError
     from ..problem import Problem
 
+    from . import _catalogues
+
+    rest, suffix, apply = _catalogues.split(items)
     fields = Problem.settable_fields()
     valid = ", ".join(f"{n} [{u}]" if u and u != "choice" else n for n, (u, _) in fields.items())
+    valid += ", " + ", ".join(f"{n} (catalogue name)" for n in _catalogues.FIELDS)
     changes = {}
-    for item, name, text in C.parse_assignments(items, "--set", fields, valid):
+    if suffix:
+        changes["base"] = apply(Problem().base)
+    for item, name, text in C.parse_assignments(rest, "--set", fields, valid):
         unit, factor = fields[name]
         if unit == "choice":
             changes[name] = text

@@ -35,6 +35,9 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--pm", choices=("uniform", "3sigma"), default="uniform",
                    help="how a bare FIELD=VALUE is read (default: uniform)")
     C.add_design_arguments(p)
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="material=NAME or actuator=NAME: the nominal design made of a catalogue material "
+                   "or driven by a catalogue actuator (cpm3prc.materials, cpm3prc.actuators)")
     p.add_argument("--samples", type=C.whole(1), default=100_000,
                    help="number of samples, a whole number >= 1 (default 100000; 1e6 is accepted)")
     C.add_seed_argument(p)
@@ -80,6 +83,13 @@ def run(args: argparse.Namespace) -> int:
 
     tolerances = _parse_tolerances(args.tol, args.pm)
     design, label = C.load_design(args)
+    from . import _catalogues
+
+    rest, suffix, apply = _catalogues.split(args.set)
+    if rest:
+        raise C.UsageError(f"--set {rest[0]!r}: tolerance takes --set material=NAME or actuator=NAME only "
+                           "(tolerances go in --tol)", "set")
+    design, label = apply(design), label + suffix
     plan = T.estimate(design, tolerances, samples=args.samples, chunk_size=args.chunk_size)
     if plan.seconds > args.max_seconds:
         raise C.UsageError(
