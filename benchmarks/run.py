@@ -19,7 +19,7 @@ import numpy as np
 
 from cpm3prc import TABLE2
 from cpm3prc import tolerance as T
-from cpm3prc.optimize import PSOSettings, _pso_loop, optimize, optimize_many
+from cpm3prc.optimize import PSOSettings, _pso_loop, optimize, optimize_many  # noqa: I001
 from cpm3prc.problem import Problem
 
 
@@ -104,12 +104,17 @@ def main(argv=None) -> int:
     for _ in range(3 if q else 7):
         t_gb, t_pso = min(t_gb, gbest_run()), min(t_pso, ours_run())
     t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 3)
+    from cpm3prc.optimize import _lean_loop
+
+    t_lean, _ = best_of(lambda: _lean_loop(sphere, 5, fixed, 0), 3)
     row(f"one PSO iteration, Section 7 problem (numpy, {iters} it.)", f"{t_pso / iters * 1e6:.0f} us", "",
         "optimize(): lean loop + Problem.unit_fitness, whole run incl. setup / iterations")
     row("pyswarms GlobalBestPSO iteration, 5-D sphere, 40 particles", f"{t_gb / iters * 1e6:.0f} us", "")
     row("PSO iteration / GlobalBestPSO iteration", f"{t_pso / t_gb:.2f}x", "<= 1.5x", "numpy backend")
     row("cpm3prc's pyswarms-backend loop on the sphere (reference)", f"{t_sph / iters * 1e6:.0f} us", "",
         "_pso_loop: pyswarms' operators, as before the lean loop")
+    row("cpm3prc's lean loop on the sphere", f"{t_lean / iters * 1e6:.0f} us", "",
+        "_lean_loop: the same operators written out (bit-identical); what optimize() runs")
     try:
         from cpm3prc import _fast
 
