@@ -143,6 +143,12 @@ def test_hook_converts_and_leaves_code_alone() -> None:
     assert "<mfrac>" in out and "<msub>" in out
     assert '<code>re.compile(r"\\(x\\)")</code>' in out
     assert 'aria-label="t \\(y\\)"' in out
+    # aligned equations become a table (not a line with literal "&"), matrices get stretchy fences
+    aligned = mod.typeset('<div class="arithmatex">\\[\\begin{aligned} a &amp;= b \\\\ c &amp;= d '
+                          '\\end{aligned}\\]</div>')
+    assert aligned.count("<mtr>") == 2 and ">&amp;<" not in aligned and ">&<" not in aligned
+    matrix = mod.typeset('<span class="arithmatex">\\(\\begin{bmatrix} 1 &amp; 2 \\end{bmatrix}\\)</span>')
+    assert matrix.count('stretchy="true"') == 2 and "<mtable>" in matrix
     with pytest.raises(RuntimeError, match="cannot typeset"):
         mod.typeset('<span class="arithmatex">\\(x^\\)</span>', "bad.md")
     with pytest.raises(RuntimeError, match="unknown command"):

@@ -21,19 +21,40 @@ import re
 from latex2mathml.converter import convert
 
 _INLINE = re.compile(r'<span class="arithmatex">\\\((.*?)\\\)</span>', re.S)
-_UNKNOWN = re.compile(r">(\\[A-Za-z]+)")
 _DISPLAY = re.compile(r'<div class="arithmatex">\\\[(.*?)\\\]</div>', re.S)
+
+
+#: Environments latex2mathml renders badly, rewritten to ones it renders well: ``aligned``
+#: (its ``&`` came out as text, on one line) as ``align*``; the matrices with fixed
+#: delimiters as ``matrix`` inside stretchy ``\left ... \right`` fences.
+_REWRITES = [
+    (re.compile(r"\\begin\{aligned\}"), r"\\begin{align*}"),
+    (re.compile(r"\\end\{aligned\}"), r"\\end{align*}"),
+    *[(re.compile(rf"\\begin\{{{env}\}}(.*?)\\end\{{{env}\}}", re.S),
+       rf"\\left{left}\\begin{{matrix}}\1\\end{{matrix}}\\right{right}")
+      for env, left, right in (("bmatrix", "[", "]"), ("pmatrix", "(", ")"),
+                               ("vmatrix", "|", "|"), ("Bmatrix", r"\\{", r"\\}"))],
+]
+#: Text a formula must not show: a command latex2mathml passed through, or a literal ``&``.
+_LEFTOVER = re.compile(r">(\\[A-Za-z]+|&amp;|&)<")
+
+
+def _prepare(tex: str) -> str:
+    for pattern, repl in _REWRITES:
+        tex = pattern.sub(repl, tex)
+    return tex
 
 
 def _mathml(tex: str, display: str, where: str) -> str:
     source = html.unescape(tex).strip()
     try:
-        out = convert(source, display=display)
+        out = convert(_prepare(source), display=display)
     except Exception as exc:  # latex2mathml raises several exception types
         raise RuntimeError(f"{where}: cannot typeset {source!r}: {exc}") from exc
-    unknown = _UNKNOWN.findall(out)  # latex2mathml passes unknown commands through as text
+    unknown = _LEFTOVER.findall(out)  # latex2mathml passes unknown commands through as text
     if unknown:
-        raise RuntimeError(f"{where}: cannot typeset {source!r}: unknown command(s) {unknown}")
+        raise RuntimeError(f"{where}: cannot typeset {source!r}: unknown command(s) or stray "
+                           f"alignment {unknown}")
     cls = "arithmatex arithmatex-display" if display == "block" else "arithmatex"
     tag = "div" if display == "block" else "span"
     return f'<{tag} class="{cls}">{out}</{tag}>'
