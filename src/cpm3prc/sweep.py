@@ -103,6 +103,44 @@ class SweepResult:
     def __getitem__(self, name: str):
         return self.outputs[name]
 
+    def __repr__(self) -> str:
+        size = " x ".join(str(n) for n in self.shape)
+        kind = "sample" if self.dims == ("sample",) else "grid " + " x ".join(self.dims)
+        return (f"SweepResult({kind}, {size} designs, outputs {', '.join(self.names)}; "
+                f"{self.n_invalid} invalid)")
+
+    def to_pandas(self):
+        """A long pandas DataFrame: one row per design, one column per swept axis (grid) or
+        given column (sample), then one column per output and ``valid``.  SI units; the
+        unit of each output is in ``df.attrs["units"]`` (needs pandas: the ``[pandas]`` extra)."""
+        import pandas as pd
+
+        res = self.compute()
+        if res.dims == ("sample",):
+            cols = {k: np.asarray(v).ravel() for k, v in res.inputs.items()}
+        else:
+            mesh = np.meshgrid(*(np.asarray(res.inputs[d]) for d in res.dims), indexing="ij")
+            cols = {d: m.ravel() for d, m in zip(res.dims, mesh)}
+        n = int(np.size(res.valid))
+        for k in res.names:
+            cols[k] = np.broadcast_to(np.asarray(res.outputs[k]), res.shape).ravel()
+        cols["valid"] = np.asarray(res.valid).ravel()
+        df = pd.DataFrame({k: (v if np.size(v) == n else np.broadcast_to(v, (n,))) for k, v in cols.items()})
+        df.attrs["units"] = dict(res.units)
+        return df
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        rows = "".join(f"<tr><td><code>{escape(k)}</code></td><td>{escape(str(self.units.get(k, '')))}</td>"
+                       f"<td style='text-align:right'>{np.nanmin(np.asarray(self.outputs[k], float)):.6g}</td>"
+                       f"<td style='text-align:right'>{np.nanmax(np.asarray(self.outputs[k], float)):.6g}</td></tr>"
+                       if np.any(np.isfinite(np.asarray(self.outputs[k], float))) else
+                       f"<tr><td><code>{escape(k)}</code></td><td></td><td>-</td><td>-</td></tr>"
+                       for k in self.names)
+        return (f"<b>{escape(repr(self))}</b><table><thead><tr><th>output</th><th>SI unit</th><th>min</th>"
+                f"<th>max</th></tr></thead><tbody>{rows}</tbody></table>")
+
     def save(self, path) -> None:
         """Write the result as a NumPy ``.npz`` archive, atomically; see :meth:`load`."""
         res = self.compute()

@@ -201,6 +201,44 @@ class ToleranceResult:
             "interrupted": self.interrupted,
         }
 
+    def __repr__(self) -> str:
+        tol = ", ".join(f"{k}: {_describe(d, k)}" for k, d in self.tolerances.items())
+        return (f"ToleranceResult({tol}; {self.n_samples} samples, {self.n_valid} valid; "
+                f"P(any violation) = {self.p_any_violation:.4g}{'; interrupted' if self.interrupted else ''})")
+
+    def to_pandas(self, what: str = "stats"):
+        """A pandas DataFrame (SI units; needs the ``[pandas]`` extra).
+
+        ``what``: ``"stats"`` (default; one row per output: unit, nominal, mean, std, min,
+        max, percentiles), ``"p_violation"`` (one row per constraint: g at the nominal
+        design, P(g > 0)) or ``"sensitivities"`` (fields x outputs, d ln y / d ln x).
+        """
+        import pandas as pd
+
+        if what == "stats":
+            rows = {k: {"unit": self.units[k], "nominal": s.nominal, "mean": s.mean, "std": s.std, "min": s.min,
+                        "max": s.max, **{f"p{p:g}": v for p, v in s.percentiles.items()}}
+                    for k, s in self.stats.items()}
+            return pd.DataFrame.from_dict(rows, orient="index").rename_axis("output")
+        if what == "p_violation":
+            return pd.DataFrame({"g_nominal": self.nominal_g, "p_violation": self.p_violation}).rename_axis(
+                "constraint")
+        if what == "sensitivities":
+            return pd.DataFrame.from_dict(self.sensitivities, orient="index").rename_axis("field")
+        raise ParameterError(f"what = {what!r} is not known: use one of stats, p_violation, sensitivities")
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        head = "".join(f"<th>{escape(h)}</th>" for h in ("output", "SI unit", "nominal", "mean", "std"))
+        rows = "".join(f"<tr><td><code>{escape(k)}</code></td><td>{escape(self.units[k])}</td>"
+                       + "".join(f"<td style='text-align:right'>{x:.6g}</td>" for x in (s.nominal, s.mean, s.std))
+                       + "</tr>" for k, s in self.stats.items())
+        prob = "".join(f"<tr><td><code>{escape(n)}</code></td><td style='text-align:right'>{p:.6f}</td></tr>"
+                       for n, p in self.p_violation.items())
+        return (f"<b>{escape(repr(self))}</b><table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
+                f"<table><thead><tr><th>constraint</th><th>P(g &gt; 0)</th></tr></thead><tbody>{prob}</tbody></table>")
+
     def to_json(self) -> str:
         """The summary as strict JSON: non-finite numbers (no valid sample) become null."""
         return json.dumps(_json_safe(self.as_dict()), indent=2, allow_nan=False)
