@@ -74,7 +74,7 @@ def to_pymoo(problem: Problem, *, reduce: bool = False):
     """
     PymooProblem, _ = _pymoo()
 
-    class CPMProblem(PymooProblem):
+    class CPMProblem(PymooProblem):  # type: ignore[misc, valid-type]
         """The Section 7 problem of cpm3prc (Li & Xu 2009), Eq. 45 under constraints (1)-(6)."""
 
         def __init__(self):
@@ -104,7 +104,7 @@ def pymoo_repair(problem: Problem):
     _, Repair = _pymoo()
     l1_lo, l1_hi = problem.l1_bounds_mm
 
-    class L1EqualsA(Repair):
+    class L1EqualsA(Repair):  # type: ignore[misc, valid-type]
         def _do(self, pymoo_problem, X, **kwargs):
             return K.repair(np.asarray(X, dtype=float), l1_lo, l1_hi)
 

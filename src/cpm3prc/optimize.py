@@ -509,7 +509,8 @@ class _StopRule:
 
     def __init__(self, settings: PSOSettings) -> None:
         self.tol, self.window = settings.tol, settings.window
-        self.count, self.moved, self.last = 0, False, None
+        self.count, self.moved = 0, False
+        self.last: float | None = None
 
     def update(self, best: float) -> StopReason | None:
         """Feed the global best after an iteration; the stop reason, or None to go on."""
@@ -801,7 +802,7 @@ def optimize_many(
             best_pos[idx[improved]] = pbest_pos[idx[improved], arg[improved]]
             best_cost[idx[improved]] = m[improved]
             moving = []
-            for k, i in enumerate(idx):
+            for k, i in enumerate(idx.tolist()):
                 h = histories[i]
                 h.append(float(best_cost[i]))
                 reason = rules[i].update(h[-1])
@@ -832,7 +833,7 @@ def optimize_many(
             x = np.where(x > ub_hi, ub_hi, x)
             pos[mv] = x
     except KeyboardInterrupt:
-        for i in np.flatnonzero(running):
+        for i in np.flatnonzero(running).tolist():
             stops[i] = "interrupted"
     results = RunList()
     for i, seed in enumerate(seeds):
@@ -915,4 +916,5 @@ def solve_slsqp(
         key = (not viol <= FEASIBILITY_TOL, viol, cost_)
         if best is None or key < best[0]:
             best = (key, x, "converged" if sol.success else "not_converged")
+    assert best is not None  # X0 has at least one row
     return _result(problem, best[1], best[2], 0, seed, (), "slsqp")

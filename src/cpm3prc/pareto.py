@@ -81,7 +81,7 @@ class ParetoResult:
             other.objectives, other.seed, other.pop_size, other.n_gen
         ) and all(np.array_equal(getattr(self, n), getattr(other, n)) for n in ("X", "F", "G"))
 
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]
 
     def __len__(self) -> int:
         return len(self.X)

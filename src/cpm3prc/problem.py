@@ -192,9 +192,9 @@ class Problem(BaseModel):
         for name, info in cls.model_fields.items():
             if name in ("base", "model"):  # the model has its own CLI option (--model)
                 continue
-            extra = info.json_schema_extra or {}
+            extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
             display = extra.get("display")
-            out[name] = _DISPLAY.get(display, ("", 1.0)) if display else ("choice", 1.0)
+            out[name] = _DISPLAY.get(str(display), ("", 1.0)) if display else ("choice", 1.0)
         return out
 
     # --- the variables ---------------------------------------------------------------------
@@ -500,6 +500,7 @@ def _format(exc: ValidationError) -> str:
             )
             continue
         info = Problem.model_fields.get(name)
-        unit = (info.json_schema_extra or {}).get("unit", "") if info else ""
+        extra = info.json_schema_extra if info is not None and isinstance(info.json_schema_extra, dict) else {}
+        unit = extra.get("unit", "")
         msgs.append(f"{name} = {err.get('input')!r} {unit}: {err['msg']}".replace(" 1:", ":"))
     return "invalid Problem: " + "; ".join(msgs)
