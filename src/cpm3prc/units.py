@@ -8,9 +8,13 @@ edges (CLI, reports, presets, the design variables of :class:`~cpm3prc.problem.P
 0.12
 >>> round(from_si(128.6e3, "N/mm"), 6)
 128.6
+>>> round(to_si(180.0, "deg"), 12) == round(math.pi, 12)
+True
 """
 
 from __future__ import annotations
+
+import math
 
 from .errors import ParameterError
 
@@ -46,6 +50,8 @@ FACTOR: dict[str, float] = {
     "kg": 1.0,
     "rad": 1.0,
     "mrad": 1e-3,
+    "deg": math.pi / 180.0,
+    "DOF": 1.0,
     "": 1.0,
     "-": 1.0,
     "1": 1.0,
