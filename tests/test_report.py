@@ -63,7 +63,7 @@ def test_page_is_self_contained(page):
     text, p = page
     assert not p.loads, f"the report loads {p.loads}"
     assert not re.search(r"url\(|@import|https?://", text.split("</style>", 1)[0]), "the style loads a file"
-    assert len(p.images) == len(DESIGNS)
+    assert len(p.images) == len(DESIGNS) + 1  # the margins chart and one figure per design
     assert all(src.startswith("data:image/png;base64,") and len(src) > 5000 for src in p.images)
 
 

@@ -169,10 +169,31 @@ def _png(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _figures(designs: Mapping[str, CPMParameters]) -> list[tuple[str, str]]:
+def _margins_figure(margins: Mapping[str, Mapping[str, float]]):
+    """Grouped horizontal bars: each constraint's margin, one colour per design."""
+    from .plot import _figure
+
+    keys = list(_CONSTRAINT_TEXT)
+    fig = _figure(figsize=(8.0, 0.45 * len(keys) * max(1, len(margins)) ** 0.5 + 1.6))
+    ax = fig.subplots()
+    y = np.arange(len(keys))[::-1]
+    h = 0.8 / len(margins)
+    for k, (name, m) in enumerate(margins.items()):
+        ax.barh(y + (len(margins) - 1) / 2 * h - k * h, [m[c] for c in keys], h, label=name)
+    ax.axvline(0, color="k", lw=1)
+    ax.set_yticks(y, [_CONSTRAINT_TEXT[c] for c in keys], fontsize=8)
+    ax.set_xlabel("margin -g [-] (fraction of the limit to spare; < 0: violated)")
+    ax.set_title("Section 7 constraints", fontsize=10)
+    ax.grid(alpha=0.3, axis="x")
+    fig.legend(fontsize=8, loc="outside lower center", ncols=min(3, len(margins)), frameon=False)
+    return fig
+
+
+def _figures(designs: Mapping[str, CPMParameters],
+             margins: Mapping[str, Mapping[str, float]]) -> list[tuple[str, str]]:
     from . import plot
 
-    out = []
+    out = [("Margin of each Section 7 constraint, designs side by side", _png(_margins_figure(margins)))]
     for name, params in designs.items():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -324,7 +345,7 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
 
     if figures:
         parts.append("<h2>Figures</h2>")
-        for caption, data in _figures(designs):
+        for caption, data in _figures(designs, margins):
             parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
                          f"<figcaption>{html.escape(caption)}</figcaption></figure>")
     parts.append("</body></html>")
