@@ -37,6 +37,7 @@ from ._io import write_json_atomic
 from .errors import ParameterError
 from .params import CPMParameters
 from .problem import INEQUALITIES, VARIABLES, Problem
+from .units import MM
 
 __all__ = ["ParetoResult", "front", "single_objective_optima", "plot_front", "OBJECTIVES", "SCHEMA_VERSION"]
 
@@ -159,7 +160,7 @@ def _objective_values(problem: Problem, X: np.ndarray, objectives) -> tuple[np.n
     """(F (n, k) in natural units, G (n, 5)) of designs X (n, 5) [mm]."""
     from ._kernels import shortest_arm
 
-    Xm = np.asarray(X, dtype=float) * 1e-3
+    Xm = np.asarray(X, dtype=float) * MM
     out = problem._assembled(Xm[:, 0], Xm[:, 1], Xm[:, 2], Xm[:, 3], Xm[:, 4])
     cols = []
     for name in objectives:

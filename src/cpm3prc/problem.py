@@ -208,7 +208,7 @@ class Problem(BaseModel):
     @property
     def l1_bounds_mm(self) -> tuple[float, float]:
         """(lower, upper) bound of l1 [mm], the interval the repair l1 := a clips to."""
-        return self.l1_min * 1e3, self.l1_max * 1e3
+        return self.l1_min * 1e3, self.l1_max * 1e3  # (x 1e3, not / MM: the rounding the PSO always used)
 
     @property
     def xl(self) -> np.ndarray:

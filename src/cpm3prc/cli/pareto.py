@@ -28,6 +28,7 @@ def run(args: argparse.Namespace) -> int:
     out = C.check_output_path(args.out, "--out")
     from ..pareto import front
     from ..problem import Problem
+    from ..units import from_si
 
     objectives = ("error", "frequency", "workspace") if args.workspace else ("error", "frequency")
     problem = Problem(model=args.model)
@@ -45,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
               f"({res.seconds:.1f} s); lengths in mm, error [-], frequency [Hz], workspace [um]")
         print(f"{'a = l1':>9} {'t':>7} {'r':>7} {'w':>7}{names}")
         for x, f in zip(res.X, res.F):
-            vals = "".join(f"{v * (1e6 if n == 'workspace' else 1):12.6g}" for n, v in zip(res.objectives, f))
+            vals = "".join(f"{from_si(v, 'um') if n == 'workspace' else v:12.6g}" for n, v in zip(res.objectives, f))
             print(f"{x[0]:9.3f} {x[2]:7.4f} {x[3]:7.4f} {x[4]:7.3f}{vals}")
     if out is not None and not C.write_output(out, res.save, what="front"):
         return C.EXIT_WRITE
