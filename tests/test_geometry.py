@@ -149,9 +149,9 @@ def test_arm_shorter_than_its_stroke_is_found():
 def test_layout_fields_validate_and_say_where_they_come_from():
     for name, src in LAYOUT_SOURCES.items():
         assert src and ("rule" in src or "Sec." in src or "ISO" in src or "Fig." in src), name
-    with pytest.raises(ParameterError, match=r"Layout.clearance = -1.0 m is invalid"):
+    with pytest.raises(ParameterError, match=r"invalid Layout: clearance \(gap between parts .*\) = -1.0 m is invalid: allowed range is finite and > 0 m"):
         Layout(clearance=-1.0)
-    with pytest.raises(ParameterError, match="unknown Layout field 'depth'"):
+    with pytest.raises(ParameterError, match=r"unknown field\(s\) 'depth' for Layout"):
         Layout(depth=1.0)
     with pytest.raises(ParameterError, match="layout must be a cpm3prc.geometry.Layout"):
         build(TABLE1, {"clearance": 1e-3})

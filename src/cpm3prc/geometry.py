@@ -144,16 +144,9 @@ class Layout(BaseModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            msgs = []
-            for err in exc.errors():
-                name = str(err["loc"][0]) if err.get("loc") else ""
-                if err["type"] == "extra_forbidden":
-                    msgs.append(f"unknown Layout field {name!r}; valid fields: {', '.join(type(self).model_fields)}")
-                else:
-                    info = type(self).model_fields.get(name)
-                    unit = (info.json_schema_extra or {}).get("unit", "") if info else ""  # type: ignore[union-attr]
-                    msgs.append(f"Layout.{name} = {err.get('input')!r} {unit} is invalid: {err['msg']}")
-            raise ParameterError("invalid Layout: " + "; ".join(msgs)) from None
+            from .params import _format_validation_error
+
+            raise ParameterError(_format_validation_error(type(self), exc)) from None
 
     @classmethod
     def from_display_units(cls, **values: Any) -> "Layout":

@@ -355,14 +355,19 @@ def _format_validation_error(cls: type[CPMParameters], exc: ValidationError) -> 
         if info is None or err["type"] == "value_error":  # our own checks: their message says it all
             msgs.append(str(err["msg"]).removeprefix("Value error, "))
             continue
-        unit = info.json_schema_extra["unit"]  # type: ignore[index]
+        unit = (info.json_schema_extra or {}).get("unit", "")  # type: ignore[union-attr]
         unit = "" if unit == "1" else unit
         if err["type"] == "missing":
             msgs.append(f"{name} ({_describe(info)}) is missing: give a value" + (f" in {unit}" if unit else ""))
         else:
+            extra = info.json_schema_extra or {}  # type: ignore[union-attr]
+            reason = f" ({extra['domain_reason']})" if extra.get("domain_reason") else ""  # type: ignore[union-attr]
+            if err["type"] in ("literal_error", "enum"):
+                msgs.append(f"{name} ({_describe(info)}) = {err.get('input')!r} is invalid: {err['msg']}")
+                continue
             msgs.append(
                 f"{name} ({_describe(info)}) = {err.get('input')!r}{' ' + unit if unit else ''} is invalid: "
-                f"allowed range is {_range_text(info, unit)} ({info.json_schema_extra['domain_reason']})"
+                f"allowed range is {_range_text(info, unit)}{reason}"
             )
     if unknown:
         msgs.append(_unknown_message(cls, unknown))
