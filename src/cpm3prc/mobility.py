@@ -79,7 +79,8 @@ def prismatic(direction) -> np.ndarray:
 
 
 def reciprocal_product(wrench, twist) -> float:
-    """W o $ = f . v + m . omega for W = [f; m] [N; N m] and $ = [omega; v] [rad/s; m/s]."""
+    """Reciprocal product ``W o $ = f . v + m . omega`` of a wrench ``W = [f; m]`` (N; N m)
+    and a twist ``$ = [omega; v]`` (rad/s; m/s)."""
     W, T = np.asarray(wrench, dtype=float), np.asarray(twist, dtype=float)
     return float(W[:3] @ T[3:] + W[3:] @ T[:3])
 
