@@ -20,7 +20,9 @@ least-error end is the paper's optimum, the stiffest end sits on the frequency's
 bound eta f_mech = f_max / 15 (or another active constraint).
 
 >>> from cpm3prc.problem import Problem
->>> res = front(Problem(), pop_size=20, n_gen=5, seed=0)   # doctest: +SKIP
+>>> res = front(Problem(), pop_size=20, n_gen=5, seed=0)   # the defaults: 100 x 400
+>>> res.objectives, bool(len(res) > 0 and (res.G <= 0).all())
+(('error', 'frequency'), True)
 """
 
 from __future__ import annotations
