@@ -72,9 +72,10 @@ def _estimate(problem, backend: str) -> tuple[int, float]:
     s = PSOSettings()
     lo, hi = problem.bounds_mm
     X = lo + np.random.default_rng(0).random((s.n_particles, len(lo))) * (hi - lo)
+    fitness(problem, X)  # the first call imports and warms up (the geometric model: ~1 s)
     t0 = time.perf_counter()
     fitness(problem, X)
-    per_iter = time.perf_counter() - t0
+    per_iter = time.perf_counter() - t0 + 50e-6  # + the loop's own cost per iteration
     if backend == "numba":
         per_iter /= 10
     return s.max_iter, s.max_iter * per_iter * 1.3
