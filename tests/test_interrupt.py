@@ -60,8 +60,10 @@ def test_sigint_during_optimize_runs(after_s, use_json):
     if use_json:
         runs = json.loads(out)["runs"]
         assert 1 <= len(runs) < 10 and runs[-1]["stop_reason"] in ("interrupted", "tolerance", "stall", "max_iter")
-    else:
+    elif out:  # interrupted inside a run: the runs so far, the last one partial
         assert "cpm3prc optimize" in out and len([ln for ln in out.splitlines() if ln.strip()[:1].isdigit()]) >= 1
+    else:  # interrupted before the first PSO iteration (e.g. while pyswarms imports): nothing to show
+        assert "before the first run finished: no result" in err
 
 
 @pytest.mark.parametrize("after_s, use_json", [(0.5, True), (2.0, False)])
