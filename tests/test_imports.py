@@ -1,8 +1,9 @@
 """The import graph runs one way (issue 11): formula kernels -> models -> problem -> studies -> CLI.
 
 Every module of the package is parsed (ast, nothing is imported).  All imports count for the
-layering, also the lazy ones inside functions; for cycles, the imports that run when a module
-is imported (its top level, outside ``if TYPE_CHECKING:``).
+layering, also the lazy ones inside functions (and, for the formula and model layers, those
+under ``if TYPE_CHECKING:``); for cycles, every import that can run: at import time (top level)
+and inside functions.
 """
 
 import ast
@@ -49,18 +50,20 @@ def _graph():
     for name, path in modules.items():
         tree = ast.parse(path.read_text(), str(path))
         is_pkg = path.name == "__init__.py"
-        lazy = set()
+        lazy, typing_only = set(), set()
         for node in ast.walk(tree):
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) or (
-                isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-            ):
+            is_typing = isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) or is_typing:
                 for sub in ast.walk(node):
                     if isinstance(sub, (ast.Import, ast.ImportFrom)):
-                        lazy.add(id(sub))
+                        (typing_only if is_typing else lazy).add(id(sub))
         every[name], top[name] = set(), set()
         for node in ast.walk(tree):
             if isinstance(node, (ast.Import, ast.ImportFrom)):
                 targets = {t for t in _resolve(name, node, is_pkg) if t in modules and t != name}
+                if id(node) in typing_only:  # never runs; the layering still counts it
+                    every[name] |= targets if name in LOW else set()
+                    continue
                 every[name] |= targets
                 if id(node) not in lazy:
                     top[name] |= targets
@@ -83,6 +86,45 @@ def test_formula_and_model_layers_import_nothing_above_them(module):
 
 def test_kernels_import_nothing_of_the_package():
     assert EVERY["_kernels"] == set()
+
+
+#: Cycles through lazy imports known today, outside issue 11's files (params.py, _validate.py and
+#: presets.py belong to issue 12, which is breaking them); the strict xfail turns red once they are gone.
+_KNOWN_LAZY = {("params", "_validate", "params"), ("params", "presets", "params")}
+
+
+@pytest.mark.xfail(strict=True, reason="measured: 2 cycles through lazy imports, params <-> _validate and "
+                   "params <-> presets (issue 12's files); none through the problem's modules")
+def test_no_import_cycles_even_through_lazy_imports():
+    """No cycle through any import that can run, also those inside functions (Problem.to_pymoo
+    imports adapters lazily; adapters imports Problem only for type checking)."""
+    assert _cycles(EVERY) == []
+
+
+def test_no_lazy_import_cycle_beyond_the_known_ones():
+    assert {tuple(c) for c in _cycles(EVERY)} <= _KNOWN_LAZY
+
+
+def _cycles(graph):
+    seen, stack, cycles = set(), [], []
+
+    def visit(m):
+        if m in stack:
+            cycles.append(stack[stack.index(m):] + [m])
+            return
+        if m in seen:
+            return
+        seen.add(m)
+        stack.append(m)
+        for t in sorted(graph[m]):
+            if t.startswith(m + "."):  # a package importing its own submodule is no cycle
+                continue
+            visit(t)
+        stack.pop()
+
+    for m in sorted(graph):
+        visit(m)
+    return cycles
 
 
 def test_no_import_cycles():

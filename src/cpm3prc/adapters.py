@@ -25,12 +25,15 @@ Deb-rule objectives.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from . import _kernels as K
-from .problem import INEQUALITIES, Problem
+from ._kernels import INEQUALITIES
+
+if TYPE_CHECKING:  # Problem's methods (to_pymoo, ...) import this module: no import back at run time
+    from .problem import Problem
 
 __all__ = ["to_pymoo", "pymoo_repair", "to_scipy", "ScipyProblem", "pyswarms_objective", "PyswarmsObjective",
            "expand", "INFEASIBLE_OFFSET"]
