@@ -214,3 +214,42 @@ def test_written_file_follows_umask_and_replacement_keeps_mode(tmp_path):
         assert stat.S_IMODE(kept.stat().st_mode) == 0o604 and json.loads(kept.read_text()) == {"a": 2}
     finally:
         os.umask(old)
+
+
+def _stderr_of(argv, tty):
+    """stderr of ``python -m cpm3prc ARGV``, on a pseudo-terminal (tty) or a pipe."""
+    import os
+    import subprocess
+    import sys
+
+    if not tty:
+        return subprocess.run([sys.executable, "-m", "cpm3prc", *argv], capture_output=True, text=True,
+                              timeout=120).stderr
+    import pty
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "cpm3prc", *argv], stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    proc.wait(120)
+    os.close(master)
+    return b"".join(chunks).decode(errors="replace")
+
+
+@pytest.mark.skipif(__import__("os").name != "posix", reason="needs a pseudo-terminal")
+def test_progress_bar_on_a_terminal_only():
+    argv = ["optimize", "--runs", "3"]
+    shown = _stderr_of(argv, tty=True)
+    assert "run 3/3" in shown and "100%|" in shown and "PSO run(s) of at most" in shown
+    piped = _stderr_of(argv, tty=False)
+    assert "%|" not in piped and "PSO run(s) of at most" in piped  # the size and estimate, no bar
+    quiet = _stderr_of([*argv, "--quiet"], tty=True)
+    assert "%|" not in quiet and "PSO run(s)" not in quiet

@@ -457,10 +457,14 @@ def progress(args: argparse.Namespace | None, total: float, desc: str, unit: str
     when stderr is not a terminal or --quiet is given.  Use as a context manager."""
     if not progress_enabled(args):
         return _NoBar()
+    import shutil
+
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True, leave=False,
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
+    size = shutil.get_terminal_size((80, 24))  # a terminal of unknown size (0 x 0) would hide the bar
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, ncols=min(size.columns or 80, 120),
+                nrows=size.lines or 24, leave=False,
+                bar_format="{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
                            "[{elapsed}<{remaining}, {rate_fmt}{postfix}]")
 
 
