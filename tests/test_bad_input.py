@@ -276,7 +276,7 @@ CLASS4 = [
      (ParameterError, r"max_iter \(Newton iteration limit\) = 0 is invalid: allowed range is 1 \.\. 10000")),
     ("c4-forward-rtol-negative", lambda: kinematics.forward(TABLE2, [0, 0, 0], rtol=-1.0), (ParameterError, "rtol")),
     ("c4-display-units-string", lambda: CPMParameters.from_display_units(t="1.19"),
-     (ParameterError, "t = '1.19' is a string: from_display_units takes numbers \\(in mm\\), e.g. t=1.19")),
+     (ParameterError, "t = '1.19' is a string: from_display_units takes numbers \\(in mm\\): pass t=1.19")),
     ("c4-params-string", lambda: TABLE2.replace(t="0.001"), (ParameterError, "is not a number")),
     ("c4-tolerance-seed-negative", lambda: tolerance.study(seed=-1, samples=10), (ParameterError, "seed = -1")),
     ("c4-tolerance-seed-float", lambda: tolerance.study(seed=0.5, samples=10), (ParameterError, "seed = 0.5")),

@@ -227,11 +227,20 @@ def backend(value, options: Iterable[str] = ("numpy", "dask"), name: str = "back
     return choice(name, value, options)
 
 
+#: The design class, registered by cpm3prc.params when it is defined (this module is
+#: imported by params, so it cannot import params itself without a cycle).
+_PARAMS_CLASS: list[type] = []
+
+
+def register_params_class(cls: type) -> type:
+    """Record the class :func:`params` accepts (called once by :mod:`cpm3prc.params`)."""
+    _PARAMS_CLASS[:] = [cls]
+    return cls
+
+
 def params(value, name: str = "params"):
     """``value`` if it is a :class:`~cpm3prc.params.CPMParameters`; a dict or anything else is refused."""
-    from .params import CPMParameters
-
-    if not isinstance(value, CPMParameters):
+    if not _PARAMS_CLASS or not isinstance(value, _PARAMS_CLASS[0]):
         hint = " (build one with CPMParameters(**d) or CPMParameters.from_display_units(**d))" \
             if isinstance(value, dict) else " (e.g. cpm3prc.TABLE2)"
         raise ParameterError(f"{name} must be a CPMParameters, not {type(value).__name__}{hint}")

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from . import _validate
 from .errors import ParameterError, UnitsWarning
 
 __all__ = ["CPMParameters", "DISPLAY_UNITS"]
@@ -134,8 +135,6 @@ class CPMParameters(BaseModel):
     def _a_real_number(cls, value: Any, info: Any) -> Any:
         """Every field is one real number: unit-carrying objects are converted to the
         field's SI unit; bools, strings, complex numbers and arrays are refused."""
-        from . import _validate
-
         unit = cls.model_fields[info.field_name].json_schema_extra["unit"]  # type: ignore[index]
         name = f"{info.field_name} ({_describe(cls.model_fields[info.field_name])})"
         arr = _validate.as_float(name, value, "" if unit == "1" else unit)
@@ -238,8 +237,6 @@ class CPMParameters(BaseModel):
             value would fit in SI: the wrong API), and lengths that all look like
             metres: every length given below 1 mm, for a stage whose parts are machined.
         """
-        from . import _validate
-
         unknown = sorted(set(values) - set(cls.model_fields))
         if unknown:
             raise ParameterError(_unknown_message(cls, unknown))
@@ -248,7 +245,7 @@ class CPMParameters(BaseModel):
             unit, factor = cls.display_unit(k)
             if isinstance(value, str):
                 raise ParameterError(f"{k} = {value!r} is a string: from_display_units takes numbers "
-                                     f"(in {unit or '-'}), e.g. {k}={_example(k)}")
+                                     f"(in {unit or '-'}): pass {k}={_example(value)}")
             arr = _validate.as_float(k, value, unit or "dimensionless")
             if arr.ndim:
                 raise ParameterError(f"{k} = {value!r} is an array: a field is one number (in {unit or '-'})")
@@ -314,11 +311,15 @@ class CPMParameters(BaseModel):
         )
 
 
-def _example(name: str) -> str:
-    from .presets import TABLE2
+def _example(text: str) -> str:
+    """The number a string stands for, to show what to pass (or a placeholder)."""
+    try:
+        return f"{float(text):g}"
+    except ValueError:
+        return "<a number>"
 
-    unit, factor = CPMParameters.display_unit(name)
-    return f"{getattr(TABLE2, name) / factor:g}"
+
+_validate.register_params_class(CPMParameters)
 
 
 def _describe(info: Any) -> str:

@@ -29,8 +29,13 @@ def run(args: argparse.Namespace) -> int:
         except ImportError:
             raise C.UsageError('--figures needs matplotlib: pip install "cpm3prc[plot]"', "figures") from None
         C.check_output_path(args.figures, "--figures", directory=True)
-    C.announce(args, f"running the paper's protocol ({reproduce.PROTOCOL_RUNS} PSO runs) "
-                     f"and {len(reproduce.BUILDERS)} groups of rows; about a minute on one core ...")
+    from .optimize import _estimate
+    from ..problem import Problem
+
+    _, per_run = _estimate(Problem(), "numpy")
+    C.announce(args, f"running the paper's protocol ({reproduce.PROTOCOL_RUNS} PSO runs, at most "
+                     f"~{C.human_seconds(per_run * reproduce.PROTOCOL_RUNS)}) and {len(reproduce.BUILDERS)} "
+                     "groups of rows ...")
     table = []
     try:
         if C.progress_enabled(args):  # group by group, to move the bar (the same rows as rows())

@@ -96,6 +96,13 @@ def run(args: argparse.Namespace) -> int:
             f"--samples {args.samples}: the study would take about {C.human_seconds(plan.seconds)} "
             f"({plan.seconds:.3g} s, measured at {plan.rate:.3g} samples/s), more than --max-seconds "
             f"{args.max_seconds:g}; give fewer samples or a larger --max-seconds", "samples")
+    from ..fe import available_memory
+
+    avail = available_memory()
+    if avail is not None and plan.memory_bytes > 0.8 * avail:
+        raise C.UsageError(
+            f"--chunk-size {args.chunk_size}: a block needs about {plan.memory_bytes / 2**30:.3g} GiB, "
+            f"{avail / 2**30:.3g} GiB available (allowed: <= 80 % of it); give a smaller --chunk-size", "chunk_size")
     if plan.seconds > 5 or args.samples > 1_000_000:
         C.announce(args, f"{args.samples} samples in {plan.n_blocks} block(s) of <= {args.chunk_size}; "
                          f"about {C.human_seconds(plan.seconds)}, {plan.memory_bytes / 2**20:.0f} MiB")
