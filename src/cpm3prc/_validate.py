@@ -25,7 +25,7 @@ from .errors import FormulaDomainError, ParameterError
 
 __all__ = [
     "as_float", "positive", "nonnegative", "finite", "in_open_interval", "in_range", "whole", "seed",
-    "probability", "choice", "chunk_size", "backend", "shape", "params", "takes_params", "finite_result",
+    "probability", "flag", "choice", "chunk_size", "backend", "shape", "params", "takes_params", "finite_result",
 ]
 
 F = TypeVar("F", bound=Callable)
@@ -194,6 +194,13 @@ def seed(value, name: str = "seed") -> int | None:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < 0:
         raise ParameterError(f"{name} = {value!r} is invalid: give a whole number >= 0, or None for fresh entropy")
     return int(value)
+
+
+def flag(name: str, value) -> bool:
+    """A yes/no option: True or False (numpy bools too); strings and numbers are refused."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} = {value!r} is invalid: allowed values are True, False")
+    return bool(value)
 
 
 def probability(name: str, value) -> float:

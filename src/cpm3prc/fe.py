@@ -342,7 +342,11 @@ def convergence_study(E, nu, t, r, w, *, plane="stress", levels=(0, 1, 2, 3), ba
     relative change between the two finest meshes is
     ``abs(res[-1].k_rot / res[-2].k_rot - 1)`` (and likewise for the other values).
     """
-    levels = [int(x) for x in levels]
+    try:
+        levels = [v.whole("levels (refinement levels)", x, 0, MAX_LEVEL) for x in levels]
+    except TypeError:
+        raise ParameterError(f"levels = {levels!r} is invalid: allowed is an increasing sequence of >= 2 "
+                             f"integers 0 .. {MAX_LEVEL}") from None
     if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:])):
         raise ParameterError(f"levels = {levels!r} is invalid: allowed is an increasing sequence of >= 2 integers >= 0")
     return [solve_hinge(E, nu, t, r, w, plane=plane, level=L, base_ny=base_ny,

@@ -108,7 +108,7 @@ def inverse(params: CPMParameters, p, *, within_stroke: bool = True) -> np.ndarr
     """
     p = v.finite("p (platform position)", p, "m", shape_last=3)
     d = -p - params.l + _roots(params, p)
-    if within_stroke:
+    if v.flag("within_stroke", within_stroke):
         _check_stroke(params, d, f"position p = {p.tolist() if p.ndim == 1 else '(array)'} m")
     return d
 
@@ -211,7 +211,7 @@ def forward(
     rtol = float(v.in_range("rtol (relative residual tolerance)", rtol, 0.0, 1e-2, "", low_open=True,
                             why="relative to the leg length l"))
     max_iter = v.whole("max_iter (Newton iteration limit)", max_iter, 1, 10_000)
-    if within_stroke:
+    if v.flag("within_stroke", within_stroke):
         _check_stroke(params, d, "displacement")
     p = -d.copy()
     tol = rtol * params.l

@@ -124,7 +124,10 @@ class CPMParameters(BaseModel):
         "platform cube side over hinge width w (identified)", "1", key="platform_ratio"
     )
 
-    def __init__(self, /, **data: Any) -> None:
+    def __init__(self, /, *args: Any, **data: Any) -> None:
+        if args:
+            raise ParameterError(f"{type(self).__name__} takes keyword arguments only (e.g. t=1.19e-3, in SI); "
+                                 f"got {len(args)} positional argument(s)")
         try:
             super().__init__(**data)
         except ValidationError as exc:

@@ -222,6 +222,8 @@ def grid(
         For an unknown field or output, an empty axis or a bad chunk size.
     """
     base, problem, names, chunk_size = _setup(base, problem, outputs, chunk_size)
+    if not isinstance(axes, Mapping):
+        raise ParameterError(f"axes must be a mapping field -> values, not {type(axes).__name__}")
     _chunks.check_fields(list(axes), "swept field(s)")
     values = {}
     for k, v in axes.items():
@@ -290,6 +292,8 @@ def sample(
         For an unknown field or output, columns of different lengths, or a bad chunk size.
     """
     base, problem, names, chunk_size = _setup(base, problem, outputs, chunk_size)
+    if not isinstance(designs, Mapping):
+        raise ParameterError(f"designs must be a mapping field -> column, not {type(designs).__name__}")
     _chunks.check_fields(list(designs), "design field(s)")
     if any(_is_dask(v) for v in designs.values()):
         return _sample_dask(designs, base, problem, names)

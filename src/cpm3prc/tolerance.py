@@ -408,6 +408,8 @@ def study(
         raise ParameterError(f"unknown output(s) {bad}; valid outputs: {', '.join(OUTPUTS)}")
     pcts = tuple(float(p) for p in _validate.in_range("percentiles", percentiles, 0.0, 100.0, "%").ravel())
     _validate.backend(backend, ("numpy", "dask"))
+    if problem is not None and not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
     problem = (Problem() if problem is None else problem).replace(base=design)
     sens_fields = list(sensitivity_fields) if sensitivity_fields is not None else list(
         dict.fromkeys([*tolerances, "a", "l1", "t", "r", "w"]))
@@ -516,6 +518,8 @@ def estimate(
     _chunks.check_fields(list(tolerances), "toleranced field(s)")
     samples = _chunks.check_count("samples", samples)
     chunk_size = _chunks.check_count("chunk_size", chunk_size)
+    if problem is not None and not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
     problem = (Problem() if problem is None else problem).replace(base=design)
     n = min(samples, 2000)
     plan = _Plan(design, problem, tolerances, n, 0, STUDY_OUTPUTS)
@@ -540,6 +544,8 @@ def sensitivities(
     """
     _validate.params(design, "design")
     _chunks.check_fields(list(fields), "sensitivity field(s)")
+    if problem is not None and not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
     problem = (Problem() if problem is None else problem).replace(base=design)
     h = SENSITIVITY_STEP
     base = design.model_dump()
