@@ -88,21 +88,14 @@ def test_kernels_import_nothing_of_the_package():
     assert EVERY["_kernels"] == set()
 
 
-#: Cycles through lazy imports known today, outside issue 11's files (params.py, _validate.py and
-#: presets.py belong to issue 12, which is breaking them); the strict xfail turns red once they are gone.
-_KNOWN_LAZY = {("params", "_validate", "params"), ("params", "presets", "params")}
+#: Cycles through lazy imports tolerated (none: issue 12 broke params <-> _validate and params <-> presets).
+_KNOWN_LAZY: set[tuple[str, ...]] = set()
 
 
-@pytest.mark.xfail(strict=True, reason="measured: 2 cycles through lazy imports, params <-> _validate and "
-                   "params <-> presets (issue 12's files); none through the problem's modules")
 def test_no_import_cycles_even_through_lazy_imports():
     """No cycle through any import that can run, also those inside functions (Problem.to_pymoo
     imports adapters lazily; adapters imports Problem only for type checking)."""
-    assert _cycles(EVERY) == []
-
-
-def test_no_lazy_import_cycle_beyond_the_known_ones():
-    assert {tuple(c) for c in _cycles(EVERY)} <= _KNOWN_LAZY
+    assert {tuple(c) for c in _cycles(EVERY)} <= _KNOWN_LAZY, _cycles(EVERY)
 
 
 def _cycles(graph):
