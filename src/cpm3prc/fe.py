@@ -48,13 +48,19 @@ from .errors import ParameterError
 from .hinges import check_hinge
 
 __all__ = ["FEResult", "solve_hinge", "convergence_study", "PLANES", "require_skfem", "estimate_size",
+           "estimate_seconds",
            "check_memory", "available_memory", "MAX_LEVEL"]
 
 #: Largest refinement level accepted: ny = base_ny * 2**level elements across the neck.
 MAX_LEVEL = 12
-#: Peak memory per displacement unknown of :func:`solve_hinge` [B]: the sparse stiffness,
-#: the condensation and SuperLU's factors (measured on levels 3..6, see tests/test_fe.py).
-BYTES_PER_DOF = 3000
+#: Peak memory of :func:`solve_hinge` is about BYTES_PER_DOF_LOG2 * n * log2(n) bytes for n
+#: unknowns (the sparse stiffness, the condensation and SuperLU's fill-in), an upper fit of
+#: the peak RSS measured at levels 4, 5, 6 of the Table 2 hinge (n = 29250, 115842, 459002:
+#: 154, 743, 3570 MiB above the interpreter, i.e. 372, 399, 436 B per n log2 n).
+BYTES_PER_DOF_LOG2 = 450
+#: Solve time is about SECONDS_PER_DOF_1_5 * n**1.5 (measured on one core: 9.9 s at level 5,
+#: 81 s at level 6 of the Table 2 hinge); only an estimate, stated before a long solve.
+SECONDS_PER_DOF_1_5 = 2.7e-7
 
 #: The two 2D idealisations.
 PLANES = ("stress", "strain")
@@ -168,7 +174,12 @@ def estimate_size(t, r, *, level=2, base_ny=2, block_length=None) -> tuple[int, 
     n_block = max(1, int(np.ceil(ny * block_length / (t + 2 * r))))
     nz = _n_hinge_columns(t, r, ny) + 2 * n_block + 1
     n_dofs = 2 * (2 * nz - 1) * (2 * ny + 1)  # P2: vertices and edge midpoints, 2 components
-    return n_dofs, n_dofs * BYTES_PER_DOF
+    return n_dofs, int(BYTES_PER_DOF_LOG2 * n_dofs * np.log2(max(n_dofs, 2)))
+
+
+def estimate_seconds(n_dofs: int) -> float:
+    """Rough wall time [s] of one :func:`solve_hinge` with ``n_dofs`` unknowns (see :data:`SECONDS_PER_DOF_1_5`)."""
+    return SECONDS_PER_DOF_1_5 * float(n_dofs) ** 1.5
 
 
 def available_memory() -> int | None:

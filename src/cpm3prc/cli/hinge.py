@@ -88,9 +88,13 @@ def run(args: argparse.Namespace) -> int:
         except ImportError as exc:
             raise C.UsageError(f"--fe: {exc}", "fe") from None
         try:
-            fe.check_memory(si["t"], si["r"], level=args.fe_level)
+            n_dofs, need = fe.check_memory(si["t"], si["r"], level=args.fe_level)
         except CPMValueError as exc:
             raise C.UsageError(f"--fe-level: {exc}", "fe_level") from None
+        seconds = 2 * fe.estimate_seconds(n_dofs)  # plane stress and plane strain
+        if seconds > 5:
+            C.announce(args, f"FE level {args.fe_level}: 2 solves of {n_dofs} unknowns, ~{need / 2**30:.2g} GiB, "
+                             f"about {C.human_seconds(seconds)}")
     models: dict[str, dict[str, float | None]] = {}
     notes: list[str] = []
     for name in hinges.MODELS:
