@@ -64,7 +64,7 @@ def test_problem_bad_input():
         Problem().evaluate(np.array([[100, 100, -1.0, 3, 10]]))
     with pytest.raises(ParameterError, match="not finite"):
         Problem().evaluate(np.array([[100, 100, np.nan, 3, 10]]))
-    with pytest.raises(ParameterError, match="unknown field 'fctrl'"):
+    with pytest.raises(ParameterError, match=r"unknown field\(s\) 'fctrl' for Problem; valid fields: base, model"):
         Problem(fctrl=20.0)
     with pytest.raises(ParameterError, match="lower 12 mm must be below upper 10 mm"):
         Problem(w_min=12e-3, w_max=10e-3)
@@ -208,7 +208,7 @@ def test_cli_out_is_atomic(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize(
     "item, message",
-    [("fctrl=20", "unknown field 'fctrl'"), ("f_ctrl=abc", "is not a number"), ("f_ctrl=-3", "greater than 0"),
+    [("fctrl=20", "unknown field 'fctrl'"), ("f_ctrl=abc", "is not a number"), ("f_ctrl=-3", "allowed range is finite and > 0 Hz"),
      ("l2_rule=both", "'fixed' or 'lever'"), ("f_ctrl", "f_ctrl")],
 )
 def test_cli_bad_set_exits_2_listing_fields(capsys, item, message):

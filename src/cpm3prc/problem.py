@@ -163,7 +163,9 @@ class Problem(BaseModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            raise ParameterError(_format(exc)) from None
+            from .params import _format_validation_error  # the one formatter of the package
+
+            raise ParameterError(_format_validation_error(type(self), exc)) from None  # type: ignore[arg-type]
         for name in VARIABLES:
             lo, hi = getattr(self, f"{name}_min"), getattr(self, f"{name}_max")
             if not lo < hi:
@@ -487,20 +489,3 @@ def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
 
 #: Display unit of each SI unit of a Problem field (the CLI's --set), factors from cpm3prc.units.
 _DISPLAY = {"m": ("mm", FACTOR["mm"]), "Hz": ("Hz", FACTOR["Hz"]), "1": ("", FACTOR[""])}
-
-
-def _format(exc: ValidationError) -> str:
-    msgs = []
-    for err in exc.errors():
-        name = str(err["loc"][0]) if err.get("loc") else ""
-        if err["type"] == "extra_forbidden":
-            msgs.append(
-                f"unknown field {name!r} for Problem; valid fields: "
-                + ", ".join(n for n in Problem.model_fields)
-            )
-            continue
-        info = Problem.model_fields.get(name)
-        extra = info.json_schema_extra if info is not None and isinstance(info.json_schema_extra, dict) else {}
-        unit = extra.get("unit", "")
-        msgs.append(f"{name} = {err.get('input')!r} {unit}: {err['msg']}".replace(" 1:", ":"))
-    return "invalid Problem: " + "; ".join(msgs)
