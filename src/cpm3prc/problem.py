@@ -165,7 +165,7 @@ class Problem(BaseModel):
         except ValidationError as exc:
             from .params import _format_validation_error  # the one formatter of the package
 
-            raise ParameterError(_format_validation_error(type(self), exc)) from None  # type: ignore[arg-type]
+            raise ParameterError(_format_validation_error(type(self), exc)) from None
         for name in VARIABLES:
             lo, hi = getattr(self, f"{name}_min"), getattr(self, f"{name}_max")
             if not lo < hi:
