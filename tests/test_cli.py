@@ -67,6 +67,13 @@ CASES = {
         (["--step", "/nonexistent-dir/x.step"], 2, "nonexistent-dir"),
         (["--run", "1"], 2, "--run"),
     ],
+    "fe": [
+        (["--level", "99"], 2, "99 is invalid"),
+        (["--solver", "magic"], 2, "invalid choice: 'magic'"),
+        (["--design", "table3"], 2, "invalid choice: 'table3'"),
+        (["--out", ""], 2, "empty path"),
+        (["--level", "1", "--level", "2"], 2, "--level is given twice"),
+    ],
     "pareto": [
         (["--pop-size", "2"], 2, "2 is invalid"),
         (["--generations", "0"], 2, "0 is invalid"),
