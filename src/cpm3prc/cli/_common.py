@@ -187,8 +187,24 @@ def guarded(run: Callable[[argparse.Namespace], int], parser: argparse.ArgumentP
     return call
 
 
+def _non_finite(obj, path="") -> list[str]:
+    if isinstance(obj, dict):
+        return [p for k, v in obj.items() for p in _non_finite(v, f"{path}.{k}" if path else str(k))]
+    if isinstance(obj, (list, tuple)):
+        return [p for i, v in enumerate(obj) for p in _non_finite(v, f"{path}[{i}]")]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return [path or "(value)"]
+    return []
+
+
 def emit_json(data: Any) -> None:
-    """Print ``data`` as strict JSON (NaN/inf refused: they would not be JSON)."""
+    """Print ``data`` as strict JSON.  A NaN or infinity would not be JSON, and a result must
+    be finite: raise :class:`InvalidAnswer` (exit 3) naming where, before printing anything."""
+    bad = _non_finite(data)
+    if bad:
+        raise InvalidAnswer(f"the result is not finite at {', '.join(bad[:5])}"
+                            + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+                            + ": these inputs are outside what the model can evaluate")
     print(json.dumps(data, indent=2, allow_nan=False))
 
 
