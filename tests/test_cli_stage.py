@@ -24,7 +24,13 @@ def test_stage_json_matches_the_api(capsys):
 def test_stage_text_and_options(capsys):
     assert main(["stage", "--design", "table1", "--hinge-model", "prb", "--links", "rigid"]) == 0
     text = capsys.readouterr().out
-    assert "113.5" in text and "N/mm" in text and "3 DOF (3 translations)" in text
+    from cpm3prc import statics
+
+    k = statics.actuation_stiffness(TABLE1, "eq39") * 1e-3  # the PRB limit is Eq. 39 [N/mm]
+    line = next(x for x in text.splitlines() if "actuation stiffness" in x)
+    shown = [float(v.rstrip(",")) for v in line.split()[2:5]]
+    assert len(shown) == 3 and all(abs(v - k) < 0.01 for v in shown), line
+    assert "3 DOF (3 translations)" in text
 
 
 @pytest.mark.parametrize("argv, message", [

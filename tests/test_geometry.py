@@ -50,14 +50,21 @@ def test_paper_lengths_are_hinge_centre_distances(geom):
         assert dist(pre + "rr_hinge_upper_D", pre + "rr_hinge_lower_D") == pytest.approx(p.b, rel=1e-12)
 
 
-def test_three_actuation_axes_meet_at_the_reference_point(geom):
-    """Step 1 of Sec. 3.1: the three actuation axes intersect at one point (the platform's P)."""
-    for seat in geom.pzt:
-        # the line through the contact point along the PZT axis passes the platform's centre?
-        # It runs parallel to the limb axis; its offset from P is the lever's, the same for all limbs.
+def test_limb_axes_meet_at_the_reference_point(geom):
+    """Step 1 of Sec. 3.1: the three actuation axes intersect at one point (the platform's P).
+
+    The limb axes (the lines of the three output blocks' motion, through the middle of each
+    limb's R-R legs and P joint) pass through P and are mutually orthogonal; each PZT pushes
+    along its limb's axis, offset from it by the lever (the same offset for the three limbs)."""
+    for limb, seat in enumerate(geom.pzt):
+        hs = {h.name.split(".", 1)[1]: h for h in geom.hinges if h.limb == limb}
+        mid_rr = 0.5 * (hs["rr_hinge_upper_m1"].centre + hs["rr_hinge_lower_m1"].centre)
+        mid_p = 0.5 * (hs["p_hinge_upper_D"].centre + hs["p_hinge_lower_D"].centre)
+        for point in (mid_rr, mid_p):  # on the limb axis through P: no component across it
+            assert np.linalg.norm(point - (point @ seat.axis) * seat.axis) < 1e-12
         off = seat.contact - (seat.contact @ seat.axis) * seat.axis
-        assert np.linalg.norm(off) == pytest.approx(np.linalg.norm(
-            geom.pzt[0].contact - (geom.pzt[0].contact @ geom.pzt[0].axis) * geom.pzt[0].axis), rel=1e-12)
+        off0 = geom.pzt[0].contact - (geom.pzt[0].contact @ geom.pzt[0].axis) * geom.pzt[0].axis
+        assert np.linalg.norm(off) == pytest.approx(np.linalg.norm(off0), rel=1e-12)
     axes = np.array([s.axis for s in geom.pzt])
     assert np.allclose(np.abs(axes), np.eye(3))
 
@@ -138,6 +145,49 @@ def test_thin_walls_and_contacts_are_found():
     assert any(f.kind in ("contact", "overlap") for f in found)
 
 
+def test_misplaced_and_coinciding_fixing_holes_are_found():
+    found = build(TABLE1, Layout(hole_edge_distance=0.9), check=False).check(raise_on_error=False)
+    assert any("lies outside limb0.base" in f.message for f in found)
+    half = (build(TABLE1).dims["xbase1"] - build(TABLE1).dims["xbase0"]) / 2
+    found = build(TABLE1, Layout(hole_edge_distance=half), check=False).check(raise_on_error=False)
+    assert any("fixing_hole_0 and limb0.fixing_hole_1 leave" in f.message for f in found)
+
+
+def test_layout_refuses_what_is_not_a_length():
+    for bad in (True, "2", b"2", [1.0]):
+        with pytest.raises(ParameterError, match="is not a length"):
+            Layout(clearance=bad)
+    with pytest.raises(ParameterError, match=r"Layout.clearance = '2' is not a length: give a number in mm"):
+        Layout.from_display_units(clearance="2")
+    with pytest.raises(ParameterError, match=r"<= 1 m"):
+        Layout(platform_side=10.0)
+
+
+def test_geometry_is_read_only():
+    g = build(TABLE1)
+    with pytest.raises(ValueError):
+        g.hinges[0].centre[0] = 1.0
+    with pytest.raises(ValueError):
+        g.bodies[0].boxes[0].lo[0] = 1.0
+    with pytest.raises(TypeError):
+        g.dims["s"] = 1.0
+
+
+def test_effective_mass_uses_the_lever_as_built():
+    """With Layout(lever="params") TABLE2's lever amplifies by l1/l2 = 5: the effective mass follows,
+    and matches the network's modes in the PRB limit as for A_p."""
+    layout = Layout(lever="params")
+    with pytest.warns(GeometryWarning):
+        M = effective_mass(TABLE2, layout)
+        K = stage.analyse(TABLE2, "prb", links="rigid", layout=layout).actuation_stiffness[1]
+        f_net = stage.modes(TABLE2, 1, hinge_model="prb", links="rigid", layout=layout).frequencies[0]
+    assert np.sqrt(K / M) / (2 * np.pi) == pytest.approx(f_net, rel=5e-3)
+    with pytest.raises(ParameterError, match="effective_mass needs a CPMParameters"):
+        effective_mass({"a": 1.0})
+    with pytest.raises(ParameterError, match="layout must be"):
+        effective_mass(TABLE1, {"clearance": 1e-3})
+
+
 def test_arm_shorter_than_its_stroke_is_found():
     tiny = TABLE1.replace(stroke=0.03)  # output stroke A_p Q = 60 mm > l1 = 48 mm
     found = build(tiny, check=False).check(raise_on_error=False)
@@ -149,7 +199,7 @@ def test_arm_shorter_than_its_stroke_is_found():
 def test_layout_fields_validate_and_say_where_they_come_from():
     for name, src in LAYOUT_SOURCES.items():
         assert src and ("rule" in src or "Sec." in src or "ISO" in src or "Fig." in src), name
-    with pytest.raises(ParameterError, match=r"invalid Layout: clearance \(gap between parts .*\) = -1.0 m is invalid: allowed range is finite and > 0 m"):
+    with pytest.raises(ParameterError, match=r"invalid Layout: clearance \(gap between parts .*\) = -1.0 m is invalid: allowed range is finite and > 0 and <= 1 m"):
         Layout(clearance=-1.0)
     with pytest.raises(ParameterError, match=r"unknown field\(s\) 'depth' for Layout"):
         Layout(depth=1.0)

@@ -76,3 +76,30 @@ def test_bad_input():
         mobility.analyse({"a": 1})
     with pytest.raises(ParameterError, match="length"):
         mobility.compliance_check(TABLE1, length=-1.0)
+
+
+def test_negative_control_a_trapezoid_is_not_a_p_joint():
+    """Two R-R legs that are not parallel (a trapezoid four-bar): the coupler's twist is a rotation
+    about the instantaneous centre where the legs' lines meet, not a translation; so the
+    analysis can tell a parallelogram from what is not one."""
+    z = [0, 0, 1]
+    leg1 = [mobility.revolute(z, [0, 0, 0]), mobility.revolute(z, [0.1, 0.0, 0])]
+    leg2 = [mobility.revolute(z, [0, 0.04, 0]), mobility.revolute(z, [0.1, 0.06, 0])]
+    T = mobility.intersection(leg1, leg2)
+    assert T.shape == (6, 1)
+    assert np.linalg.norm(T[:3, 0]) > 0.1  # a rotation
+    # and a parallelogram gives a translation
+    leg2p = [mobility.revolute(z, [0, 0.04, 0]), mobility.revolute(z, [0.1, 0.04, 0])]
+    Tp = mobility.intersection(leg1, leg2p)
+    assert np.allclose(Tp[:3, 0], 0, atol=1e-12)
+
+
+def test_bad_limb_and_layout():
+    g = build(TABLE1)
+    for limb in (5, -1, 1.5, True):
+        with pytest.raises(ParameterError, match="limb = .* is invalid: allowed values are 0, 1, 2"):
+            mobility.limb_twists(g, limb)
+    with pytest.raises(ParameterError, match="already has its layout"):
+        from cpm3prc.geometry import Layout
+
+        mobility.analyse(g, layout=Layout())

@@ -88,7 +88,11 @@ def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
 
     with pytest.warns(GeometryWarning, match=r"amplifies by l1/l2 = 5, not by A_p = 2"):
         res = analyse(TABLE2, "prb", links="rigid", layout=Layout(lever="params"))
-    assert np.allclose(res.amplification, 5.0, rtol=1e-6)
+    # PRB "rigid" directions are stage._RIGID times stiffer than the working axis: the limit holds to
+    # about 1 / _RIGID (3e-6 measured at 1e4 for this long lever)
+    from cpm3prc.stage import _RIGID
+
+    assert np.allclose(res.amplification, 5.0, rtol=0.1 / _RIGID)
     with pytest.warns(GeometryWarning):
         build_network(TABLE2, layout=Layout(lever="params"))
 

@@ -133,7 +133,12 @@ def mass_coefficients(amplification=2.0) -> tuple[float, float, float, float, fl
     their tips on d; the input block moves with q; four legs pivot and two translate
     with d).  For A_p = 2 these are the paper's 4, 4, 8/3, 1, 40/3.
     """
-    ap = float(v.positive("amplification (lever ratio A_p)", amplification, ""))
+    ap_arr = v.positive("amplification (lever ratio A_p)", amplification, "")
+    if ap_arr.ndim:
+        from .errors import ParameterError
+
+        raise ParameterError(f"amplification (lever ratio A_p) = {amplification!r} must be one number, not an array")
+    ap = float(ap_arr)
     return tuple(float(c) for c in _kernels.mass_coefficients(ap))  # type: ignore[return-value]
 
 
@@ -207,13 +212,30 @@ def modal_analysis(params: CPMParameters, mass_model: str = "identified", **stag
     f_i = sqrt(lambda_i) / (2 pi) [Hz] (Eq. 44), shapes with phi^T M phi = I.
 
     ``mass_model="geometric"``: the lowest six modes of the compliance network with the
-    geometry's rigid-body mass matrices (:func:`cpm3prc.stage.modes`; ``stage_options``
-    such as ``layout``, ``hinge_state``, ``links``, ``pzt`` are passed on).
+    geometry's rigid-body mass matrices (:func:`cpm3prc.stage.modes`); ``stage_options``
+    ``hinge_model``, ``hinge_state``, ``links``, ``pzt``, ``layout`` or ``geometry`` are
+    passed on (see there; anything else is refused).
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    mass_model : str
+        ``"identified"`` (default) or ``"geometric"``.
+    **stage_options
+        Only with ``"geometric"``.
     """
     _check_mass_model(mass_model)
     if mass_model == "geometric":
         from . import stage
 
+        allowed = ("hinge_model", "hinge_state", "links", "pzt", "layout", "geometry")
+        unknown = sorted(set(stage_options) - set(allowed))
+        if unknown:
+            from .errors import ParameterError
+
+            raise ParameterError(f"unknown option(s) {', '.join(map(repr, unknown))} for mass_model='geometric'; "
+                                 f"allowed: {', '.join(allowed)} (six modes are always computed)")
         res = stage.modes(params, 6, **stage_options)
         return ModalResult(frequencies=res.frequencies, shapes=res.shapes, kinds=res.kinds)
     if stage_options:
@@ -284,7 +306,9 @@ def state_space(
         the compliance network (:func:`cpm3prc.stage.analyse`'s transmission), with its
         cross-coupling, and the network's actuation stiffness in place of Eq. 39.
     mass_model : str
-        ``"identified"`` (default, Eq. 38) or ``"geometric"`` (:func:`cpm3prc.geometry.effective_mass`).
+        ``"identified"`` (default, Eq. 38 with Eq. 39's stiffness) or ``"geometric"``
+        (:func:`cpm3prc.geometry.effective_mass` with the compliance network's actuation
+        stiffness on the same geometry, so that mass and stiffness describe one stage).
 
     Returns
     -------
@@ -301,7 +325,12 @@ def state_space(
 
     if not isinstance(params, CPMParameters):
         raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
-    zeta = float(v.finite("zeta (damping ratio)", zeta, ""))
+    zeta_arr = v.finite("zeta (damping ratio)", zeta, "")
+    if zeta_arr.ndim:
+        raise ParameterError(f"zeta (damping ratio) = {zeta!r} must be one number (the same for each mode)")
+    zeta = float(zeta_arr)
+    if not isinstance(coupling, (bool, np.bool_)):
+        raise ParameterError(f"coupling = {coupling!r} must be True or False")
     if not 0.0 <= zeta < 1.0:
         raise ParameterError(f"zeta (damping ratio) = {zeta!r} is invalid: allowed range is 0 <= zeta < 1")
     if inputs not in STATE_SPACE_INPUTS:
@@ -313,14 +342,18 @@ def state_space(
         M = float(geometry.effective_mass(params))
     else:
         M = float(mass_matrix(params)[0, 0])
-    if coupling:
+    if coupling or mass_model == "geometric":
         from . import stage
 
-        res = stage.analyse(params)
+        res = stage.analyse(params)  # the geometry's warnings (e.g. l2 not used) reach the caller
         K = np.diag(res.actuation_stiffness)
-        Cout = res.transmission[3:6, :] * np.sign(np.diag(res.transmission[3:6, :]))[None, :]
     else:
         K = stiffness_matrix(params)
+    if coupling:
+        Cout = res.transmission[3:6, :] * np.sign(np.diag(res.transmission[3:6, :]))[None, :]
+    elif mass_model == "geometric":
+        Cout = np.diag(res.amplification)
+    else:
         Cout = params.amplification * np.eye(3)
     Mm = M * np.eye(3)
     Kin = np.eye(3)

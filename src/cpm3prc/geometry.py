@@ -40,10 +40,11 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from types import MappingProxyType
+from typing import Any, Literal, Mapping
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from .errors import GeometryError, GeometryWarning, ParameterError
 from .params import CPMParameters
@@ -70,7 +71,13 @@ CYCLE = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 _EX, _EY, _EZ = np.eye(3)
 
 
+#: Largest length a Layout field may take [m]: a stage of more than a metre is not a micromanipulator.
+LAYOUT_MAX_LENGTH = 1.0
+
+
 def _lf(description: str, source: str, *, default: Any = None, unit: str = "m", **limits: Any) -> Any:
+    if unit == "m":
+        limits.setdefault("le", LAYOUT_MAX_LENGTH)
     return Field(
         default,
         description=f"{description} [{unit}]" if unit else description,
@@ -140,6 +147,18 @@ class Layout(BaseModel):
         json_schema_extra={"unit": "", "source": "Fig. 11 (PRPR chain)"},
     )
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _numbers_only(cls, value: Any, info: Any) -> Any:
+        field = cls.model_fields[info.field_name]
+        if (field.json_schema_extra or {}).get("unit") == "m":  # type: ignore[union-attr]
+            if isinstance(value, (bool, str, bytes)) or (value is not None and not isinstance(value, (int, float))
+                                                           and not hasattr(value, "__float__")):
+                raise ValueError(
+                    f"{info.field_name} = {value!r} is not a length: give a number in m "
+                    f"(Layout.from_display_units takes mm), or None for the rule")
+        return value
+
     def __init__(self, /, **data: Any) -> None:
         try:
             super().__init__(**data)
@@ -155,7 +174,11 @@ class Layout(BaseModel):
         for k, v in values.items():
             info = cls.model_fields.get(k)
             is_len = info is not None and (info.json_schema_extra or {}).get("unit") == "m"  # type: ignore[union-attr]
-            out[k] = v * 1e-3 if is_len and v is not None and not isinstance(v, str) else v
+            if is_len and v is not None:
+                if isinstance(v, (bool, str, bytes)) or not isinstance(v, (int, float)):
+                    raise ParameterError(f"Layout.{k} = {v!r} is not a length: give a number in mm")
+                v = v * 1e-3
+            out[k] = v
         return cls(**out)
 
     def replace(self, **changes: Any) -> "Layout":
@@ -181,14 +204,17 @@ class Box:
 
     @property
     def size(self) -> np.ndarray:
+        """Edge lengths along x, y, z [m]."""
         return self.hi - self.lo
 
     @property
     def centre(self) -> np.ndarray:
+        """Centre [m]."""
         return 0.5 * (self.lo + self.hi)
 
     @property
     def volume(self) -> float:
+        """[m^3]"""
         return float(np.prod(self.size))
 
     def inertia(self, mass: float) -> np.ndarray:
@@ -203,12 +229,19 @@ class Box:
     def transformed(self, R: np.ndarray) -> "Box":
         """The box under a permutation matrix R (stays axis-aligned)."""
         p, q = R @ self.lo, R @ self.hi
-        return Box(np.minimum(p, q), np.maximum(p, q))
+        return Box(_ro(np.minimum(p, q)), _ro(np.maximum(p, q)))
+
+
+def _ro(a) -> np.ndarray:
+    """A read-only float copy: the geometry is frozen, its arrays too."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
 
 
 def _box(x0, x1, y0, y1, z0, z1) -> Box:
-    lo = np.array([min(x0, x1), min(y0, y1), min(z0, z1)], dtype=float)
-    hi = np.array([max(x0, x1), max(y0, y1), max(z0, z1)], dtype=float)
+    lo = _ro([min(x0, x1), min(y0, y1), min(z0, z1)])
+    hi = _ro([max(x0, x1), max(y0, y1), max(z0, z1)])
     return Box(lo, hi)
 
 
@@ -299,6 +332,18 @@ def _rigid_mass_matrix(m: float, c: np.ndarray, J: np.ndarray) -> np.ndarray:
     return T.T @ D @ T
 
 
+def hinge_volume(t, r, w):
+    """Volume [m^3] of a right-circular notch hinge (Fig. 6): its blank 2r x (t + 2r) x w minus
+    two semicircular notches of radius r, w (2r (t + 2r) - pi r^2); t, r, w [m], arrays broadcast."""
+    return w * (2.0 * r * (t + 2.0 * r) - math.pi * r**2)
+
+
+def _platform_box(d) -> tuple:
+    """The platform cube, centred on the reference point P, as (x0, x1, y0, y1, z0, z1) [m]."""
+    s = d["s"]
+    return (-s, s, -s, s, -s, s)
+
+
 @dataclass(frozen=True)
 class Hinge:
     """A right-circular notch hinge (Fig. 6).
@@ -322,6 +367,7 @@ class Hinge:
 
     @property
     def across(self) -> np.ndarray:
+        """Unit vector across the notch, axis x along [-]."""
         return np.cross(self.axis, self.along)
 
     @property
@@ -332,10 +378,11 @@ class Hinge:
     @property
     def volume(self) -> float:
         """Blank 2r x h x w minus two semicircular notches (pi r^2 w in all) [m^3]."""
-        return self.w * (2.0 * self.r * self.blank_depth - math.pi * self.r**2)
+        return hinge_volume(self.t, self.r, self.w)
 
     @property
     def mass(self) -> float:
+        """[kg]"""
         return self.rho * self.volume
 
     @property
@@ -394,6 +441,7 @@ class Profile:
 
     @property
     def normal(self) -> np.ndarray:
+        """Unit normal of the plate, u x v [-]."""
         return np.cross(self.u, self.v)
 
     @property
@@ -431,8 +479,9 @@ class StageGeometry:
     holes: tuple[Hole, ...]
     profiles: tuple[Profile, ...]
     platform: str = "platform"
-    reference_point: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    dims: dict[str, float] = field(default_factory=dict)
+    reference_point: np.ndarray = field(default_factory=lambda: _ro(np.zeros(3)))
+    #: every resolved dimension of limb 1 [m] (read-only; see :func:`resolved_dimensions`)
+    dims: Mapping[str, float] = field(default_factory=dict)
 
     # --- look-ups ------------------------------------------------------------------
     def body(self, name: str) -> Body:
@@ -614,8 +663,7 @@ def build(params: CPMParameters, layout: Layout | None = None, *, check: bool = 
     hinges: list[Hinge] = []
     seats: list[PZTSeat] = []
     profiles: list[Profile] = []
-    s = d["s"]
-    bodies.append(Body("platform", "platform", None, (_box(-s, s, -s, s, -s, s),), params.rho))
+    bodies.append(Body("platform", "platform", None, (_box(*_platform_box(d)),), params.rho))
     R = np.eye(3)
     for limb in range(3):
         b, h, seat, prof = _limb(params, layout, d, limb, R)
@@ -626,7 +674,8 @@ def build(params: CPMParameters, layout: Layout | None = None, *, check: bool = 
         R = CYCLE @ R
     holes = tuple(hole for body in bodies for hole in body.holes)
     geom = StageGeometry(params=params, layout=layout, bodies=tuple(bodies), hinges=tuple(hinges),
-                         pzt=tuple(seats), holes=holes, profiles=tuple(profiles), dims=d)
+                         pzt=tuple(seats), holes=holes, profiles=tuple(profiles),
+                         dims=MappingProxyType({k: float(v) for k, v in d.items()}))
     if check:
         geom.check()
     return geom
@@ -647,7 +696,7 @@ def _lever_warning(params: CPMParameters, layout: Layout) -> None:
             GeometryWarning, stacklevel=3)
 
 
-def _limb_solids(p, L: Layout, d: dict[str, Any]):
+def _limb_solids(p, d: dict[str, Any]):
     """Limb 1's solids in its own frame, as plain arithmetic on the dimensions ``d``
     (so that it runs on floats for :func:`build` and on arrays for :func:`effective_mass`).
 
@@ -701,15 +750,15 @@ def _limb_solids(p, L: Layout, d: dict[str, Any]):
 def _limb(p: CPMParameters, L: Layout, d: dict[str, float], limb: int, R: np.ndarray):
     """Bodies, hinges, PZT seat and profiles of limb ``limb`` (limb-1 coordinates mapped by R)."""
     pre = f"limb{limb}."
-    solids, hinge_specs = _limb_solids(p, L, d)
+    solids, hinge_specs = _limb_solids(p, d)
     hinges = [
-        Hinge(pre + name, limb, R @ np.asarray(c, dtype=float), R @ axis, R @ along, p.t, p.r, p.w,
+        Hinge(pre + name, limb, _ro(R @ np.asarray(c, dtype=float)), _ro(R @ axis), _ro(R @ along), p.t, p.r, p.w,
               (a if a == "platform" else pre + a, pre + b), p.rho)
         for name, c, axis, along, a, b in hinge_specs
     ]
     zhole = 0.5 * (d["zbase0"] + d["zbase1"])
     holes = [
-        Hole(pre + f"fixing_hole_{k}", pre + "base", R @ np.array([x, 0.0, zhole]), R @ _EY,
+        Hole(pre + f"fixing_hole_{k}", pre + "base", _ro(R @ np.array([x, 0.0, zhole])), _ro(R @ _EY),
              L.hole_diameter, p.w)
         for k, x in enumerate((d["xbase0"] + L.hole_edge_distance, d["xbase1"] - L.hole_edge_distance))
     ]
@@ -718,8 +767,8 @@ def _limb(p: CPMParameters, L: Layout, d: dict[str, float], limb: int, R: np.nda
              tuple(holes) if name == "base" else (), plate)
         for name, (kind, boxes, plate) in solids.items()
     )
-    seat = PZTSeat(limb, R @ _EX, R @ np.array([d["xseat"], 0.0, d["zin"]]),
-                   R @ np.array([d["xm3_0"], 0.0, d["zin"]]), L.pzt_length, pre + "base", pre + "m3")
+    seat = PZTSeat(limb, _ro(R @ _EX), _ro(R @ np.array([d["xseat"], 0.0, d["zin"]])),
+                   _ro(R @ np.array([d["xm3_0"], 0.0, d["zin"]])), L.pzt_length, pre + "base", pre + "m3")
     profiles = _profiles(p, d, limb, R, bodies, tuple(hinges))
     return bodies, hinges, seat, profiles
 
@@ -795,11 +844,12 @@ def effective_mass(params, layout: Layout | None = None):
     legs pivoting and its D and P legs translating with d:
 
     .. math::
-        M = A_p^2\,\Big[m_0 + m_1 + 2m_D + 4m_P + 2m_{RR}
-            + rac{2 I_{arm}}{l_1^2} + rac{2 I_P}{l^2} + rac{2 I_{RR}}{a^2}\Big] + m_3
+        M = A^2\,\Big[m_0 + m_1 + 2m_D + 4m_P + 2m_{RR}
+            + \frac{I_{arm,out} + I_{arm,in}}{l_1^2} + \frac{2 I_P}{l^2} + \frac{2 I_{RR}}{a^2}\Big] + m_3
 
-    with I the moments of inertia of the pivoting links about their pivots and each
-    hinge's mass split half and half between the bodies it joins.  No identified
+    with A = l1/l2 the lever ratio as built (A_p unless ``Layout(lever="params")``), I the
+    moments of inertia of the pivoting links about their pivots (the outer arm carries the
+    input hinge's half) and each hinge's mass split half and half between the bodies it joins.  No identified
     constant.  For Eq. 38 as printed (five parts) use :meth:`StageGeometry.lumped_masses`
     with :func:`cpm3prc.dynamics.effective_mass`.
 
@@ -808,6 +858,7 @@ def effective_mass(params, layout: Layout | None = None):
     params : CPMParameters, or any object with attributes rho [kg/m^3], t, r, w, a, b,
         l, l1, l2, l3 [m] and amplification [-] as floats or broadcastable arrays.
     layout : Layout, optional
+        The dimensions the paper does not give (default ``Layout()``).
 
     Returns
     -------
@@ -815,14 +866,27 @@ def effective_mass(params, layout: Layout | None = None):
         [kg], broadcast over the inputs.
     """
     layout = Layout() if layout is None else layout
+    if not isinstance(layout, Layout):
+        raise ParameterError(f"layout must be a cpm3prc.geometry.Layout, got {type(layout).__name__}")
     p = params
+    need = ("rho", "t", "r", "w", "a", "b", "l", "l1", "l2", "l3", "amplification")
+    missing = [k for k in need if not hasattr(p, k)]
+    if missing:
+        raise ParameterError(
+            f"effective_mass needs a CPMParameters, or an object with the attributes {', '.join(need)} "
+            f"(SI, floats or arrays); {type(p).__name__} has no {', '.join(missing)}")
+    if not isinstance(p, CPMParameters):  # arrays: the same checks CPMParameters makes
+        from . import _validate as v
+
+        for k in need:
+            v.positive(k, getattr(p, k), "" if k == "amplification" else ("kg/m^3" if k == "rho" else "m"))
     d = resolved_dimensions(p, layout)
-    solids, hinges = _limb_solids(p, layout, d)
+    solids, hinges = _limb_solids(p, d)
     rho = p.rho
-    hinge_mass = rho * p.w * (2.0 * p.r * (p.t + 2.0 * p.r) - math.pi * p.r**2)
+    hinge_mass = rho * hinge_volume(p.t, p.r, p.w)
     # half of each hinge to each of its bodies (the platform gets its halves from 3 limbs)
     half = {}
-    for name, c, axis, along, a, b in hinges:
+    for *_, a, b in hinges:
         for n in (a, b):
             half[n] = half.get(n, 0.0) + 0.5 * hinge_mass
 
@@ -836,8 +900,7 @@ def effective_mass(params, layout: Layout | None = None):
             I = I + 0.5 * hinge_mass * sum((pt[k] - pivot[k]) ** 2 for k in perp)
         return I
 
-    platform_side = 2.0 * d["s"]
-    m0 = rho * platform_side**3 + 3.0 * 2.0 * 0.5 * hinge_mass
+    m0 = _box_mass_and_pivot_inertia(rho, _platform_box(d), (0, 0, 0), 0)[0] + 3.0 * 2.0 * 0.5 * hinge_mass
     m1, mD, m3 = mass("m1"), mass("D"), mass("m3")
     mP, mRR = mass("p_leg_upper"), mass("rr_leg_upper")
     zp, ztip, zin, xo = d["zpiv"], d["ztip"], d["zin"], d["xarm_out"]
@@ -849,7 +912,7 @@ def effective_mass(params, layout: Layout | None = None):
     I_P = pivot_inertia("p_leg_upper", (d["xP2"], yP, 0.0), 2, [(d["xP1"], yP, 0.0), (d["xP2"], yP, 0.0)])
     zR = d["zR"]
     I_RR = pivot_inertia("rr_leg_upper", (d["xR2"], 0.0, zR), 1, [(d["xR1"], 0.0, zR), (d["xR2"], 0.0, zR)])
-    ap2 = p.amplification**2
+    ap2 = (p.l1 / d["l2"]) ** 2  # the lever as built: A_p, or l1/l2 with Layout(lever="params")
     translating = m0 + m1 + 2.0 * mD + 4.0 * mP + 2.0 * mRR
     pivoting = (I_arm_outer + I_arm_inner) / p.l1**2 + 2.0 * I_P / p.l**2 + 2.0 * I_RR / p.a**2
     # the hinges' point masses above counted the pivot hinge half at zero distance; the
@@ -886,7 +949,7 @@ def _summarise(found: list[Finding]) -> str:
 
 def _solids(g: StageGeometry):
     for b in g.bodies:
-        for k, bx in enumerate(b.boxes):
+        for bx in b.boxes:
             yield b.name, bx
     for hg in g.hinges:
         yield hg.name, hg.blank
@@ -948,24 +1011,33 @@ def _walls(g: StageGeometry) -> list[Finding]:
     out = []
     L = g.layout
     for b in g.bodies:
-        for k, bx in enumerate(b.boxes):
+        for bx in b.boxes:
             thin = float(np.min(bx.size))
             if thin < L.min_wall - 1e-12:
                 out.append(Finding("thin_wall", (b.name,), L.min_wall - thin,
                                    f"{b.name} has a wall of {thin * 1e3:.3g} mm, thinner than "
                                    f"layout.min_wall = {L.min_wall * 1e3:.3g} mm"))
         for hole in b.holes:
-            # wall between the hole and the faces of the box that holds it
-            c = hole.centre
-            for bx in b.boxes:
-                if np.all(c >= bx.lo - 1e-12) and np.all(c <= bx.hi + 1e-12):
-                    perp = np.abs(hole.axis) < 0.5
-                    wall = float(np.min(np.minimum(c - bx.lo, bx.hi - c)[perp])) - hole.diameter / 2.0
-                    if wall < L.min_wall - 1e-12:
-                        out.append(Finding("thin_wall", (hole.name, b.name), L.min_wall - wall,
-                                           f"{hole.name} leaves a wall of {wall * 1e3:.3g} mm in {b.name}, "
-                                           f"thinner than layout.min_wall = {L.min_wall * 1e3:.3g} mm"))
-                    break
+            # the hole's circle must lie inside one box of its body, with min_wall around it
+            perp = np.abs(hole.axis) < 0.5
+            walls = [float(np.min(np.minimum(hole.centre - bx.lo, bx.hi - hole.centre)[perp])) - hole.diameter / 2.0
+                     for bx in b.boxes if np.all(hole.centre >= bx.lo - 1e-12) and np.all(hole.centre <= bx.hi + 1e-12)]
+            wall = max(walls) if walls else -np.inf
+            if wall < L.min_wall - 1e-12:
+                if np.isfinite(wall):
+                    msg = (f"{hole.name} leaves a wall of {wall * 1e3:.3g} mm in {b.name}, thinner than "
+                           f"layout.min_wall = {L.min_wall * 1e3:.3g} mm")
+                else:
+                    msg = f"{hole.name} (at {np.round(hole.centre * 1e3, 3).tolist()} mm) lies outside {b.name}"
+                out.append(Finding("thin_wall", (hole.name, b.name),
+                                   L.min_wall - wall if np.isfinite(wall) else hole.diameter, msg))
+        for i, h1 in enumerate(b.holes):
+            for h2 in b.holes[i + 1:]:
+                gap = float(np.linalg.norm(h1.centre - h2.centre)) - 0.5 * (h1.diameter + h2.diameter)
+                if gap < L.min_wall - 1e-12:
+                    out.append(Finding("thin_wall", (h1.name, h2.name), L.min_wall - gap,
+                                       f"{h1.name} and {h2.name} leave {gap * 1e3:.3g} mm between them, "
+                                       f"less than layout.min_wall = {L.min_wall * 1e3:.3g} mm"))
     return out
 
 
@@ -973,7 +1045,7 @@ def _arms(g: StageGeometry) -> list[Finding]:
     """Every arm must be longer than the motion it carries (else L(1 - cos(d/L)) of
     Eqs. 9-14 has no meaning): l, a, l1 than the output stroke A_p Q, l2 than Q."""
     p, d = g.params, g.dims
-    out_stroke = p.amplification * p.stroke
+    out_stroke = p.l1 / d["l2"] * p.stroke  # the lever as built
     out = []
     for name, length, stroke in (("l (P-joint legs)", p.l, out_stroke), ("a (R-R legs)", p.a, out_stroke),
                                  ("l1 (lever arm)", p.l1, out_stroke), ("l2 (input arm)", d["l2"], p.stroke)):

@@ -128,9 +128,30 @@ def reciprocal_complement(twists) -> np.ndarray:
     return span(_null((_SWAP @ T).T))
 
 
+def _geometry_of(params_or_geometry, layout=None):
+    """A StageGeometry from a design (built with ``layout``) or as given (then no layout)."""
+    from . import geometry
+
+    if isinstance(params_or_geometry, CPMParameters):
+        return geometry.build(params_or_geometry, layout)
+    if isinstance(params_or_geometry, geometry.StageGeometry):
+        if layout is not None:
+            raise ParameterError("a StageGeometry already has its layout: give layout only with a CPMParameters")
+        return params_or_geometry
+    raise ParameterError(
+        f"mobility needs a CPMParameters or a StageGeometry, got {type(params_or_geometry).__name__}")
+
+
+def _check_limb(limb) -> int:
+    if isinstance(limb, bool) or not isinstance(limb, (int, np.integer)) or limb not in (0, 1, 2):
+        raise ParameterError(f"limb = {limb!r} is invalid: allowed values are 0, 1, 2")
+    return int(limb)
+
+
 def parallelogram_twists(geom, limb: int, legs: tuple[str, str]) -> np.ndarray:
     """Twists of the coupler of a parallelogram of two legs of limb ``limb`` relative to
     its base: the intersection of the two legs' R-R spans, from the hinge axes."""
+    limb = _check_limb(limb)
     spans = []
     for leg in legs:
         name = f"limb{limb}.{leg}"
@@ -154,6 +175,7 @@ def limb_twists(geom, limb: int, reading: str = "parallelograms", *, actuated_fr
     """
     if reading not in READINGS:
         raise ParameterError(f"reading = {reading!r} is not known: use one of {', '.join(READINGS)}")
+    limb = _check_limb(limb)
     joints: dict[str, np.ndarray] = {}
     lever = parallelogram_twists(geom, limb, ("arm_outer", "arm_inner"))
     if actuated_free:
@@ -239,15 +261,7 @@ def analyse(params_or_geometry, reading: str = "parallelograms", layout=None) ->
     >>> res.dof, res.kinds, res.pure_translations
     (3, ('3 translations',), True)
     """
-    from . import geometry
-
-    if isinstance(params_or_geometry, CPMParameters):
-        geom = geometry.build(params_or_geometry, layout)
-    elif isinstance(params_or_geometry, geometry.StageGeometry):
-        geom = params_or_geometry
-    else:
-        raise ParameterError(
-            f"analyse needs a CPMParameters or a StageGeometry, got {type(params_or_geometry).__name__}")
+    geom = _geometry_of(params_or_geometry, layout)
 
     def platform(actuated_free: bool):
         limbs = [limb_twists(geom, k, reading, actuated_free=actuated_free) for k in range(3)]
@@ -276,10 +290,7 @@ def c_joint_equivalence(params_or_geometry, limb: int = 0, layout=None) -> dict:
     (rotation about and translation along the same line), and whether the whole PRPR
     limb spans the same twists as P-R-C.
     """
-    from . import geometry
-
-    geom = (geometry.build(params_or_geometry, layout) if isinstance(params_or_geometry, CPMParameters)
-            else params_or_geometry)
+    geom = _geometry_of(params_or_geometry, layout)
     L = limb_twists(geom, limb, "prpr")
     P = L["joints"]["P (passive P joint)"]
     R = L["joints"]["R (R-R legs, D end)"]
@@ -293,9 +304,12 @@ def c_joint_equivalence(params_or_geometry, limb: int = 0, layout=None) -> dict:
             "prpr_equals_prc": bool(whole_same), "p_direction": P[3:, 0] / np.linalg.norm(P[3:, 0])}
 
 
-def compliance_check(params: CPMParameters, *, length: float | None = None, layout=None,
+def compliance_check(params, *, length: float | None = None, layout=None,
                      hinge_model: str = "exact_euler_bernoulli") -> dict:
     """Cross-check with the compliance network (:mod:`cpm3prc.stage`), PZTs free.
+
+    ``params``: a CPMParameters (built with ``layout``) or a StageGeometry; ``hinge_model``:
+    as :func:`cpm3prc.stage.analyse` (``"exact_euler_bernoulli"`` or ``"prb"``).
 
     The platform's 6x6 compliance C (per [moment; force] at its centre) is made
     dimensionally uniform with a length ``length`` [m] (default: the platform's half
@@ -304,12 +318,19 @@ def compliance_check(params: CPMParameters, *, length: float | None = None, layo
     soft eigenvectors are translations and the stiff ones rotations (their share of
     the other kind below 1 %), and the ratio soft_min / stiff_max.
     """
-    from . import geometry, stage
+    from . import stage
 
-    geom = geometry.build(params, layout)
-    L = geom.dims["s"] if length is None else float(length)
-    if not (np.isfinite(L) and L > 0):
-        raise ParameterError(f"length = {length!r} m is invalid: allowed range is finite and > 0 m")
+    geom = _geometry_of(params, layout)
+    params = geom.params
+    if length is None:
+        L = geom.dims["s"]
+    else:
+        try:
+            L = float(length) if not isinstance(length, (bool, str, bytes)) else float("nan")
+        except (TypeError, ValueError):
+            L = float("nan")
+        if not (np.isfinite(L) and L > 0):
+            raise ParameterError(f"length = {length!r} m is invalid: allowed range is finite and > 0 m")
     Kh = stage._hinge_stiffness(params, hinge_model)
     asm = stage._assemble(geom, Kh, "lever_beams", free_pzt="all")
     C = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])

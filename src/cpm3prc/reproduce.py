@@ -290,9 +290,12 @@ def _geometric() -> list[Row]:
         _row("geo_table2_mass", "Total stage mass, Table 2 (Al), parametric geometry", "Table 2", None,
              g2.mass, "kg", "fea", f"moving {g2.moving_mass:.3f} kg; identified effective mass "
              f"{dynamics.mass_matrix(TABLE2)[0, 0]:.2f} kg, geometric {geometry.effective_mass(lever2):.2f} kg"),
+        # the model value counts only pure translations: 3 rotations would not "match" 3 translations
         _row("sec41_mobility", "Platform DOF by screw theory (3 translations)", "Sec. 4.1", P("sec41_mobility"),
-             mob.dof, "DOF", "analytic",
-             f"{', '.join(mob.kinds)}; network: 3 soft translations, rotations "
+             mob.dof if mob.pure_translations else 0, "DOF", "analytic",
+             f"{', '.join(mob.kinds)}; network, PZTs free: the 3 softest directions are "
+             f"{'translations' if stiff['soft_are_translations'] else 'NOT translations'}, the 3 stiffest "
+             f"{'rotations' if stiff['stiff_are_rotations'] else 'NOT rotations'}, "
              f"{stiff['stiffness_ratio']:.0f}x stiffer (on the platform half side)"),
     ]
 
@@ -312,8 +315,10 @@ def _geometric_optimum() -> list[Row]:
 
     results = geometric_runs()
     best = min((r for r in results if r.feasible), key=lambda r: r.cost, default=None)
+    feasible_note = ""
     if best is None:
         best = min(results, key=lambda r: r.cost)
+        feasible_note = "NO run is feasible: the least-cost infeasible run is shown; "
     X = np.array([r.x for r in results])
     out = []
     for j, name in enumerate(VARIABLES):
@@ -322,7 +327,8 @@ def _geometric_optimum() -> list[Row]:
         out.append(_row(
             f"geo_opt_{name}", f"Geometric optimum {name} (best of {len(results)} PSO runs)", "Sec. 7",
             None, best.x[j], "mm", "analytic",
-            f"model='geometric'; seed {best.seed}; all runs: {X[:, j].min():.4g} to {X[:, j].max():.4g} mm"))
+            f"{feasible_note}model='geometric'; seed {best.seed}; all runs: {X[:, j].min():.4g} to "
+            f"{X[:, j].max():.4g} mm"))
     costs = [r.cost for r in results]
     out.append(_row("geo_opt_cost", "Geometric optimum cost (Eq. 45)", "Sec. 7", None, best.cost, "-", "analytic",
                     f"all runs: {min(costs):.6f} to {max(costs):.6f}; active: {', '.join(best.active)}"))

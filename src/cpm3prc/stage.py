@@ -61,8 +61,10 @@ ASSUMPTIONS = {
 }
 
 _EX, _EY, _EZ = np.eye(3)
-#: Stiffness multiplier for "rigid" directions (PZT guide, PRB hinges' off-axis entries).
-_RIGID = 1e6
+#: Stiffness multiplier for "rigid" directions (PZT guide, PRB hinges' off-axis entries).  1e4 is the
+#: best-conditioned choice measured: the PRB limit's error against Eq. 39 is 1.7e-6 (Table 1) at 1e4,
+#: 2.5e-4 at 1e6 and 0.5 % at 1e8 (cond(K) ~ 1e12 there), and the three limbs agree to 1e-6.
+_RIGID = 1e4
 
 
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
@@ -215,17 +217,18 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
         a, b = (tmp._hinge_node(h, n) for n in h.bodies)
         net.add(Joint(a, b, h.centre, h.frame(), Kh, h.name))
     if links == "lever_beams":
-        zp, ztip, zin, r = d["zpiv"], d["ztip"], d["zin"], p.r
         for b in geom.bodies:
-            if b.name not in node and b.kind == "link":
-                limb = b.limb
-                R = np.linalg.matrix_power(_CYCLE, limb)
-                x = d["xarm_out"] if b.name.endswith("outer") else d["xarm_in"]
-                axes = R @ np.column_stack([_EY, _EX, _EZ])  # width (w), depth (arm), along the arm
-                for (z0, z1), (ka, kb) in (((zp + r, zin), ("low", "mid")), ((zin, ztip - r), ("mid", "up"))):
-                    Kb = beam_stiffness(p.E, p.nu, z1 - z0, p.w, d["ad"])
-                    net.add(Joint(node[f"{b.name}@{ka}"], node[f"{b.name}@{kb}"],
-                                  R @ np.array([x, 0.0, 0.5 * (z0 + z1)]), axes, Kb, f"{b.name} beam {ka}-{kb}"))
+            if b.name in node or b.kind != "link":
+                continue
+            pivot = next(h for h in geom.hinges if b.name in h.bodies and "pivot" in h.name)
+            # width (w, the hinge axis), depth (the arm's, across the notch), along the arm
+            axes = np.column_stack([pivot.axis, pivot.across, pivot.along])
+            for box, (ka, kb) in zip(b.boxes, (("low", "mid"), ("mid", "up"))):  # pivot side, tip side
+                length = float(np.abs(pivot.along) @ box.size)
+                depth = float(np.abs(pivot.across) @ box.size)
+                Kb = beam_stiffness(p.E, p.nu, length, p.w, depth)
+                net.add(Joint(node[f"{b.name}@{ka}"], node[f"{b.name}@{kb}"], box.centre, axes, Kb,
+                              f"{b.name} beam {ka}-{kb}"))
     inputs, contacts, axes_out = [], [], []
     rigid = _RIGID * p.k_pzt
     arm2 = (p.l1 / 4) ** 2  # rotational scale of the guide [m^2]
@@ -377,6 +380,9 @@ def _geometry(params, layout, geometry, stacklevel: int = 3):
             raise ParameterError(f"geometry must be a StageGeometry, got {type(geometry).__name__}")
         if layout is not None:
             raise ParameterError("give either layout or geometry, not both")
+        if params is not None and params != geometry.params:
+            raise ParameterError("geometry was built from other parameters than params: pass "
+                                 "geometry.build(params) or params=geometry.params")
         return geometry
     if not isinstance(params, CPMParameters):
         raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
@@ -388,14 +394,40 @@ def _geometry(params, layout, geometry, stacklevel: int = 3):
     return geom
 
 
+def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
+    """Name each mode by the platform's dominant motion; rotations compared on the length L [m].
+
+    Within a group of close frequencies (within 5 %) the names are given greedily without
+    repetition, largest component first: the modes of a (nearly) degenerate group mix the
+    axes arbitrarily, and any rotation of an exactly degenerate group is a mode too."""
+    names = ("theta_x", "theta_y", "theta_z", "u_x", "u_y", "u_z")
+    scale = np.array([L, L, L, 1.0, 1.0, 1.0])
+    kinds = ["internal"] * len(freqs)
+    k = 0
+    while k < len(freqs):
+        group = [k]
+        while group[-1] + 1 < len(freqs) and np.isclose(freqs[group[-1] + 1], freqs[k], rtol=0.05, atol=1e-9):
+            group.append(group[-1] + 1)
+        comps = {j: np.abs(shapes[:, j] * scale) for j in group}
+        moving = [j for j in group
+                  if float(shapes[:, j] @ M[:6, :6] @ shapes[:, j]) / float(phi[:, j] @ M @ phi[:, j]) > 0.05]
+        used: set[int] = set()
+        for j, axis in sorted(((j, a) for j in moving for a in range(6)), key=lambda ja: -comps[ja[0]][ja[1]]):
+            if kinds[j] == "internal" and axis not in used:
+                kinds[j] = names[axis]
+                used.add(axis)
+        k = group[-1] + 1
+    return tuple(kinds)
+
+
 @dataclass(frozen=True)
 class ModalResult:
     """Lowest natural frequencies [Hz] and mode shapes of the stage's network.
 
     ``shapes`` (6, n): the platform's [theta (rad); u (m)] in each mass-normalised mode;
-    ``participation`` (n, 6): the share of each mode's kinetic energy in the platform's
-    rotations and translations is not given; ``kinds`` names each mode by the platform's
-    dominant motion (e.g. "u_y", "theta_z", or "internal" when the platform barely moves).
+    ``kinds`` names each mode by the platform's dominant motion (e.g. "u_y", "theta_z"; within
+    a group of frequencies within 5 % each axis is named once), or "internal" when the platform
+    carries less than 5 % of the mode's kinetic energy.
     """
 
     frequencies: np.ndarray
@@ -432,9 +464,8 @@ def modes(
 
     _check_choice("pzt", pzt, ("free", "spring"))
     _check_choice("links", links, ("rigid", "lever_beams"))
-    n_modes = int(n_modes)
-    if n_modes < 1:
-        raise ParameterError(f"n_modes = {n_modes} must be a whole number >= 1")
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise ParameterError(f"n_modes = {n_modes!r} is invalid: allowed range is a whole number >= 1")
     geom = _geometry(params, layout, geometry, stacklevel=3)
     Kh = _hinge_stiffness(geom.params, hinge_model, hinge_state)
     asm = _assemble(geom, Kh, links, free_pzt=None, pzt=pzt)
@@ -444,17 +475,13 @@ def modes(
     # every node carries half a segment or a body; check anyway for a clear error
     if np.any(np.diag(M) <= 0):
         raise ParameterError("the mass matrix has a node without mass; the geometry is degenerate")
-    n = min(n_modes, K.shape[0])
+    if n_modes > K.shape[0]:
+        raise ParameterError(f"n_modes = {n_modes} is invalid: this network has {K.shape[0]} degrees of "
+                             f"freedom; allowed range is 1 .. {K.shape[0]}")
+    n = int(n_modes)
     lam, phi = scipy.linalg.eigh(K, M, subset_by_index=[0, n - 1])
     freqs = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
     shapes = phi[:6, :]  # network body 1 (the platform) is the first block after the ground
-    names = ("theta_x", "theta_y", "theta_z", "u_x", "u_y", "u_z")
-    L = geom.dims["s"]  # compare rotations and translations on the platform's half side
-    kinds = []
-    for k in range(n):
-        col = shapes[:, k] * np.array([L, L, L, 1.0, 1.0, 1.0])
-        energy = float(phi[:, k] @ M @ phi[:, k])
-        plat = float(shapes[:, k] @ M[:6, :6] @ shapes[:, k]) / energy
-        kinds.append(names[int(np.argmax(np.abs(col)))] if plat > 0.05 else "internal")
+    kinds = _mode_kinds(freqs, shapes, phi, M, geom.dims["s"])
     moving = float(sum(M[6 * i + 3, 6 * i + 3] for i in range(M.shape[0] // 6)))
     return ModalResult(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)

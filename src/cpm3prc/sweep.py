@@ -106,8 +106,8 @@ class SweepResult:
     def __repr__(self) -> str:
         size = " x ".join(str(n) for n in self.shape)
         kind = "sample" if self.dims == ("sample",) else "grid " + " x ".join(self.dims)
-        return (f"SweepResult({kind}, {size} designs, outputs {', '.join(self.names)}; "
-                f"{self.n_invalid} invalid)")
+        invalid = "lazy (dask)" if _is_dask(self.valid) else f"{self.n_invalid} invalid"  # repr computes nothing
+        return f"SweepResult({kind}, {size} designs, outputs {', '.join(self.names)}; {invalid})"
 
     def to_pandas(self):
         """A long pandas DataFrame: one row per design, one column per swept axis (grid) or
@@ -132,13 +132,14 @@ class SweepResult:
     def _repr_html_(self) -> str:
         from html import escape
 
-        rows = "".join(f"<tr><td><code>{escape(k)}</code></td><td>{escape(str(self.units.get(k, '')))}</td>"
-                       f"<td style='text-align:right'>{np.nanmin(np.asarray(self.outputs[k], float)):.6g}</td>"
-                       f"<td style='text-align:right'>{np.nanmax(np.asarray(self.outputs[k], float)):.6g}</td></tr>"
-                       if np.any(np.isfinite(np.asarray(self.outputs[k], float))) else
+        res = self.compute()  # once, for every output's range
+        rows = "".join(f"<tr><td><code>{escape(k)}</code></td><td>{escape(str(res.units.get(k, '')))}</td>"
+                       f"<td style='text-align:right'>{np.nanmin(np.asarray(res.outputs[k], float)):.6g}</td>"
+                       f"<td style='text-align:right'>{np.nanmax(np.asarray(res.outputs[k], float)):.6g}</td></tr>"
+                       if np.any(np.isfinite(np.asarray(res.outputs[k], float))) else
                        f"<tr><td><code>{escape(k)}</code></td><td></td><td>-</td><td>-</td></tr>"
-                       for k in self.names)
-        return (f"<b>{escape(repr(self))}</b><table><thead><tr><th>output</th><th>SI unit</th><th>min</th>"
+                       for k in res.names)
+        return (f"<b>{escape(repr(res))}</b><table><thead><tr><th>output</th><th>SI unit</th><th>min</th>"
                 f"<th>max</th></tr></thead><tbody>{rows}</tbody></table>")
 
     def save(self, path) -> None:
