@@ -9,12 +9,13 @@ from .errors import (
     CPMValueError,
     FormulaDomainError,
     FormulaValidityWarning,
+    GeometryError,
     GeometryWarning,
     ParameterError,
     UnreachablePositionError,
 )
 from .params import CPMParameters
-from .presets import TABLE1, TABLE2
+from .presets import TABLE1, TABLE2, TABLE2_LEVER
 
 __version__ = "0.1.0"
 
@@ -22,6 +23,7 @@ __all__ = [
     "CPMParameters",
     "TABLE1",
     "TABLE2",
+    "TABLE2_LEVER",
     "CPMValueError",
     "ParameterError",
     "FormulaDomainError",
@@ -29,5 +31,6 @@ __all__ = [
     "ConvergenceError",
     "FormulaValidityWarning",
     "GeometryWarning",
+    "GeometryError",
     "__version__",
 ]

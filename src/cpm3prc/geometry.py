@@ -46,6 +46,7 @@ from typing import Any, Literal, Mapping
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from . import _kernels
 from .errors import GeometryError, GeometryWarning, ParameterError
 from .params import CPMParameters
 
@@ -593,7 +594,7 @@ def resolved_dimensions(params, layout: Layout) -> dict[str, Any]:
     d["h"] = L.link_depth if L.link_depth is not None else h_blank
     d["ad"] = L.arm_depth if L.arm_depth is not None else p.w
     d["bd"] = L.block_depth if L.block_depth is not None else 2.0 * h_blank
-    d["l2"] = p.l1 / p.amplification if L.lever == "amplification" else p.l2
+    d["l2"] = _kernels.l2_rule(p.l1, p.amplification, p.l2, L.lever == "amplification")
     r, s, bd = p.r, d["s"], d["bd"]
     d["xP1"] = -s - r  # P-joint hinges, platform end
     d["xP2"] = d["xP1"] - p.l  # P-joint hinges, D end
@@ -692,7 +693,8 @@ def _lever_warning(params: CPMParameters, layout: Layout) -> None:
         warnings.warn(
             f"params.l2 = {params.l2 * 1e3:.6g} mm gives l1/l2 = {params.lever_ratio:.4g} != A_p = "
             f"{params.amplification:.4g}; the geometry builds the lever with l2 = l1/A_p = "
-            f"{params.l1 / params.amplification * 1e3:.6g} mm (pass Layout(lever='params') to use params.l2)",
+            f"{_kernels.l2_rule(params.l1, params.amplification, params.l2, True) * 1e3:.6g} mm "
+            "(pass Layout(lever='params') to use params.l2)",
             GeometryWarning, stacklevel=3)
 
 

@@ -20,9 +20,10 @@ Values the paper does not give for a design are stated here with their source:
 
 from __future__ import annotations
 
+from . import _kernels
 from .params import CPMParameters
 
-__all__ = ["TABLE1", "TABLE2", "P178_50"]
+__all__ = ["TABLE1", "TABLE2", "TABLE2_LEVER", "P178_50"]
 
 #: Physik Instrumente P-178.50 piezo stack (Section 7), display units.
 P178_50 = {"stroke": 80.0, "pzt_resolution": 1.6, "k_pzt": 17.6}
@@ -68,3 +69,7 @@ TABLE2 = CPMParameters.from_display_units(
     leg_depth=MASS_MODEL["leg_depth_mm"],
     platform_ratio=MASS_MODEL["platform_ratio_table2"],
 )
+
+#: Table 2 with the lever the paper's FEA model evidently had: l2 = l1/A_p = 60 mm (its 141 um
+#: workspace over the 80 um stroke is ~2), the consistent reading the parametric geometry builds.
+TABLE2_LEVER = TABLE2.replace(l2=_kernels.l2_rule(TABLE2.l1, TABLE2.amplification, TABLE2.l2, True))

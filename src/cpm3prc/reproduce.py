@@ -25,7 +25,7 @@ import numpy as np
 from . import dynamics, flexure, parasitic, statics, workspace
 from . import paper as _paper
 from ._text import text_table
-from .presets import TABLE1, TABLE2
+from .presets import TABLE1, TABLE2, TABLE2_LEVER
 from .problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 __all__ = ["Row", "rows", "to_json", "format_table"]
@@ -224,7 +224,7 @@ def _compliance_model() -> list[Row]:
     """The paper's FEA numbers against the compliance-matrix model (cpm3prc.stage)."""
     from . import stage
 
-    lever2 = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)  # the lever ratio the FEA model had
+    lever2 = TABLE2_LEVER  # the lever ratio the FEA model had
     t1, t2 = stage.analyse(TABLE1), stage.analyse(lever2)
     k1s = stage.analyse(TABLE1, hinge_state="plane_strain").actuation_stiffness[1]
     k2s = stage.analyse(lever2, hinge_state="plane_strain").actuation_stiffness[1]
@@ -270,7 +270,7 @@ def _geometric() -> list[Row]:
     modes of the network with them, and the screw-theory mobility of Sec. 4.1."""
     from . import geometry, mobility, stage
 
-    lever2 = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)
+    lever2 = TABLE2_LEVER
     g1, g2 = geometry.build(TABLE1), geometry.build(lever2)
     f1 = stage.modes(TABLE1, 6, geometry=g1)
     f2 = stage.modes(lever2, 6, geometry=g2)
