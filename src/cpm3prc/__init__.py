@@ -12,6 +12,7 @@ from .errors import (
     GeometryError,
     GeometryWarning,
     ParameterError,
+    UnitsWarning,
     UnreachablePositionError,
 )
 from .params import CPMParameters
@@ -32,5 +33,6 @@ __all__ = [
     "FormulaValidityWarning",
     "GeometryWarning",
     "GeometryError",
+    "UnitsWarning",
     "__version__",
 ]
