@@ -280,7 +280,8 @@ class Model:
         Mesh, regions, per-region E [Pa], nu [-], rho [kg/m^3].
     clamped_faces : sequence of str
         Face names of ``solid.faces`` whose DOFs are all held at zero.
-    couplings : sequence of (face name, point [m], stiffness (6,), axes (3, 3))
+    couplings : Sequence[tuple]
+        sequence of (face name, point [m], stiffness (6,), axes (3, 3))
         Each face tied rigidly to a master at ``point``; stiffness per master DOF in the
         master's axes (0 free, inf held, > 0 a spring to ground).
     mass : bool
@@ -291,7 +292,7 @@ class Model:
                  *, mass: bool = False, intorder: int | None = None):
         skfem = require_fe()
         from scipy import sparse
-        from skfem.models.elasticity import lame_parameters, linear_elasticity
+        pass
 
         t0 = time.perf_counter()
         self.solid = solid
@@ -301,25 +302,9 @@ class Model:
                                                        not isinstance(mesh, skfem.MeshTet2) else 3)
         self.basis = skfem.Basis(mesh, elem, intorder=order)
         N = self.basis.N
-        K = sparse.csr_matrix((N, N))
-        M = sparse.csr_matrix((N, N)) if mass else None
-        for k, _name in enumerate(solid.region_names):
-            els = np.nonzero(solid.region == k)[0]
-            if els.size == 0:
-                continue
-            b = skfem.Basis(mesh, elem, elements=els, intorder=order)
-            lam, mu = lame_parameters(float(solid.E[k]), float(solid.nu[k]))
-            K = K + skfem.asm(linear_elasticity(lam, mu), b)
-            if mass:
-                rho = float(solid.rho[k])
-
-                @skfem.BilinearForm
-                def _mass(u, w_, _w, rho=rho):
-                    return rho * skfem.helpers.dot(u, w_)
-
-                M = M + skfem.asm(_mass, b)
+        K, M = _assemble_p2(skfem, mesh, solid, order, mass)
         self.K = K.tocsr()
-        self.M = M.tocsr() if mass else None
+        self.M = M
         self.assembly_seconds = time.perf_counter() - t0
 
         # DOF bookkeeping: component and location of every DOF
@@ -541,6 +526,54 @@ class Model:
         return float(np.max(von_mises(self, u, elements)))
 
 
+def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: int = 4000):
+    """Stiffness (and consistent mass) of 3D linear elasticity on P2 tetrahedra, by blocks.
+
+    The same bilinear forms as ``skfem.models.elasticity.linear_elasticity`` and
+    ``rho u . v``, assembled from the scalar P2 gradients: for shape functions i, j and
+    components a, b, K[(i,a),(j,b)] = int lam d_a phi_i d_b phi_j + mu (delta_ab grad phi_i .
+    grad phi_j + d_b phi_i d_a phi_j) (a test checks it against ``skfem.asm``).  Vector DOF
+    numbering of ``ElementVector``: 3 * scalar DOF + component."""
+    from scipy import sparse
+    from skfem.models.elasticity import lame_parameters
+
+    N = 3 * skfem.Basis(mesh, skfem.ElementTetP2(), elements=np.arange(1), intorder=1).N
+    rows, cols, kv, mv = [], [], [], []
+    lam_e = np.empty(solid.n_elements)
+    mu_e = np.empty(solid.n_elements)
+    rho_e = np.empty(solid.n_elements)
+    for k in range(len(solid.region_names)):
+        lam, mu = lame_parameters(float(solid.E[k]), float(solid.nu[k]))
+        sel = solid.region == k
+        lam_e[sel], mu_e[sel], rho_e[sel] = lam, mu, float(solid.rho[k])
+    eye3 = np.eye(3)
+    for start in range(0, solid.n_elements, chunk):
+        els = np.arange(start, min(start + chunk, solid.n_elements))
+        sb = skfem.Basis(mesh, skfem.ElementTetP2(), elements=els, intorder=intorder)
+        dx = sb.dx  # (nel, nqp), quadrature weights times |det J|
+        grad = np.stack([sb.basis[i][0].grad for i in range(10)])  # (10, 3, nel, nqp)
+        # G[i, j, a, b, e] = int d_a phi_i d_b phi_j
+        G = np.einsum("iaeq,jbeq,eq->ijabe", grad, grad, dx, optimize=True)
+        lap = np.einsum("ijaae->ije", G)
+        Ke = (lam_e[els] * G + mu_e[els] * np.swapaxes(G, 2, 3)
+              + mu_e[els] * lap[:, :, None, None, :] * eye3[None, None, :, :, None])  # (i, j, a, b, e)
+        dofs = sb.element_dofs  # (10, nel) scalar DOFs
+        vd = 3 * dofs[:, None, :] + np.arange(3)[None, :, None]  # (i, a, e)
+        R = np.broadcast_to(vd[:, None, :, None, :], Ke.shape)
+        C = np.broadcast_to(vd[None, :, None, :, :], Ke.shape)
+        rows.append(R.ravel())
+        cols.append(C.ravel())
+        kv.append(Ke.ravel())
+        if mass:
+            phi = np.stack([sb.basis[i][0].value for i in range(10)])  # (10, nel, nqp)
+            Me = np.einsum("ieq,jeq,eq->ije", phi, phi, dx * rho_e[els][:, None], optimize=True)
+            mv.append((Me[:, :, None, None, :] * eye3[None, None, :, :, None]).ravel())
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    K = sparse.coo_matrix((np.concatenate(kv), (r, c)), shape=(N, N)).tocsr()
+    M = sparse.coo_matrix((np.concatenate(mv), (r, c)), shape=(N, N)).tocsr() if mass else None
+    return K, M
+
+
 def _rigid_columns(x: np.ndarray, comp: np.ndarray) -> np.ndarray:
     """(n, 6) rigid-body modes [U; Theta about the origin] at DOFs of component ``comp``
     located at x (3, n)."""
@@ -661,28 +694,38 @@ def hinge(E, nu, t, r, w, *, level: int = HINGE_DEFAULT_LEVEL, block_length: flo
 
     Parameters
     ----------
-    E : Young's modulus [Pa]
-    nu : Poisson's ratio [-], -1 < nu < 0.5
-    t : thinnest thickness [m], 0 < t < 2r
-    r : notch radius [m]
-    w : width along the working axis [m]
-    level : 0 .. :data:`HINGE_MAX_LEVEL`; ``ny = 2 + level`` quadratic elements across
+    E : float or array_like
+        Young's modulus [Pa]
+    nu : float or array_like
+        Poisson's ratio [-], -1 < nu < 0.5
+    t : float or array_like
+        thinnest thickness [m], 0 < t < 2r
+    r : float or array_like
+        notch radius [m]
+    w : float or array_like
+        width along the working axis [m]
+    level : int
+        0 .. :data:`HINGE_MAX_LEVEL`; ``ny = 2 + level`` quadratic elements across
         the thickness at every section (default :data:`HINGE_DEFAULT_LEVEL`)
-    block_length : end blocks' length [m] (default r/2), modulus ``block_stiffness_factor``
+    block_length : float | None
+        end blocks' length [m] (default r/2), modulus ``block_stiffness_factor``
         x E (default 1000: the rigid links of the beam models, as :mod:`cpm3prc.fe`)
-    solver : ``"direct"`` or ``"amg"``
-
-    Model: the block face at z = -r - block_length clamped, the face at z = +r +
-    block_length tied to a rigid master at the centre (0, 0, 0); six unit loads on the
-    master give the compliance column by column (symmetrised).  Includes what a 2D model
-    cannot: out-of-plane bending (thy-My), the lateral shear ux-Fx and torsion (thz-Mz),
-    and the anticlastic plate effect across w.
+    solver : str
+        ``"direct"`` or ``"amg"``
 
     Raises
     ------
     ParameterError
         Invalid input, a level outside 0 .. HINGE_MAX_LEVEL, or a model estimated larger
         than 80 % of the available memory (before any meshing).
+
+    Notes
+    -----
+    Model: the block face at z = -r - block_length clamped, the face at z = +r +
+    block_length tied to a rigid master at the centre (0, 0, 0); six unit loads on the
+    master give the compliance column by column (symmetrised).  Includes what a 2D model
+    cannot: out-of-plane bending (thy-My), the lateral shear ux-Fx and torsion (thz-Mz),
+    and the anticlastic plate effect across w.
     """
     from .hinges import check_hinge
 
@@ -746,35 +789,50 @@ def hinge_compliance(name: str, E, nu, t, r, w, *, at: str = "centre") -> np.nda
 # The whole stage
 # --------------------------------------------------------------------------------------
 
-#: Mesh levels of :func:`stage`: level L puts ``1 + L`` quadratic elements across t at
-#: every neck (:data:`STAGE_ACROSS_T`), grading to the body size ``w / (2 + L)``.
+#: Mesh levels of :func:`stage`: level L puts ``STAGE_ACROSS_T[L]`` quadratic elements
+#: across t at every neck (element size t / n there), grading to w/2 in the lever arms
+#: and w in the other bodies.
 STAGE_MAX_LEVEL = 3
-#: Elements across t at each level.
-STAGE_ACROSS_T = tuple(1 + L for L in range(STAGE_MAX_LEVEL + 1))
+#: Elements across t at each level (a quadratic tetrahedron has a mid-side node, so one
+#: element across t already carries a linear bending strain).
+STAGE_ACROSS_T = (1.0, 1.25, 1.5, 2.0)
 #: Quadratic tetrahedra per unit of V/s^3 in a region meshed at size s (gmsh's
 #: frontal-Delaunay; calibrated on Table 2 levels 0 and 1, benchmarks/fe3d.py).
-_TETS_PER_V_S3 = 9.6
+_TETS_PER_V_S3 = 13.0
+#: Growth of the hinges' tetrahedra with the elements across t (Table 2: 18.4k -> 31.1k, n 1 -> 1.25).
+_HINGE_EXPONENT = 2.35
 #: Displacement unknowns per tetrahedron of a P2 mesh (3 components x ~1.95 nodes; Table 2 level 0).
 _DOFS_PER_TET = 5.9
 #: SuperLU peak memory model [B] = _LU_A * n_dofs ** _LU_P (fit on the stage meshes, benchmarks).
-_LU_A, _LU_P = 185.0, 1.33
+_LU_A, _LU_P = 260.0, 1.33
 #: Default safety factor n_a of Eq. 24 (cpm3prc.problem.Problem.n_a).
 N_A = 1.25
 
 
 def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.ndarray, float]]]:
-    """Body size [m] and the refinement boxes (lo, hi, size) around each notch."""
+    """Body size [m] and the refinement boxes (lo, hi, size): three nested boxes around
+    each notch (t/n within sqrt(r t) of the neck, 2t/n within 2 sqrt(r t), 4t/n over the
+    blank; n = STAGE_ACROSS_T[level]) and the lever arms at w/2 (they bend, :mod:`stage`
+    models them as beams); every other body at w (they are nearly rigid)."""
     p = geom.params
     n = STAGE_ACROSS_T[level]
-    s_body = p.w / (2.0 + level)
+    s_body = p.w
+    s_arm = p.w / 2.0
     boxes = []
     a = math.sqrt(p.r * p.t)
     for hg in geom.hinges:
         for reach, size in ((min(a, p.r), p.t / n), (min(2.0 * a, p.r), 2.0 * p.t / n), (p.r, 4.0 * p.t / n)):
-            size = min(size, s_body)
-            half = (np.abs(hg.along) * reach + np.abs(hg.across) * (p.t / 2.0 + (hg.blank_depth - p.t) / 2.0)
+            size = min(size, s_arm)
+            half = (np.abs(hg.along) * reach + np.abs(hg.across) * hg.blank_depth / 2.0
                     + np.abs(hg.axis) * hg.w / 2.0)
             boxes.append((hg.centre - half, hg.centre + half, size))
+    for b in geom.bodies:
+        if b.kind == "link" and ("arm_" in b.name):
+            for bx in b.boxes:
+                boxes.append((bx.lo, bx.hi, s_arm))
+    for hole in geom.holes:  # the clamped walls: a few elements around each hole
+        half = np.full(3, hole.diameter)
+        boxes.append((hole.centre - half, hole.centre + half, min(hole.diameter / 2.0, s_arm)))
     return s_body, boxes
 
 
@@ -800,12 +858,18 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
         frac = float(np.prod(hi - lo)) / float(np.prod(geom.hinges[0].blank.size))
         shells.append((max(frac - prev, 0.0), size))
         prev = frac
+    n = STAGE_ACROSS_T[level]
     for frac, size in shells:
-        tets += _TETS_PER_V_S3 * frac * (Vh / n_h) * n_h / size**3
-    tets += _TETS_PER_V_S3 * (V - Vh) / s_body**3
+        # gmsh's count grows as n^2.35, not n^3, with the neck size t/n (measured, Table 2
+        # levels 0 and 1: the size field's transitions overlap the solid less)
+        tets += _TETS_PER_V_S3 * frac * Vh / size**3 * n ** (_HINGE_EXPONENT - 3.0)
+    arms = [b for b in geom.bodies if b.kind == "link" and "arm_" in b.name]
+    Va = sum(b.volume for b in arms)
+    tets += _TETS_PER_V_S3 * (Va / (p.w / 2.0) ** 3 + (V - Vh - Va) / s_body**3)
     n_dofs = int(_DOFS_PER_TET * tets)
     return {"tetrahedra": int(tets), "n_dofs": n_dofs, "memory_bytes": float(_LU_A * n_dofs**_LU_P),
             "across_t": STAGE_ACROSS_T[level], "body_size_m": s_body}
+
 
 
 def _gmsh_solid(gmsh, occm, geom) -> Solid:
@@ -925,9 +989,17 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
             gmsh.model.mesh.generate(3)
             gmsh.model.mesh.setOrder(2)
             if curved:
+                # mid-side nodes on the curved surfaces can fold an element; untangle them with
+                # gmsh's high-order optimisers, else fall back to straight edges
                 _types, etags, _n = gmsh.model.mesh.getElements(3)
-                q = gmsh.model.mesh.getElementQualities(np.concatenate(etags), "minSJ")
-                if np.min(q) <= 0.0:
+                etags = np.concatenate(etags)
+                for method in ("", "HighOrderElastic", "HighOrder"):
+                    if method:
+                        gmsh.model.mesh.optimize(method)
+                    q = gmsh.model.mesh.getElementQualities(etags, "minSJ")
+                    if np.min(q) > 0.0:
+                        break
+                else:
                     gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
                     gmsh.model.mesh.setOrder(1)
                     gmsh.model.mesh.setOrder(2)
@@ -955,7 +1027,7 @@ class FE3DResult:
 
     design: dict[str, float]
     level: int
-    across_t: int
+    across_t: float
     solver: str
     pzt_modes: str
     actuation_stiffness: np.ndarray
@@ -971,6 +1043,9 @@ class FE3DResult:
     wall_seconds: float
     peak_memory_bytes: int
     timings: dict[str, float]
+    #: with ``stage(..., keep_fields=True)``: the solid, the DOF locations and the mode shapes
+    #: (not saved to JSON)
+    fields: dict[str, Any] | None = field(default=None, repr=False, compare=False)
 
     @property
     def amplification(self) -> np.ndarray:
@@ -1023,7 +1098,7 @@ class FE3DResult:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "FE3DResult":
-        return cls(design=dict(d["design"]), level=int(d["level"]), across_t=int(d["elements_across_t"]),
+        return cls(design=dict(d["design"]), level=int(d["level"]), across_t=float(d["elements_across_t"]),
                    solver=d["solver"], pzt_modes=d["pzt_in_modes"],
                    actuation_stiffness=np.array(d["actuation_stiffness_N_per_m"]),
                    transmission=np.array(d["transmission_platform_u_m_theta_rad_per_m_input"]),
@@ -1075,7 +1150,8 @@ def _design_dict(p) -> dict[str, float]:
 
 
 def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
-          pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8) -> FE3DResult:
+          pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8,
+          keep_fields: bool = False) -> FE3DResult:
     """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
 
     Parameters
@@ -1084,14 +1160,27 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
         The design (SI); its solid is :func:`cpm3prc.geometry.build` ``(params, layout)``.
     level : int
         Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t).
-    solver : ``"direct"`` (default) or ``"amg"``.
-    n_modes : number of natural frequencies [-], 1 .. 20.
-    pzt_modes : ``"free"`` (the mechanism alone, as :func:`cpm3prc.stage.modes` and the
+    solver : str
+        ``"direct"`` (default) or ``"amg"``.
+    n_modes : int
+        number of natural frequencies [-], 1 .. 20.
+    pzt_modes : str
+        ``"free"`` (the mechanism alone, as :func:`cpm3prc.stage.modes` and the
         paper's modal results) or ``"spring"`` (each PZT a spring of k_pzt).
-    n_a : safety factor of Eq. 24 [-] for the allowed stress sigma_y / n_a.
-    memory_fraction : refuse (before meshing) a model whose estimated memory exceeds this
+    n_a : float
+        safety factor of Eq. 24 [-] for the allowed stress sigma_y / n_a.
+    memory_fraction : float
+        refuse (before meshing) a model whose estimated memory exceeds this
         fraction of the available memory.
+    keep_fields : bool
+        keep the mesh and the full mode shapes in ``result.fields`` (for pictures).
 
+    Returns
+    -------
+    FE3DResult
+
+    Notes
+    -----
     Boundary conditions: the walls of the six fixing holes clamped; each PZT's contact
     face on its input block tied to a rigid master at the contact point: along the PZT
     axis a spring of k_pzt to ground (free for the PZT that is driven), held out of the
@@ -1188,4 +1277,203 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
                       frequencies=modal.frequencies, mode_platform=mode_platform, von_mises_max=vm,
                       sigma_allowed=p.sigma_y / n_a, stroke=p.stroke, pzt_resolution=p.pzt_resolution,
                       mesh=mesh_stats, n_dofs=model.n_dofs, wall_seconds=time.perf_counter() - t_start,
-                      peak_memory_bytes=_peak_rss(), timings=timings)
+                      peak_memory_bytes=_peak_rss(), timings=timings,
+                      fields=({"solid": solid, "doflocs": model.doflocs, "comp": model.comp,
+                               "mode_shapes": modal.shapes, "vertex_dofs": model.basis.nodal_dofs}
+                              if keep_fields else None))
+
+
+# --------------------------------------------------------------------------------------
+# Many designs, the network comparison, the paper's FEA rows
+# --------------------------------------------------------------------------------------
+
+#: Default level of :func:`stage` (docs/fe3d.md, mesh convergence on Table 2).
+STAGE_DEFAULT_LEVEL = 0
+
+
+def _stage_summary(params, level: int, solver: str = "direct") -> dict[str, Any]:
+    """One design's FE result as a plain dict (what check_many returns per design)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the lever warning of designs with l1/l2 != A_p
+        res = stage(params, level, solver=solver)
+    return res.to_dict()
+
+
+def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_LEVEL,
+               solver: str = "direct") -> list[dict[str, Any]]:
+    """3D FE check of many designs (e.g. an optimiser's output or a Pareto front).
+
+    Parameters
+    ----------
+    designs : sequence of CPMParameters
+    client : distributed.Client, optional
+        When given, each design runs as one task on the cluster (``client.map``; results
+        gathered in order); otherwise one after the other in this process.
+    level : int
+        mesh level of :func:`stage` (checked before anything runs).
+    solver : str
+        ``"direct"`` or ``"amg"``.
+
+    Returns
+    -------
+    list of dict
+        :meth:`FE3DResult.to_dict` of each design, in the order given.
+    """
+    from .params import CPMParameters
+
+    level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    designs = list(designs)
+    for k, d in enumerate(designs):
+        if not isinstance(d, CPMParameters):
+            raise ParameterError(f"designs[{k}] must be a CPMParameters, got {type(d).__name__}")
+    if client is None:
+        return [_stage_summary(d, level, solver) for d in designs]
+    futures = client.map(_stage_summary, designs, level=level, solver=solver, pure=False)
+    return client.gather(futures)
+
+
+def compare_network(params, level: int = STAGE_DEFAULT_LEVEL, *, hinge_state: str = "plane_stress",
+                    fe: FE3DResult | None = None) -> dict[str, Any]:
+    """Network (:func:`cpm3prc.stage.analyse`) against the 3D FE on the same geometry:
+    actuation stiffness [N/m] and amplification [-] (means over the three limbs), and
+    their relative gaps network/FE - 1."""
+    import warnings
+
+    from . import stage as _stage
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        net = _stage.analyse(params, hinge_state=hinge_state)
+        fe = stage(params, level) if fe is None else fe
+    k_n, k_f = float(np.mean(net.actuation_stiffness)), float(np.mean(fe.actuation_stiffness))
+    a_n, a_f = float(np.mean(net.amplification)), float(np.mean(fe.amplification))
+    return {"design": _design_dict(params), "level": fe.level, "hinge_state": hinge_state,
+            "stiffness_network_N_per_m": k_n, "stiffness_fe3d_N_per_m": k_f, "stiffness_gap": k_n / k_f - 1.0,
+            "amplification_network": a_n, "amplification_fe3d": a_f, "amplification_gap": a_n / a_f - 1.0}
+
+
+def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
+    """The 3D FE counterparts of the paper's ANSYS results (Sec. 7.3, Tables 1 and 2), for
+    ``cpm3prc reproduce --fe3d``.
+
+    Table 1 as given; Table 2 with l2 = l1/2 (the lever the paper's FEA evidently had,
+    :mod:`cpm3prc.stage`).  Each row: ``id``, ``quantity``, ``value`` (display units),
+    ``unit``, ``paper`` (the published value, :mod:`cpm3prc.paper`), ``kind`` "fe3d".
+    Table 1 runs only when its estimated memory fits (its hinges are 32 t wide: see
+    docs/fe3d.md); otherwise its rows carry ``value`` None and the refusal in ``note``.
+    """
+    from . import TABLE1, TABLE2
+    from .paper import PUBLISHED
+
+    level = STAGE_DEFAULT_LEVEL if level is None else _check_int("level (stage mesh level)", level, 0,
+                                                                  STAGE_MAX_LEVEL)
+    import warnings
+
+    rows = []
+
+    def row(id_, quantity, value, unit, paper_id, note=""):
+        rows.append({"id": id_, "quantity": quantity, "value": value, "unit": unit,
+                     "paper": PUBLISHED[paper_id].value, "kind": "fe3d", "level": level, "note": note})
+
+    for name, P in (("table1", TABLE1), ("table2", TABLE2.replace(l2=TABLE2.l1 / 2))):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = stage(P, level)
+            note = ""
+        except ParameterError as exc:
+            res, note = None, str(exc)
+        k = None if res is None else float(np.mean(res.actuation_stiffness)) / 1e3
+        f1 = None if res is None else float(res.frequencies[0])
+        row(f"fe3d_{name}_actuation_stiffness", f"Actuation stiffness, {name.title()} (3D FE)", k, "N/mm",
+            f"fea_{name}_actuation_stiffness", note)
+        row(f"fe3d_{name}_natural_frequency", f"First natural frequency, {name.title()} (3D FE)", f1, "Hz",
+            f"fea_{name}_natural_frequency", note)
+        if name == "table2":
+            par = None if res is None else res.parasitic_at_full_stroke(1)
+            row("fe3d_table2_workspace_edge", "Workspace edge A Q, Table 2 (3D FE)",
+                None if res is None else res.workspace_edge * 1e6, "um", "fea_table2_workspace_edge", note)
+            # the paper's u_x, u_z: cross-axis motion when the y-axis PZT drives (Sec. 7.3, Fig. 17)
+            row("fe3d_table2_parasitic_ux", "Parasitic u_x at full stroke of PZT 2, Table 2 (3D FE)",
+                None if par is None else abs(par["u_x"]) * 1e6, "um", "fea_table2_parasitic_ux", note)
+            row("fe3d_table2_parasitic_uz", "Parasitic u_z at full stroke of PZT 2, Table 2 (3D FE)",
+                None if par is None else abs(par["u_z"]) * 1e6, "um", "fea_table2_parasitic_uz", note)
+    return rows
+
+
+def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str = "lever_beams"):
+    """Reduced model: the compliance network of :mod:`cpm3prc.stage` with every notch hinge's
+    6x6 stiffness taken from the 3D solid (:func:`hinge`) instead of beam theory.
+
+    All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39; the
+    bodies are rigid and the lever arms beams as in :func:`cpm3prc.stage.analyse`.  This is
+    the superelement reduction of the 3D model at the hinges (each hinge condensed to its
+    two faces, the links to rigid bodies); docs/fe3d.md compares it with the full 3D model
+    of Table 2.  Returns a :class:`cpm3prc.stage.StageResult` (hinge_model "fe3d").
+    """
+    from . import stage as _stage
+    from .network import Network
+
+    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    p = geom.params
+    h = hinge(p.E, p.nu, p.t, p.r, p.w, level=hinge_level)
+    order = [3, 4, 5, 0, 1, 2]  # hinges' [u; theta] -> the network's [theta; u]
+    Kh = np.linalg.inv(h.compliance)[np.ix_(order, order)]
+    Kh = 0.5 * (Kh + Kh.T)
+    stiffness = np.empty(3)
+    transmission = np.empty((6, 3))
+    for limb in range(3):
+        asm = _stage._assemble(geom, Kh, links, free_pzt=limb)
+        axis = asm.axes[limb]
+        q = asm.network.solve({asm.inputs[limb]: Network.force_at(asm.contacts[limb], axis)})
+        delta = float(Network.motion_at(q[asm.inputs[limb]], asm.contacts[limb]) @ axis)
+        stiffness[limb] = 1.0 / delta
+        transmission[:, limb] = q[1] / delta
+    asm = _stage._assemble(geom, Kh, links, free_pzt=None)
+    compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
+    return _stage.StageResult(hinge_model=f"fe3d_level{hinge_level}", hinge_state="3d", links=links,
+                              actuation_stiffness=stiffness, transmission=transmission,
+                              platform_compliance=compliance, stroke=p.stroke)
+
+
+def plot_modes(result: FE3DResult, n: int = 3, path=None):
+    """Picture the lowest ``n`` mode shapes of a :func:`stage` result made with
+    ``keep_fields=True``: the mesh's vertices displaced by the (scaled) mode, coloured by
+    the displacement magnitude, in an isometric view.  Saves to ``path`` when given;
+    returns the matplotlib Figure."""
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    if result.fields is None:
+        raise ParameterError("result has no fields: run fe3d.stage(..., keep_fields=True)")
+    f = result.fields
+    mesh = f["solid"].mesh
+    nd = f["vertex_dofs"]  # (3, n_vertices)
+    x = mesh.p
+    bnd = np.unique(mesh.facets[:, mesh.boundary_facets()])
+    n = int(min(n, result.frequencies.size))
+    fig = plt.figure(figsize=(4.2 * n, 4.6))
+    span = float(np.max(np.ptp(x, axis=1)))
+    for j in range(n):
+        ax = fig.add_subplot(1, n, j + 1, projection="3d")
+        u = f["mode_shapes"][:, j][nd]  # (3, n_vertices)
+        mag = np.linalg.norm(u, axis=0)
+        u = u * (0.08 * span / max(float(mag.max()), 1e-300))
+        y = (x + u)[:, bnd] * 1e3
+        sc = ax.scatter(y[0], y[1], y[2], c=mag[bnd] / mag.max(), s=0.4, cmap="viridis", vmin=0, vmax=1)
+        ax.set_title(f"mode {j + 1}: {result.frequencies[j]:.1f} Hz", fontsize=10)
+        ax.set_xlabel("x [mm]", fontsize=8)
+        ax.set_ylabel("y [mm]", fontsize=8)
+        ax.set_zlabel("z [mm]", fontsize=8)
+        ax.tick_params(labelsize=6)
+        ax.view_init(elev=25, azim=45)
+        ax.set_box_aspect((1, 1, 1))
+    fig.colorbar(sc, ax=fig.axes, shrink=0.6, label="|mode| / max [-]")
+    if path is not None:
+        fig.savefig(path, dpi=130, bbox_inches="tight")
+    return fig

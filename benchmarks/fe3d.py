@@ -1,0 +1,166 @@
+"""Cost and convergence of the 3D FE model (cpm3prc.fe3d): measured numbers and their ratios
+to the targets of issue 10 (Table 2 stage at the default level <= 5 min wall and <= 8 GB peak
+on 2 cores; one hinge <= 30 s), plus the mesh-convergence runs behind docs/fe3d.md.
+
+    python benchmarks/fe3d.py hinge                 # the two paper hinges, 3D vs EB vs 2D FE
+    python benchmarks/fe3d.py stage --levels 0 1 2  # Table 2 (l2 = l1/2) at each level, one process each
+    python benchmarks/fe3d.py solvers               # direct vs AMG-CG on two sizes
+
+Each stage level runs in its own process (peak memory = that run's), one after the other.
+Results go to benchmarks/fe3d_results/*.json (docs/fe3d.md is written from them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+OUT = Path(__file__).with_name("fe3d_results")
+WALL_TARGET_S, MEM_TARGET_B, HINGE_TARGET_S = 300.0, 8 * 2**30, 30.0
+
+
+def _designs():
+    from cpm3prc import TABLE1, TABLE2
+
+    return {"table1": TABLE1, "table2": TABLE2.replace(l2=TABLE2.l1 / 2)}
+
+
+def hinge(levels):
+    from cpm3prc import fe, fe3d, hinges
+
+    rows = []
+    for name, P in _designs().items():
+        E, nu, t, r, w = P.E, P.nu, P.t, P.r, P.w
+        eb = hinges.compliance_matrix("exact_euler_bernoulli", E, nu, t, r, w, at="centre")
+        two_d = {pl: fe.solve_hinge(E, nu, t, r, w, plane=pl, level=4) for pl in ("stress", "strain")}
+        for L in levels:
+            res = fe3d.hinge(E, nu, t, r, w, level=L)
+            row = {"design": name, "w_over_t": w / t, "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
+                   "seconds": res.seconds, "compliance": res.compliance.tolist(), "eb_compliance": eb.tolist(),
+                   "k_rot_fe3d": res.k_rot, "k_rot_eb": 1 / eb[3, 3],
+                   "k_rot_2d_plane_stress": two_d["stress"].k_rot, "k_rot_2d_plane_strain": two_d["strain"].k_rot}
+            rows.append(row)
+            print(f"{name} level {L} (ny={res.ny}): {res.n_dofs} DOFs, {res.seconds:.1f} s "
+                  f"(ratio to 30 s target {res.seconds / HINGE_TARGET_S:.2f}); k_rot 3D {res.k_rot:.4g}, "
+                  f"EB {1 / eb[3, 3]:.4g}, 2D stress {two_d['stress'].k_rot:.4g}, 2D strain {two_d['strain'].k_rot:.4g} "
+                  "N m/rad", flush=True)
+    OUT.mkdir(exist_ok=True)
+    (OUT / "hinges.json").write_text(json.dumps(rows, indent=1))
+
+
+def stage_one(design, level, solver):
+    from cpm3prc import fe3d
+
+    warnings.simplefilter("ignore")
+    P = _designs()[design]
+    res = fe3d.stage(P, level, solver=solver)
+    OUT.mkdir(exist_ok=True)
+    res.save(OUT / f"stage_{design}_level{level}.json")
+    print(f"{design} level {level}: {res.n_dofs} DOFs, {res.mesh['tetrahedra']} tets, wall {res.wall_seconds:.1f} s "
+          f"(ratio to 300 s: {res.wall_seconds / WALL_TARGET_S:.2f}), peak {res.peak_memory_bytes / 2**30:.2f} GiB "
+          f"(ratio to 8 GiB: {res.peak_memory_bytes / MEM_TARGET_B:.2f}); K = {res.actuation_stiffness / 1e3} N/mm, "
+          f"A = {res.amplification}, f = {res.frequencies[:3]} Hz", flush=True)
+
+
+#: Five designs spread over the Section 7 bounds (a = l1 in 60..160 mm, t 0.3..2, r 2..6, w 10..16 mm),
+#: l1 = a, l2 = l1/2; t >= 1 mm so that level 0 fits this machine (a thinner hinge with w = 16 mm is
+#: refused before meshing, as Table 1 is: docs/fe3d.md).
+SPREAD = [  # a, t, r, w [mm]
+    (60.0, 2.0, 2.0, 10.0),
+    (100.0, 1.0, 2.0, 10.0),
+    (140.0, 1.6, 5.0, 13.0),
+    (90.0, 1.2, 4.0, 14.0),
+    (160.0, 1.8, 3.0, 12.0),
+]
+
+
+def _spread(k):
+    from cpm3prc import TABLE2
+
+    a, t, r, w = (x * 1e-3 for x in SPREAD[k])
+    return TABLE2.replace(a=a, l1=a, l2=a / 2, t=t, r=r, w=w)
+
+
+def consistency_one(name, level):
+    from cpm3prc import fe3d
+
+    warnings.simplefilter("ignore")
+    P = _designs()[name] if name in _designs() else _spread(int(name.split("_")[1]))
+    try:
+        res = fe3d.stage(P, level, keep_fields=(name == "table2"))
+    except Exception as exc:  # refusal (memory) or failure: record it
+        row = {"name": name, "error": f"{type(exc).__name__}: {exc}"}
+        print(row, flush=True)
+    else:
+        row = {"name": name, **{f"{hs}": fe3d.compare_network(P, level, hinge_state=hs, fe=res)
+                               for hs in ("plane_stress", "plane_strain")},
+               "n_dofs": res.n_dofs, "wall_seconds": res.wall_seconds, "frequencies_Hz": res.frequencies.tolist()}
+        red = fe3d.reduced(P, 1)
+        row["reduced_fe3d_hinges"] = {"stiffness_N_per_m": float(np.mean(red.actuation_stiffness)),
+                                      "amplification": float(np.mean(red.amplification))}
+        print(name, {k: (v["stiffness_gap"], v["amplification_gap"]) for k, v in row.items()
+                     if k.startswith("plane")}, flush=True)
+        if name == "table2":
+            fig_dir = Path(__file__).resolve().parents[1] / "docs" / "figures"
+            fe3d.plot_modes(res, 3, fig_dir / "fe3d_modes_table2.png")
+    OUT.mkdir(exist_ok=True)
+    (OUT / f"consistency_{name}_level{level}.json").write_text(json.dumps(row, indent=1, default=float))
+
+
+def solvers():
+    """Direct (SuperLU) vs AMG-CG on the stage's stiffness at level 0 and on a hinge."""
+    from cpm3prc import TABLE2, fe3d
+
+    for label, fn in (("hinge table2 level 1", lambda: fe3d.hinge(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r, TABLE2.w,
+                                                                     level=1, solver="direct")),
+                      ("hinge table2 level 1 amg", lambda: fe3d.hinge(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r,
+                                                                         TABLE2.w, level=1, solver="amg"))):
+        t0 = time.perf_counter()
+        res = fn()
+        print(f"{label}: {res.n_dofs} DOFs, {time.perf_counter() - t0:.1f} s, k_rot {res.k_rot:.6g}", flush=True)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    h = sub.add_parser("hinge")
+    h.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
+    s = sub.add_parser("stage")
+    s.add_argument("--design", default="table2")
+    s.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
+    s.add_argument("--solver", default="direct")
+    s.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
+    sub.add_parser("solvers")
+    c = sub.add_parser("consistency")
+    c.add_argument("--level", type=int, default=0)
+    c.add_argument("--names", nargs="+", default=["table2", "table1"] + [f"spread_{k}" for k in range(len(SPREAD))])
+    c.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.cmd == "hinge":
+        hinge(a.levels)
+    elif a.cmd == "solvers":
+        solvers()
+    elif a.cmd == "consistency":
+        if a.one:
+            consistency_one(a.names[0], a.level)
+        else:
+            for name in a.names:
+                subprocess.run([sys.executable, __file__, "consistency", "--one", "--level", str(a.level),
+                                "--names", name], check=False)
+    elif a.one:
+        stage_one(a.design, a.levels[0], a.solver)
+    else:
+        for L in a.levels:  # one process per level: peak memory is that level's
+            subprocess.run([sys.executable, __file__, "stage", "--one", "--design", a.design, "--levels", str(L),
+                            "--solver", a.solver], check=False)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+"""``cpm3prc fe``: the 3D finite-element check of the whole stage (the paper's ANSYS run).
+
+Meshes the design's solid with gmsh (quadratic tetrahedra, refined at every notch) and
+solves it with scikit-fem (:func:`cpm3prc.fe3d.stage`): the six fixing holes clamped,
+each PZT a spring of k_pzt.  Reports the actuation stiffness and amplification of each
+PZT, the workspace edge and resolution, the platform's parasitic motion at full stroke
+(least-squares rigid fit), the lowest six natural frequencies, the peak von Mises stress
+against sigma_y / n_a, and the mesh size, wall time and peak memory.  SI in ``--json``
+(keys carry their units); N/mm, um, Hz in the text.  Needs the ``[fe]`` extra.
+
+Examples::
+
+    cpm3prc fe --design table2
+    cpm3prc fe --design-file runs.json --run 0 --level 1 --json --out fe.json
+
+Exit codes: 0 ok; 1 the result could not be written where asked (saved elsewhere);
+2 bad input (a level beyond the range, a model larger than the memory -- refused before
+meshing, with the numbers); 4 the mesh or the solve failed (no output file is left).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+import numpy as np
+
+from . import _common as C
+
+__all__ = ["configure_parser", "run"]
+
+EXIT_SOLVE = 4
+
+
+def configure_parser(subparsers) -> argparse.ArgumentParser:
+    from ..fe3d import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL
+
+    p = C.add_command(
+        subparsers, "fe", run,
+        help="3D finite-element check of the whole stage (gmsh + scikit-fem)",
+        description="Mesh the design's solid in quadratic tetrahedra and solve 3D linear elasticity: "
+        "actuation stiffness, amplification, parasitic motion at full stroke, the lowest six natural "
+        "frequencies and the peak stress, as the paper's ANSYS check (Sec. 7.3).",
+        json_help="print the results as JSON (SI; keys carry their units)",
+    )
+    C.add_design_arguments(p)
+    levels = ", ".join(f"{k}: {n:g}" for k, n in enumerate(STAGE_ACROSS_T))
+    p.add_argument("--level", type=C.whole(0, STAGE_MAX_LEVEL), default=STAGE_DEFAULT_LEVEL,
+                   help=f"mesh level (elements across t at each neck -- {levels}; default {STAGE_DEFAULT_LEVEL})")
+    p.add_argument("--solver", choices=("direct", "amg"), default="direct",
+                   help="sparse direct factorisation (default) or AMG-preconditioned CG")
+    C.add_output_argument(p, "--out", help="write the result as JSON to FILE")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import fe3d
+    from .._io import write_json_atomic
+
+    design, label = C.load_design(args)
+    out = C.check_output_path(args.out, "--out")
+    est = fe3d.stage_size(design, args.level)
+    C.announce(args, f"{label}: about {est['n_dofs']} unknowns ({est['tetrahedra']} tetrahedra) at level "
+               f"{args.level}, ~{est['memory_bytes'] / 2**30:.2g} GiB")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            res = fe3d.stage(design, args.level, solver=args.solver)
+        except fe3d.FESolveError as exc:
+            print(f"cpm3prc fe: error: {exc}", file=sys.stderr)
+            if args.json:
+                C.emit_json({"error": {"type": "FESolveError", "message": str(exc), "field": None}})
+            return EXIT_SOLVE
+    notes = sorted({str(w.message) for w in caught})
+    for n in notes:
+        print(f"cpm3prc fe: warning: {n}", file=sys.stderr)
+    data = {"design_label": label, **res.to_dict(), "warnings": notes}
+    if args.json:
+        C.emit_json(data)
+    else:
+        k = res.actuation_stiffness * 1e-3
+        par = res.parasitic_at_full_stroke(1)
+        deg = 180.0 / np.pi
+        print(f"{label}: 3D FE of the whole stage, level {res.level} ({res.across_t:g} elements across t), "
+              f"{res.n_dofs} unknowns, {res.mesh['tetrahedra']} tetrahedra")
+        print(f"  actuation stiffness   {', '.join(f'{x:.2f}' for x in k)} N/mm (PZT 1, 2, 3)")
+        print(f"  amplification         {', '.join(f'{x:.4f}' for x in res.amplification)}")
+        print(f"  workspace edge        {res.workspace_edge * 1e6:.2f} um; resolution {res.resolution * 1e9:.3f} nm")
+        print("  parasitic, PZT 2 at full stroke: "
+              f"u_x {par['u_x'] * 1e6:+.3f} um, u_z {par['u_z'] * 1e6:+.3f} um, theta_x {par['theta_x'] * deg:+.5f} "
+              f"deg, theta_y {par['theta_y'] * deg:+.5f} deg, theta_z {par['theta_z'] * deg:+.5f} deg")
+        print(f"  modes                 {', '.join(f'{f:.2f}' for f in res.frequencies)} Hz (PZTs {res.pzt_modes})")
+        print(f"  peak von Mises        {np.max(res.von_mises_max) / 1e6:.1f} MPa at full stroke; allowed "
+              f"sigma_y/n_a = {res.sigma_allowed / 1e6:.1f} MPa ({'ok' if res.stress_ok else 'EXCEEDED'})")
+        print(f"  cost                  {res.wall_seconds:.1f} s wall, {res.peak_memory_bytes / 2**30:.2f} GiB peak")
+    if out is not None and not C.write_output(out, lambda p: write_json_atomic(p, data)):
+        return C.EXIT_WRITE
+    return C.EXIT_OK

@@ -1,0 +1,227 @@
+"""3D finite elements (cpm3prc.fe3d, extra [fe]): analytic checks at small sizes, the
+hinge catalogue entry, the stage model at its coarsest level, bad input."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import skfem  # in the "test" extra: a missing install must fail, not skip
+from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+from cpm3prc import fe3d, hinges
+from cpm3prc.errors import ParameterError
+
+E, NU = 70e9, 0.3
+
+
+def _beam(L, b, h, n):
+    mesh = fe3d.box_mesh(L, b, h, n)
+    root = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0.0))
+    tip = mesh.facets_satisfying(lambda x: np.isclose(x[0], L))
+    solid = fe3d.Solid(mesh, np.zeros(mesh.t.shape[1], int), ("beam",), {"root": root, "tip": tip},
+                       np.array([E]), np.array([NU]), np.array([2700.0]))
+    return mesh, solid
+
+
+def test_block_assembly_equals_scikit_fem_forms():
+    mesh = fe3d.box_mesh(0.02, 0.004, 0.005, (3, 1, 2))
+    for m in (mesh, skfem.MeshTet2.from_mesh(mesh)):
+        region = np.arange(m.t.shape[1]) % 2
+        solid = fe3d.Solid(m, region, ("a", "b"), {}, np.array([70e9, 200e9]), np.array([0.3, 0.25]),
+                           np.array([2700.0, 7800.0]))
+        K, M = fe3d._assemble_p2(skfem, m, solid, 3, True, chunk=7)
+        e = skfem.ElementVector(skfem.ElementTetP2())
+        K_ref = M_ref = 0
+        for k, (Ek, nuk, rho) in enumerate([(70e9, 0.3, 2700.0), (200e9, 0.25, 7800.0)]):
+            b = skfem.Basis(m, e, elements=np.nonzero(region == k)[0], intorder=3)
+            K_ref = K_ref + skfem.asm(linear_elasticity(*lame_parameters(Ek, nuk)), b)
+
+            @skfem.BilinearForm
+            def mass(u, v, w, rho=rho):
+                return rho * skfem.helpers.dot(u, v)
+
+            M_ref = M_ref + skfem.asm(mass, b)
+        assert abs(K - K_ref).max() <= 1e-12 * abs(K_ref).max()
+        assert abs(M - M_ref).max() <= 1e-12 * abs(M_ref).max()
+
+
+def test_cantilever_tip_stiffness_against_timoshenko():
+    """Uniform shear traction P/A on the tip face, deflection = work-conjugate mean of u_z;
+    Timoshenko: P L^3 / (3 E I) + P L / (kappa G A), Cowper's kappa = 10(1+nu)/(12+11nu)."""
+    L, b, h = 0.2, 0.01, 0.01
+    mesh, solid = _beam(L, b, h, (40, 2, 2))
+    model = fe3d.Model(solid, ["root"], mass=True)
+    fb = skfem.FacetBasis(mesh, model.basis.elem, facets=solid.faces["tip"], intorder=3)
+
+    @skfem.LinearForm
+    def shear(v, w):
+        return v[2] / (b * h)
+
+    f = skfem.asm(shear, fb)
+    u = model.solve(model.P.T @ f).u[:, 0]
+    I, A, G = b * h**3 / 12, b * h, E / (2 * (1 + NU))
+    kappa = 10 * (1 + NU) / (12 + 11 * NU)
+    timoshenko = L**3 / (3 * E * I) + L / (kappa * G * A)
+    assert abs(float(f @ u) / timoshenko - 1) < 0.01
+    # and the first bending frequency against Euler-Bernoulli, 1.8751^2 sqrt(EI/(rho A L^4)) / 2 pi
+    f1 = model.modes(2).frequencies[0]
+    eb = 1.87510407**2 / (2 * np.pi) * np.sqrt(E * I / (2700.0 * A * L**4))
+    assert abs(f1 / eb - 1) < 0.01
+
+
+def test_rigid_fit_recovers_a_rigid_motion(rng):
+    x = rng.random((3, 40))
+    U, th = np.array([1e-6, -2e-6, 3e-6]), np.array([1e-4, 2e-4, -3e-4])
+    c = np.array([0.5, 0.5, 0.5])
+    u = U[:, None] + np.cross(th, (x - c[:, None]).T).T
+    np.testing.assert_allclose(fe3d.rigid_fit(x, u, c), np.r_[U, th], rtol=1e-10, atol=1e-18)
+
+
+def _k_rot_gap(t, r, w, modulus, level):
+    res = fe3d.hinge(E, NU, t, r, w, level=level)
+    C = hinges.compliance_matrix("exact_euler_bernoulli", modulus, NU, t, r, w, at="centre")
+    return C[3, 3] / res.compliance[3, 3] - 1.0, res
+
+
+def test_thin_narrow_hinge_against_exact_euler_bernoulli_with_E():
+    """t/(2r) = 0.02, w = t: plane stress, E."""
+    t, r = 0.04e-3, 1e-3
+    gap, res = _k_rot_gap(t, r, t, E, level=2)
+    assert abs(gap) < 0.03, gap
+    C = res.compliance
+    np.testing.assert_allclose(C, C.T, rtol=0, atol=1e-12 * np.abs(C).max())
+    assert np.all(np.linalg.eigvalsh(C / np.sqrt(np.outer(np.diag(C), np.diag(C)))) > 0)
+
+
+def test_thin_wide_hinge_against_exact_euler_bernoulli_with_plane_strain_modulus():
+    """t/(2r) = 0.02, w = 50 t: E / (1 - nu^2)."""
+    t, r = 0.04e-3, 1e-3
+    gap, _ = _k_rot_gap(t, r, 50 * t, E / (1 - NU**2), level=0)
+    assert abs(gap) < 0.03, gap
+
+
+@pytest.mark.xfail(strict=True, reason="measured: at t/(2r) = 0.05 the 3D FE (level 3) is 3.3 % softer than "
+                   "the exact Euler-Bernoulli k_rot (2D plane stress FE converged: 3.7 %); plane sections "
+                   "overestimate a notch's stiffness by ~0.75 t/(2r); the gap passes 3 % only for t/(2r) < 0.04")
+def test_thin_narrow_hinge_at_beta_0_05_against_exact_euler_bernoulli():
+    t, r = 0.1e-3, 1e-3
+    gap, _ = _k_rot_gap(t, r, t, E, level=3)
+    assert abs(gap) < 0.03, gap
+
+
+def test_hinge_catalogue_entry_and_bad_input():
+    C = fe3d.hinge_compliance("fe3d_level0", 71.7e9, 0.33, 1.19e-3, 2.97e-3, 10e-3)
+    eb = hinges.compliance_matrix("exact_euler_bernoulli", 71.7e9, 0.33, 1.19e-3, 2.97e-3, 10e-3, at="centre")
+    assert C.shape == (6, 6)
+    # the working axis and the axial entry within 10 % of beam theory; torsion much stiffer
+    # than the thin-strip formula (the short, wide neck's warping is restrained by its blocks)
+    assert abs(C[3, 3] / eb[3, 3] - 1) < 0.10
+    assert abs(C[2, 2] / eb[2, 2] - 1) < 0.10
+    assert C[5, 5] < 0.5 * eb[5, 5]
+    with pytest.raises(ParameterError, match="level"):
+        fe3d.hinge(E, NU, 1e-3, 3e-3, 1e-2, level=fe3d.HINGE_MAX_LEVEL + 1)
+    with pytest.raises(ParameterError, match="unknown"):
+        fe3d.hinge_compliance("fe3d_fine", E, NU, 1e-3, 3e-3, 1e-2)
+    with pytest.raises(ParameterError, match="t "):
+        fe3d.hinge(E, NU, 7e-3, 3e-3, 1e-2)
+
+
+def test_stage_refuses_bad_levels_and_too_large_models_before_meshing(monkeypatch):
+    from cpm3prc import TABLE2
+
+    with pytest.raises(ParameterError, match="level"):
+        fe3d.stage(TABLE2, level=fe3d.STAGE_MAX_LEVEL + 1)
+    with pytest.raises(ParameterError, match="level"):
+        fe3d.stage(TABLE2, level=-1)
+
+    def no_mesh(*a, **k):  # pragma: no cover - must not be reached
+        raise AssertionError("meshed before refusing")
+
+    monkeypatch.setattr(fe3d, "stage_mesh", no_mesh)
+    monkeypatch.setattr(fe3d, "available_memory", lambda: 2**28)  # 256 MiB
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(ParameterError, match=r"unknowns .* GiB estimated"):
+            fe3d.stage(TABLE2, level=0)
+
+
+# --- the whole stage, at the coarsest level, on a small design (thick hinges: few elements) ---
+
+def _small(a=60e-3):
+    from cpm3prc import TABLE2
+
+    return TABLE2.replace(t=2e-3, r=2e-3, w=10e-3, a=a, l1=a, l2=a / 2)
+
+
+@pytest.fixture(scope="module")
+def small_stage():
+    return fe3d.stage(_small(), level=0)
+
+
+def test_symmetric_stage_has_three_equal_pzt_stiffnesses(small_stage):
+    k = small_stage.actuation_stiffness
+    assert np.all(k > 0)
+    assert np.ptp(k) / np.mean(k) < 0.01, k
+    A = small_stage.amplification
+    assert np.ptp(A) / np.mean(A) < 0.01, A
+    f = small_stage.frequencies
+    assert f.shape == (6,) and np.all(np.diff(f) >= 0) and f[0] > 1.0
+    # the parasitic motion of the driven axis is its output; the rest is small beside it
+    par = small_stage.parasitic_at_full_stroke(1)
+    assert abs(par["u_y"]) == pytest.approx(A[1] * small_stage.stroke, rel=1e-9)
+    assert abs(par["u_x"]) < 0.2 * abs(par["u_y"]) and abs(par["u_z"]) < 0.2 * abs(par["u_y"])
+    assert small_stage.n_dofs > 0 and small_stage.mesh["tetrahedra_in_hinges"] > 0
+    assert small_stage.wall_seconds > 0 and small_stage.peak_memory_bytes > 2**20
+
+
+def test_stage_result_round_trips_json_and_pandas(small_stage, tmp_path):
+    path = tmp_path / "fe.json"
+    small_stage.save(path)
+    back = fe3d.FE3DResult.load(path)
+    np.testing.assert_array_equal(back.actuation_stiffness, small_stage.actuation_stiffness)
+    np.testing.assert_array_equal(back.frequencies, small_stage.frequencies)
+    assert back.parasitic_at_full_stroke(2) == small_stage.parasitic_at_full_stroke(2)
+    data = json.loads(path.read_text())
+    assert {"actuation_stiffness_N_per_m", "frequencies_Hz", "parasitic_at_full_stroke"} <= set(data)
+    df = small_stage.to_pandas()
+    assert list(df.index) == [0, 1, 2] and "actuation_stiffness_N_per_m" in df
+
+
+def test_network_and_3d_fe_on_the_same_geometry(small_stage):
+    """Self-consistency on the small design: report the gaps (docs/fe3d.md tabulates them)."""
+    cmp = fe3d.compare_network(_small(), fe=small_stage)
+    assert abs(cmp["amplification_gap"]) < 0.10, cmp
+    assert np.isfinite(cmp["stiffness_gap"])
+
+
+def test_cli_fe_refuses_bad_level_and_leaves_no_file_when_the_solve_fails(monkeypatch, tmp_path, capsys):
+    from cpm3prc.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["fe", "--design", "table2", "--level", str(fe3d.STAGE_MAX_LEVEL + 1)])
+    assert exc.value.code == 2
+
+    def fail(*a, **k):
+        raise fe3d.FESolveError("meshing the stage at level 0 failed: test")
+
+    monkeypatch.setattr(fe3d, "stage", fail)
+    out = tmp_path / "fe.json"
+    assert main(["fe", "--design", "table2", "--out", str(out), "--quiet"]) == 4
+    assert not out.exists()
+    assert "failed" in capsys.readouterr().err
+
+
+def test_check_many_on_a_local_cluster_of_two_workers(small_stage):
+    from distributed import Client, LocalCluster
+
+    designs = [_small(), _small(70e-3)]
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        out = fe3d.check_many(designs, client=client, level=0)
+    assert len(out) == 2
+    np.testing.assert_allclose(out[0]["actuation_stiffness_N_per_m"], small_stage.actuation_stiffness, rtol=1e-6)
+    assert out[1]["design"]["a"] == pytest.approx(70e-3)
+    with pytest.raises(ParameterError, match="level"):
+        fe3d.check_many(designs, level=fe3d.STAGE_MAX_LEVEL + 1)
