@@ -44,6 +44,10 @@ CASES = {
          "allowed range is an integer 0 .. 12"),
         (["--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7", "--nu", "0.3", "--fe-level", "-1"], 2,
          "-1 is invalid"),
+        (["--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7", "--nu", "0.3", "--fe3d-level", "2"], 2,
+         "--fe3d-level needs --fe3d"),
+        (["--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7", "--nu", "0.3", "--fe3d", "--fe3d-level", "5"], 2,
+         "5 is invalid: allowed range is 0 to 4"),
     ],
     "tolerance": [
         (["--samples", "0"], 2, "0 is invalid: allowed range is >= 1"),
@@ -255,8 +259,20 @@ def _stderr_of(argv, tty):
 def test_progress_bar_on_a_terminal_only():
     argv = ["optimize", "--runs", "3"]
     shown = _stderr_of(argv, tty=True)
-    assert "run 3/3" in shown and "100%|" in shown and "PSO run(s) of at most" in shown
+    assert "%|" in shown and "/9000" in shown and "PSO run(s) of at most" in shown  # tqdm drew the overall bar
     piped = _stderr_of(argv, tty=False)
     assert "%|" not in piped and "PSO run(s) of at most" in piped  # the size and estimate, no bar
     quiet = _stderr_of([*argv, "--quiet"], tty=True)
     assert "%|" not in quiet and "PSO run(s)" not in quiet
+
+
+def test_hinge_fe3d_entry(capsys):
+    """`hinge --fe3d`: the 3D FE hinge beside the closed forms (coarsest level: one solve, ~1 s)."""
+    pytest.importorskip("gmsh")  # the [fe] extra is in [test]; a missing extra fails test_fe3d loudly
+    argv = ["hinge", "--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7", "--nu", "0.33", "--fe3d",
+            "--fe3d-level", "0", "--json"]
+    assert main(argv) == 0
+    models = json.loads(capsys.readouterr().out)["models"]
+    fe3d, exact = models["fe3d_level0"], models["exact_euler_bernoulli"]
+    assert set(fe3d) == set(exact)
+    assert fe3d["k_rot"] == pytest.approx(exact["k_rot"], rel=0.15)  # measured: 51.05 vs 47.93 N m/rad (+6.5 %)

@@ -50,6 +50,10 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--fe-level", type=C.whole(0), default=4, metavar="L",
                    help="FE refinement level (ny = 2 * 2**L elements across the neck; default 4); "
                    "levels whose estimated memory exceeds the available memory are refused")
+    p.add_argument("--fe3d", action="store_true",
+                   help="add the 3D P2-tetrahedron FE hinge of cpm3prc.fe3d (needs gmsh and scikit-fem; 2..30 s)")
+    p.add_argument("--fe3d-level", type=C.whole(0, 4), default=None, metavar="N",
+                   help="refinement level of --fe3d, 0 .. 4 (default: fe3d's own default)")
     return p
 
 
@@ -125,6 +129,16 @@ def run(args: argparse.Namespace) -> int:
             }
             notes.append(f"fe_plane_{plane}: level {res.level}, {res.n_dofs} dofs; "
                          "k_rot_out_of_plane is null (a 2D model cannot compute it)")
+    if args.fe3d_level is not None and not args.fe3d:
+        raise C.UsageError("--fe3d-level needs --fe3d", "fe3d_level")
+    if args.fe3d:
+        name = "fe3d" if args.fe3d_level is None else f"fe3d_level{args.fe3d_level}"
+        try:
+            summary = hinges.stiffness_summary(name, **si)
+        except ImportError as exc:
+            raise C.UsageError(f"--fe3d: {exc}", "fe3d") from None
+        models[name] = {k: float(summary[k]) for k in OUTPUT_KEYS}
+        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fe3d), compliance at the hinge centre")
     if args.json:
         C.emit_json({"models": models, "notes": notes})
     else:
