@@ -53,7 +53,6 @@ from .errors import FormulaDomainError, FormulaValidityWarning, ParameterError
 
 __all__ = [
     "MODELS",
-    "FE3D_MODELS",
     "HingeModel",
     "UndefinedEntryError",
     "ENTRIES",
@@ -320,32 +319,12 @@ def notch_integrals(t, r) -> NotchIntegrals:
 # --- models -------------------------------------------------------------------------
 
 
-#: The 3D finite-element hinge of :mod:`cpm3prc.fe3d` (P2 tetrahedra, scikit-fem) as catalogue
-#: entries: ``"fe3d"`` (its default level) and ``"fe3d_level0"`` .. ``"fe3d_level4"``.  Kept apart
-#: from :data:`MODELS` (the closed forms, evaluated in a blink) because one solve takes 2..30 s;
-#: :func:`compliance`, :func:`compliance_matrix` and :func:`stiffness_summary` accept them
-#: (scalar inputs, ``at="centre"`` only).  Needs the ``[fe]`` extra.
-FE3D_MODELS: dict[str, HingeModel] = {
-    name: HingeModel(
-        name=name,
-        entries=tuple(ENTRIES),
-        full_matrix=True,
-        validity="3D P2 FE, any t/(2r) < 1; scalar inputs, at='centre' only; 2..30 s per solve",
-        reference="cpm3prc.fe3d.hinge (scikit-fem ElementTetP2)",
-    )
-    for name in ("fe3d", *(f"fe3d_level{k}" for k in range(5)))
-}
-
-
 def _model(name: str) -> HingeModel:
-    if isinstance(name, str) and name in FE3D_MODELS:
-        return FE3D_MODELS[name]
     try:
         return MODELS[name]
     except (KeyError, TypeError):
         raise ParameterError(
-            f"hinge model {name!r} is unknown: allowed values are "
-            f"{', '.join(map(repr, [*MODELS, *FE3D_MODELS]))}"
+            f"hinge model {name!r} is unknown: allowed values are {', '.join(map(repr, MODELS))}"
         ) from None
 
 
@@ -478,13 +457,6 @@ def compliance(name: str, E, nu, t, r, w, *, at: str = "end") -> dict[str, np.nd
     if at not in ("end", "centre"):
         raise ParameterError(f"at = {at!r} is invalid: allowed values are 'end', 'centre'")
     E, nu, t, r, w = check_hinge(E, nu, t, r, w)
-    if model.name in FE3D_MODELS:
-        if any(np.ndim(x) for x in (E, nu, t, r, w)):
-            raise ParameterError(f"hinge model {name!r} takes scalar E, nu, t, r, w (one 3D FE solve each)")
-        from . import fe3d  # optional: scikit-fem and gmsh
-
-        C = fe3d.hinge_compliance(name, float(E), float(nu), float(t), float(r), float(w), at=at)
-        return {k: np.asarray(C[i, j]) for k, (i, j, _u) in ENTRIES.items()}
     if model.name == "paros_weisbord_simplified":
         return _simplified(E, nu, t, r, w)
     return _exact(E, nu, t, r, w, at)
@@ -542,7 +514,7 @@ def stiffness_summary(name: str, E, nu, t, r, w) -> dict[str, np.ndarray]:
     >>> round(float(s["k_rot"]), 2)
     47.93
     """
-    c = compliance(name, E, nu, t, r, w, at="centre" if name in FE3D_MODELS else "end")
+    c = compliance(name, E, nu, t, r, w)
     E, nu, t, r, w = check_hinge(E, nu, t, r, w)
     if name == "paros_weisbord_simplified":
         sigma = flexure._stress_per_rad(E, t, r)  # Eq. 22 (Smith 2000)

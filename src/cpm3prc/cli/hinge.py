@@ -134,11 +134,19 @@ def run(args: argparse.Namespace) -> int:
     if args.fe3d:
         name = "fe3d" if args.fe3d_level is None else f"fe3d_level{args.fe3d_level}"
         try:
-            summary = hinges.stiffness_summary(name, **si)
+            from .. import fe3d  # the CLI joins the layers: hinges (models) does not import fe3d (studies)
         except ImportError as exc:
             raise C.UsageError(f"--fe3d: {exc}", "fe3d") from None
-        models[name] = {k: float(summary[k]) for k in OUTPUT_KEYS}
-        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fe3d), compliance at the hinge centre")
+        Cm = fe3d.hinge_compliance(name, **si, at="centre")  # 6x6 [ux, uy, uz, thx, thy, thz]
+        models[name] = {
+            "k_rot": float(1.0 / Cm[3, 3]),
+            "k_axial": float(1.0 / Cm[2, 2]),
+            "k_rot_out_of_plane": float(1.0 / Cm[4, 4]),
+            # nominal beam stress at the neck, 6 M/(w t^2) per rad, as the exact model reports it
+            "sigma_per_rad": float(6.0 / (si["w"] * si["t"] ** 2 * Cm[3, 3])),
+        }
+        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fe3d), compliance at the hinge centre; "
+                     "sigma_per_rad is the nominal 6 M/(w t^2), not the FE peak")
     if args.json:
         C.emit_json({"models": models, "notes": notes})
     else:
