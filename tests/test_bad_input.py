@@ -30,7 +30,7 @@ def test_slsqp_reports_scipy_status():
 def test_pso_settings_errors_name_the_field():
     with pytest.raises(ParameterError, match=r"max_iter \(iteration limit\) = 0"):
         PSOSettings(max_iter=0)
-    with pytest.raises(ParameterError, match="unknown field(\(s\))? 'iterations'.*valid fields: n_particles"):
+    with pytest.raises(ParameterError, match=r"unknown field(\(s\))? 'iterations'.*valid fields: n_particles"):
         PSOSettings(iterations=10)
 
 

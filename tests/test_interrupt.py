@@ -52,14 +52,16 @@ def _assert_one_line(err):
     assert sum("interrupted" in line.lower() for line in err.splitlines()) == 1, err
 
 
+# The PSO runs take ~0.1 s each now: 10 runs can end before a signal lands, so the child
+# runs 300 (the in-process tests below interrupt `--runs 10` at chosen iterations).
 @pytest.mark.parametrize("after_s, use_json", [(0.3, False), (1.5, True)])
 def test_sigint_during_optimize_runs(after_s, use_json):
-    code, out, err = _interrupt_child(["optimize", "--runs", "10", *(["--json"] if use_json else [])], after_s)
+    code, out, err = _interrupt_child(["optimize", "--runs", "300", *(["--json"] if use_json else [])], after_s)
     assert code == 130, (out, err)
     _assert_one_line(err)
     if use_json:
         runs = json.loads(out)["runs"]
-        assert 1 <= len(runs) < 10 and runs[-1]["stop_reason"] in ("interrupted", "tolerance", "stall", "max_iter")
+        assert 1 <= len(runs) < 300 and runs[-1]["stop_reason"] in ("interrupted", "tolerance", "stall", "max_iter")
     elif out:  # interrupted inside a run: the runs so far, the last one partial
         assert "cpm3prc optimize" in out and len([ln for ln in out.splitlines() if ln.strip()[:1].isdigit()]) >= 1
     else:  # interrupted before the first PSO iteration (e.g. while pyswarms imports): nothing to show
