@@ -475,7 +475,10 @@ def progress(args: argparse.Namespace | None, total: float, desc: str, unit: str
         return _NoBar()
     import shutil
 
-    from tqdm import tqdm
+    try:
+        from tqdm import tqdm  # installed with pyswarms (a core dependency); degrade quietly if absent
+    except ImportError:
+        return _NoBar()
 
     size = shutil.get_terminal_size((80, 24))  # a terminal of unknown size (0 x 0) would hide the bar
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, ncols=min(size.columns or 80, 120),
