@@ -114,6 +114,59 @@ def consistency_one(name, level):
     (OUT / f"consistency_{name}_level{level}.json").write_text(json.dumps(row, indent=1, default=float))
 
 
+def docs():
+    """Print the markdown tables of docs/fe3d.md from the saved results."""
+    from cpm3prc.paper import PUBLISHED
+
+    hin = json.loads((OUT / "hinges.json").read_text()) if (OUT / "hinges.json").exists() else []
+    if hin:
+        print("| hinge | level (ny) | unknowns | time [s] | k_rot 3D / EB | 2D plane stress / EB | 2D plane strain / EB |"
+              " uz-Fz EB/3D | thy-My EB/3D | thz-Mz EB/3D | uy-Fy EB/3D | ux-Fx EB/3D |")
+        print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for h in hin:
+            C, Ce = np.array(h["compliance"]), np.array(h["eb_compliance"])
+            r = np.diag(Ce) / np.diag(C)
+            print(f"| {h['design']} (w/t = {h['w_over_t']:.1f}) | {h['level']} ({h['ny']}) | {h['n_dofs']} | "
+                  f"{h['seconds']:.1f} | {h['k_rot_fe3d'] / h['k_rot_eb']:.4f} | "
+                  f"{h['k_rot_2d_plane_stress'] / h['k_rot_eb']:.4f} | {h['k_rot_2d_plane_strain'] / h['k_rot_eb']:.4f} | "
+                  f"{r[2]:.3f} | {r[4]:.3f} | {r[5]:.2f} | {r[1]:.3f} | {r[0]:.3f} |")
+        print()
+    rows = []
+    for L in range(4):
+        f = OUT / f"stage_table2_level{L}.json"
+        if f.exists():
+            rows.append(json.loads(f.read_text()))
+    if rows:
+        print("| level | across t | tetrahedra (in hinges) | unknowns | K [N/mm] (3 PZTs) | A | f1..f3 [Hz] | "
+              "wall [s] | peak [GiB] |")
+        print("|---|---:|---:|---:|---|---:|---|---:|---:|")
+        for d in rows:
+            k = np.array(d["actuation_stiffness_N_per_m"]) / 1e3
+            print(f"| {d['level']} | {d['elements_across_t']:g} | {d['mesh']['tetrahedra']} ({d['mesh']['tetrahedra_in_hinges']})"
+                  f" | {d['n_dofs']} | {', '.join(f'{x:.2f}' for x in k)} | {np.mean(d['amplification']):.4f} | "
+                  f"{', '.join(f'{x:.2f}' for x in d['frequencies_Hz'][:3])} | {d['wall_seconds']:.0f} | "
+                  f"{d['peak_memory_bytes'] / 2**30:.2f} |")
+        if len(rows) >= 2:
+            a, b = rows[-2], rows[-1]
+            dk = np.mean(a["actuation_stiffness_N_per_m"]) / np.mean(b["actuation_stiffness_N_per_m"]) - 1
+            df = a["frequencies_Hz"][0] / b["frequencies_Hz"][0] - 1
+            print(f"\nChange between the two finest levels ({a['level']} -> {b['level']}): stiffness {dk:+.2%}, "
+                  f"first frequency {df:+.2%}.")
+        print()
+    for f in sorted(OUT.glob("consistency_*_level*.json")):
+        d = json.loads(f.read_text())
+        if "error" in d:
+            print(f"| {d['name']} | refused: {d['error']} |")
+            continue
+        ps, pe, red = d["plane_stress"], d["plane_strain"], d["reduced_fe3d_hinges"]
+        g = ps["design"]
+        print(f"| {d['name']} | {g['a'] * 1e3:.0f} | {g['t'] * 1e3:.2f} | {g['r'] * 1e3:.2f} | {g['w'] * 1e3:.0f} | "
+              f"{ps['stiffness_fe3d_N_per_m'] / 1e3:.1f} | {ps['stiffness_network_N_per_m'] / 1e3:.1f} "
+              f"({ps['stiffness_gap']:+.1%}) | {pe['stiffness_network_N_per_m'] / 1e3:.1f} ({pe['stiffness_gap']:+.1%}) | "
+              f"{red['stiffness_N_per_m'] / 1e3:.1f} ({red['stiffness_N_per_m'] / ps['stiffness_fe3d_N_per_m'] - 1:+.1%}) | "
+              f"{ps['amplification_fe3d']:.3f} | {ps['amplification_network']:.3f} ({ps['amplification_gap']:+.1%}) |")
+
+
 def solvers():
     """Direct (SuperLU) vs AMG-CG on the stage's stiffness at level 0 and on a hinge."""
     from cpm3prc import TABLE2, fe3d
@@ -138,6 +191,7 @@ def main(argv=None):
     s.add_argument("--solver", default="direct")
     s.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     sub.add_parser("solvers")
+    sub.add_parser("docs")
     c = sub.add_parser("consistency")
     c.add_argument("--level", type=int, default=0)
     c.add_argument("--names", nargs="+", default=["table2", "table1"] + [f"spread_{k}" for k in range(len(SPREAD))])
@@ -147,6 +201,8 @@ def main(argv=None):
         hinge(a.levels)
     elif a.cmd == "solvers":
         solvers()
+    elif a.cmd == "docs":
+        docs()
     elif a.cmd == "consistency":
         if a.one:
             consistency_one(a.names[0], a.level)

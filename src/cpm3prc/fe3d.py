@@ -796,6 +796,10 @@ STAGE_MAX_LEVEL = 3
 #: Elements across t at each level (a quadratic tetrahedron has a mid-side node, so one
 #: element across t already carries a linear bending strain).
 STAGE_ACROSS_T = (1.0, 1.25, 1.5, 2.0)
+#: Default level of :func:`stage`: the coarsest within 2 % of the finest that runs on this
+#: machine (level 2) on stiffness and first frequency -- level 2 itself (docs/fe3d.md: Table 2,
+#: level 1 is 2.6 % stiffer than level 2; level 3 needs ~24 GB).
+STAGE_DEFAULT_LEVEL = 2
 #: Quadratic tetrahedra per unit of V/s^3 in a region meshed at size s (gmsh's
 #: frontal-Delaunay; calibrated on Table 2 levels 0 and 1, benchmarks/fe3d.py).
 _TETS_PER_V_S3 = 13.0
@@ -910,7 +914,9 @@ def _gmsh_solid(gmsh, occm, geom) -> Solid:
     # check the edge order: each mid-node near its edge's midpoint
     mid = 0.5 * (pts[:, t10[0]] + pts[:, t10[1]])
     L01 = np.linalg.norm(pts[:, t10[1]] - pts[:, t10[0]], axis=0)
-    if np.max(np.linalg.norm(pts[:, t10[4]] - mid, axis=0) / L01) > 0.25:
+    # (the median: curved, optimised elements move some mid-nodes off the chord; a wrong
+    # order would put the typical one half an edge away)
+    if np.median(np.linalg.norm(pts[:, t10[4]] - mid, axis=0) / L01) > 0.05:
         raise FESolveError("gmsh's 10-node tetrahedra do not have the expected node order")
     mesh = skfem.MeshTet2(pts, t10)
     # faces: boundary triangles of the physical surfaces -> facet indices
@@ -1149,9 +1155,9 @@ def _design_dict(p) -> dict[str, float]:
                                                "k_pzt", "stroke", "amplification")}
 
 
-def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
+def stage(params, level: int | None = None, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
           pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8,
-          keep_fields: bool = False) -> FE3DResult:
+          keep_fields: bool = False, body_stiffness_factor: float = 1.0) -> FE3DResult:
     """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
 
     Parameters
@@ -1159,7 +1165,8 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
     params : CPMParameters
         The design (SI); its solid is :func:`cpm3prc.geometry.build` ``(params, layout)``.
     level : int
-        Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t).
+        Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t);
+        default :data:`STAGE_DEFAULT_LEVEL`.
     solver : str
         ``"direct"`` (default) or ``"amg"``.
     n_modes : int
@@ -1174,6 +1181,9 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
         fraction of the available memory.
     keep_fields : bool
         keep the mesh and the full mode shapes in ``result.fields`` (for pictures).
+    body_stiffness_factor : float
+        multiply E of every body but the hinges (a diagnostic: 100 makes the links nearly
+        rigid, as the compliance network assumes); default 1.
 
     Returns
     -------
@@ -1193,6 +1203,7 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
     """
     t_start = time.perf_counter()
     require_fe(gmsh=True)
+    level = STAGE_DEFAULT_LEVEL if level is None else level
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     if solver not in SOLVERS:
         raise ParameterError(f"solver = {solver!r} is invalid: allowed values are {', '.join(SOLVERS)}")
@@ -1213,7 +1224,9 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
             f"{avail / 2**30:.3g} GiB available (allowed: <= {memory_fraction:.0%} of it); use a lower level")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
+    factor = float(v.positive("body_stiffness_factor", body_stiffness_factor, ""))
     solid = stage_mesh(p, level, geometry=geom)
+    solid.E[[0, 2]] *= factor  # regions: platform, hinge, body
     timings["mesh"] = time.perf_counter() - t0
     clamps = [f"hole:{h.name}" for h in geom.holes]
     couplings = []
@@ -1287,8 +1300,6 @@ def stage(params, level: int = 0, layout=None, *, geometry=None, solver: str = "
 # Many designs, the network comparison, the paper's FEA rows
 # --------------------------------------------------------------------------------------
 
-#: Default level of :func:`stage` (docs/fe3d.md, mesh convergence on Table 2).
-STAGE_DEFAULT_LEVEL = 0
 
 
 def _stage_summary(params, level: int, solver: str = "direct") -> dict[str, Any]:
@@ -1334,7 +1345,7 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
     return client.gather(futures)
 
 
-def compare_network(params, level: int = STAGE_DEFAULT_LEVEL, *, hinge_state: str = "plane_stress",
+def compare_network(params, level: int | None = None, *, hinge_state: str = "plane_stress",
                     fe: FE3DResult | None = None) -> dict[str, Any]:
     """Network (:func:`cpm3prc.stage.analyse`) against the 3D FE on the same geometry:
     actuation stiffness [N/m] and amplification [-] (means over the three limbs), and
@@ -1454,7 +1465,7 @@ def plot_modes(result: FE3DResult, n: int = 3, path=None):
     f = result.fields
     mesh = f["solid"].mesh
     nd = f["vertex_dofs"]  # (3, n_vertices)
-    x = mesh.p
+    x = mesh.doflocs[:, : nd.shape[1]]  # the vertices come first (MeshTet2 also holds mid-nodes)
     bnd = np.unique(mesh.facets[:, mesh.boundary_facets()])
     n = int(min(n, result.frequencies.size))
     fig = plt.figure(figsize=(4.2 * n, 4.6))

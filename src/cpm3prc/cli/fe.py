@@ -42,7 +42,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
         description="Mesh the design's solid in quadratic tetrahedra and solve 3D linear elasticity: "
         "actuation stiffness, amplification, parasitic motion at full stroke, the lowest six natural "
         "frequencies and the peak stress, as the paper's ANSYS check (Sec. 7.3).",
-        json_help="print the results as JSON (SI; keys carry their units)",
+        json_help="print the results as JSON (SI; keys carry their units)", progress=True,
     )
     C.add_design_arguments(p)
     levels = ", ".join(f"{k}: {n:g}" for k, n in enumerate(STAGE_ACROSS_T))
