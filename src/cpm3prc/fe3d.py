@@ -1028,7 +1028,9 @@ class FE3DResult:
     other two PZTs springs of k_pzt; ``transmission`` (6, 3): the platform's rigid-fit
     [u (m); theta (rad)] per unit input of each PZT; ``frequencies`` (n,) [Hz] and
     ``mode_platform`` (6, n): the platform's rigid-fit motion in each mass-normalised mode;
-    ``von_mises_max`` (3,) [Pa] at full stroke of each PZT; ``mesh``: statistics.
+    ``von_mises_max`` (3,) [Pa] at full stroke of each PZT, in the notch necks (hinge
+    elements within r/2 of the thinnest section; the peak anywhere, at re-entrant corners
+    and coupled-face edges, is in ``mesh["von_mises_max_anywhere_Pa"]``); ``mesh``: statistics.
     """
 
     design: dict[str, float]
@@ -1255,9 +1257,19 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
         U = np.vstack([u[cd[0]], u[cd[1]], u[cd[2]]])
         return rigid_fit(xp, U, geom.reference_point)
 
+    # the necks: hinge elements within r/2 of their hinge's centre along its link (the notch
+    # root stress of Eq. 24); the peak over the whole mesh also sits at re-entrant corners
+    # (blank meets block) and at the coupled PZT faces' edges, where it is mesh-dependent
+    hinge_els = solid.elements_of("hinge")
+    cent = solid.mesh.p[:, solid.mesh.t[:, hinge_els]].mean(axis=1)
+    hc = np.array([h.centre for h in geom.hinges])
+    near = np.argmin(((cent.T[:, None, :] - hc[None]) ** 2).sum(axis=2), axis=1)
+    along = np.array([h.along for h in geom.hinges])[near]
+    neck_els = hinge_els[np.abs(np.einsum("ij,ij->i", cent.T - hc[near], along)) < 0.5 * p.r]
     stiffness = np.empty(3)
     transmission = np.empty((6, 3))
     vm = np.empty(3)
+    vm_all = np.empty(3)
     for i in range(3):
         k = np.full(3, p.k_pzt)
         k[i] = 0.0
@@ -1266,7 +1278,8 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
         delta = float(C[i] @ coef)
         stiffness[i] = 1.0 / delta
         transmission[:, i] = platform_motion(u) / delta
-        vm[i] = model.von_mises_max(u * (p.stroke / delta))
+        vm[i] = model.von_mises_max(u * (p.stroke / delta), neck_els)
+        vm_all[i] = model.von_mises_max(u * (p.stroke / delta))
     timings["post"] = time.perf_counter() - t0 - timings["static"]
     t0 = time.perf_counter()
     if pzt_modes == "spring":
@@ -1284,7 +1297,8 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
                   "tetrahedra_in_platform": int(np.sum(solid.region == 0)),
                   "elements_across_t": STAGE_ACROSS_T[level], "body_size_m": solid.info["body_size_m"],
                   "curved": bool(solid.info["curved"]), "estimated_n_dofs": est["n_dofs"],
-                  "estimated_memory_bytes": est["memory_bytes"]}
+                  "estimated_memory_bytes": est["memory_bytes"],
+                  "von_mises_max_anywhere_Pa": vm_all.tolist()}
     return FE3DResult(design=_design_dict(p), level=level, across_t=STAGE_ACROSS_T[level], solver=solver,
                       pzt_modes=pzt_modes, actuation_stiffness=stiffness, transmission=transmission,
                       frequencies=modal.frequencies, mode_platform=mode_platform, von_mises_max=vm,
