@@ -116,8 +116,6 @@ def consistency_one(name, level):
 
 def docs():
     """Print the markdown tables of docs/fe3d.md from the saved results."""
-    from cpm3prc.paper import PUBLISHED
-
     hin = json.loads((OUT / "hinges.json").read_text()) if (OUT / "hinges.json").exists() else []
     if hin:
         print("| hinge | level (ny) | unknowns | time [s] | k_rot 3D / EB | 2D plane stress / EB | 2D plane strain / EB |"

@@ -235,3 +235,28 @@ def test_check_many_on_a_local_cluster_of_two_workers():
         assert len(d["frequencies_Hz"]) == 6
     with pytest.raises(ParameterError, match="level"):
         fe3d.check_many(designs, level=fe3d.STAGE_MAX_LEVEL + 1)
+
+
+def test_reproduce_rows_carry_ids_units_and_paper_values(small_stage, monkeypatch):
+    """The rows' plumbing, with the Table 2 result of the fixture (the real run is the
+    lead's `cpm3prc reproduce --fe3d`, ~2.5 min); Table 1 is refused as on this machine."""
+    from cpm3prc.paper import PUBLISHED
+
+    def fake(params, level=None, **k):
+        if params.t < 1e-3:  # Table 1's 0.5 mm hinges
+            raise ParameterError("level (stage mesh level) = 0 is too large for this machine")
+        return small_stage
+
+    monkeypatch.setattr(fe3d, "stage", fake)
+    rows = {r["id"]: r for r in fe3d.reproduce_rows(level=0)}
+    assert set(rows) == {"fe3d_table1_actuation_stiffness", "fe3d_table1_natural_frequency",
+                         "fe3d_table2_actuation_stiffness", "fe3d_table2_natural_frequency",
+                         "fe3d_table2_workspace_edge", "fe3d_table2_parasitic_ux", "fe3d_table2_parasitic_uz"}
+    assert rows["fe3d_table1_actuation_stiffness"]["value"] is None
+    assert "too large" in rows["fe3d_table1_natural_frequency"]["note"]
+    k = rows["fe3d_table2_actuation_stiffness"]
+    assert k["unit"] == "N/mm" and k["paper"] == PUBLISHED["fea_table2_actuation_stiffness"].value
+    assert k["value"] == pytest.approx(np.mean(small_stage.actuation_stiffness) / 1e3)
+    assert rows["fe3d_table2_workspace_edge"]["value"] == pytest.approx(small_stage.workspace_edge * 1e6)
+    assert rows["fe3d_table2_parasitic_uz"]["unit"] == "um"
+    assert all(r["kind"] == "fe3d" for r in rows.values())

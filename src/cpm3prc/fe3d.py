@@ -41,7 +41,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import _validate as v
-from .errors import CPMValueError, ParameterError
+from .errors import ParameterError
 
 __all__ = [
     "require_fe",
@@ -292,7 +292,6 @@ class Model:
                  *, mass: bool = False, intorder: int | None = None):
         skfem = require_fe()
         from scipy import sparse
-        pass
 
         t0 = time.perf_counter()
         self.solid = solid
@@ -1403,6 +1402,7 @@ def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
                      "paper": PUBLISHED[paper_id].value, "kind": "fe3d", "level": level, "note": note})
 
     for name, P in (("table1", TABLE1), ("table2", TABLE2.replace(l2=TABLE2.l1 / 2))):
+        title = f"Table {name[-1]}"
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -1412,9 +1412,9 @@ def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
             res, note = None, str(exc)
         k = None if res is None else float(np.mean(res.actuation_stiffness)) / 1e3
         f1 = None if res is None else float(res.frequencies[0])
-        row(f"fe3d_{name}_actuation_stiffness", f"Actuation stiffness, {name.title()} (3D FE)", k, "N/mm",
+        row(f"fe3d_{name}_actuation_stiffness", f"Actuation stiffness, {title} (3D FE)", k, "N/mm",
             f"fea_{name}_actuation_stiffness", note)
-        row(f"fe3d_{name}_natural_frequency", f"First natural frequency, {name.title()} (3D FE)", f1, "Hz",
+        row(f"fe3d_{name}_natural_frequency", f"First natural frequency, {title} (3D FE)", f1, "Hz",
             f"fea_{name}_natural_frequency", note)
         if name == "table2":
             par = None if res is None else res.parasitic_at_full_stroke(1)
