@@ -32,6 +32,7 @@ nav:
       - Parametric geometry and mobility: theory/geometry.md
   - Mass model: mass_model.md
   - CAD export (STEP, DXF): cad.md
+  - 3D finite-element model: fe3d.md
   - Optimisation: optimisation.md
   - Performance: performance.md
   - Validation: validation.md
