@@ -877,7 +877,8 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
 
 def _gmsh_solid(gmsh, occm, geom) -> Solid:
     """Read the current gmsh mesh (order 2) into a :class:`Solid`: regions ``platform``,
-    ``hinge``, ``body``; faces ``hole:<name>`` and ``pzt:<limb>``."""
+    ``hinge``, ``body`` (links and blocks), ``ground`` (the fixing blocks); faces
+    ``hole:<name>`` and ``pzt:<limb>``."""
     skfem = require_fe()
     tags, coords, _ = gmsh.model.mesh.getNodes()
     coords = coords.reshape(-1, 3).T
@@ -886,7 +887,10 @@ def _gmsh_solid(gmsh, occm, geom) -> Solid:
     t_all, reg_all = [], []
     groups = [("platform", occm.platform_volumes),
               ("hinge", [v for tags_ in occm.hinge_volumes.values() for v in tags_]),
-              ("body", [v for name, tags_ in occm.body_volumes.items() if name != geom.platform for v in tags_])]
+              ("body", [v for name, tags_ in occm.body_volumes.items()
+                        if name != geom.platform and geom.body(name).kind != "ground" for v in tags_]),
+              ("ground", [v for name, tags_ in occm.body_volumes.items() if geom.body(name).kind == "ground"
+                          for v in tags_])]
     for k, (_name, vols) in enumerate(groups):
         for vol in vols:
             types, _etags, enodes = gmsh.model.mesh.getElements(3, vol)
@@ -950,8 +954,8 @@ def _gmsh_solid(gmsh, occm, geom) -> Solid:
     faces = {f"hole:{name}": facets_of(s) for name, s in occm.hole_surfaces.items()}
     faces.update({f"pzt:{limb}": facets_of(s) for limb, s in occm.pzt_contact.items()})
     p = geom.params
-    return Solid(mesh, region, ("platform", "hinge", "body"), faces,
-                 np.full(3, p.E), np.full(3, p.nu), np.full(3, p.rho))
+    return Solid(mesh, region, ("platform", "hinge", "body", "ground"), faces,
+                 np.full(4, p.E), np.full(4, p.nu), np.full(4, p.rho))
 
 
 def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True) -> Solid:
@@ -1158,7 +1162,7 @@ def _design_dict(p) -> dict[str, float]:
 
 def stage(params, level: int | None = None, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
           pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8,
-          keep_fields: bool = False, body_stiffness_factor: float = 1.0) -> FE3DResult:
+          keep_fields: bool = False, body_stiffness_factor: float | dict[str, float] = 1.0) -> FE3DResult:
     """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
 
     Parameters
@@ -1182,9 +1186,10 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
         fraction of the available memory.
     keep_fields : bool
         keep the mesh and the full mode shapes in ``result.fields`` (for pictures).
-    body_stiffness_factor : float
+    body_stiffness_factor : float or dict
         multiply E of every body but the hinges (a diagnostic: 100 makes the links nearly
-        rigid, as the compliance network assumes); default 1.
+        rigid, as the compliance network assumes), or of the regions named in a dict
+        (``"platform"``, ``"body"``: links and blocks, ``"ground"``: the fixing blocks); default 1.
 
     Returns
     -------
@@ -1225,9 +1230,15 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
             f"{avail / 2**30:.3g} GiB available (allowed: <= {memory_fraction:.0%} of it); use a lower level")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    factor = float(v.positive("body_stiffness_factor", body_stiffness_factor, ""))
+    factors = (dict(body_stiffness_factor) if isinstance(body_stiffness_factor, dict)
+               else {k: body_stiffness_factor for k in ("platform", "body", "ground")})
+    for k, f in factors.items():
+        if k not in ("platform", "body", "ground"):
+            raise ParameterError(f"body_stiffness_factor key {k!r} is invalid: allowed keys are platform, body, ground")
+        v.positive(f"body_stiffness_factor[{k}]", f, "")
     solid = stage_mesh(p, level, geometry=geom)
-    solid.E[[0, 2]] *= factor  # regions: platform, hinge, body
+    for k, f in factors.items():
+        solid.E[solid.region_names.index(k)] *= float(f)
     timings["mesh"] = time.perf_counter() - t0
     clamps = [f"hole:{h.name}" for h in geom.holes]
     couplings = []
