@@ -99,11 +99,20 @@ def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
 
 def test_exact_hinges_and_flexible_levers_soften_the_stage():
     prb = analyse(TABLE2_LEVER, "prb", links="rigid").actuation_stiffness[1]
-    exact_rigid = analyse(TABLE2_LEVER, links="rigid").actuation_stiffness[1]
-    exact_beams = analyse(TABLE2_LEVER).actuation_stiffness[1]
+    stress = dict(hinge_state="plane_stress")
+    exact_rigid = analyse(TABLE2_LEVER, links="rigid", **stress).actuation_stiffness[1]
+    exact_beams = analyse(TABLE2_LEVER, **stress).actuation_stiffness[1]
     strain = analyse(TABLE2_LEVER, hinge_state="plane_strain").actuation_stiffness[1]
     assert exact_beams < exact_rigid < prb  # off-axis compliance, then lever bending
     assert strain == pytest.approx(exact_beams, rel=0.2) and strain > exact_beams
+
+
+def test_default_hinge_state_is_plane_strain_for_exact_hinges_and_stress_for_prb():
+    """The 3D solid FE of one hinge is closer to plane strain (docs/fe3d.md); Eq. 27 keeps E."""
+    assert analyse(TABLE1).hinge_state == "plane_strain"
+    assert analyse(TABLE1, "prb").hinge_state == "plane_stress"
+    assert analyse(TABLE1).actuation_stiffness[1] == pytest.approx(
+        analyse(TABLE1, hinge_state="plane_strain").actuation_stiffness[1], rel=1e-12)
 
 
 def test_bad_options():
@@ -123,9 +132,10 @@ FEA_PARASITIC_UX, FEA_PARASITIC_UZ, FEA_WORKSPACE = 10.9e-6, 0.6e-6, 141e-6  # m
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on the parametric geometry: actuation stiffness 113.5 N/mm vs FEA 136.0 (-16.5 %) for "
-    "Table 1 and 143.5 vs 128.6 (+11.6 %) for Table 2 (l2 = l1/A_p); plane strain gives -5.5 % / +23.6 %: no "
-    "one setting is within 10 % for both (docs/theory/stage.md)",
+    reason="measured on the parametric geometry with the default plane-strain hinges: actuation stiffness "
+    "128.6 N/mm vs FEA 136.0 (-5.5 %) for Table 1 and 159.0 vs 128.6 (+23.6 %) for Table 2 (l2 = l1/A_p); "
+    "plane stress gives -16.5 % / +11.6 %: no one setting is within 10 % for both; the 3D FE of the same "
+    "geometry puts the compliance the network misses in its links and blocks (docs/fe3d.md)",
 )
 def test_compliance_model_stiffness_within_10_percent_of_fea():
     for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):
@@ -135,7 +145,7 @@ def test_compliance_model_stiffness_within_10_percent_of_fea():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on the parametric geometry: parasitic u_x at full stroke 0.38 um vs FEA 10.9 um (29x "
+    reason="measured on the parametric geometry: parasitic u_x at full stroke 0.42 um vs FEA 10.9 um (26x "
     "low): the symmetric, linear model has little coupling into x (docs/theory/stage.md)",
 )
 def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
@@ -145,7 +155,7 @@ def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on the parametric geometry: parasitic u_z at full stroke 0.196 um vs FEA 0.6 um (3.1x "
+    reason="measured on the parametric geometry: parasitic u_z at full stroke 0.222 um vs FEA 0.6 um (2.7x "
     "low; the earlier layout without hinge blanks or lever offsets gave 0.67): the R-R legs and the P joint "
     "of this serial layout nearly cancel in z (docs/theory/stage.md)",
 )

@@ -226,20 +226,20 @@ def _compliance_model() -> list[Row]:
 
     lever2 = TABLE2_LEVER  # the lever ratio the FEA model had
     t1, t2 = stage.analyse(TABLE1), stage.analyse(lever2)
-    k1s = stage.analyse(TABLE1, hinge_state="plane_strain").actuation_stiffness[1]
-    k2s = stage.analyse(lever2, hinge_state="plane_strain").actuation_stiffness[1]
+    k1s = stage.analyse(TABLE1, hinge_state="plane_stress").actuation_stiffness[1]
+    k2s = stage.analyse(lever2, hinge_state="plane_stress").actuation_stiffness[1]
     par = t2.parasitic_at_full_stroke(1)
     deg = 180.0 / np.pi
-    how = "exact hinges (plane stress), lever arms as beams, on the parametric geometry"
+    how = "exact hinges (plane strain, the 3D FE's evidence), lever arms as beams, on the parametric geometry"
     m1 = dynamics.mass_matrix(TABLE1)[0, 0]
     m2 = dynamics.mass_matrix(TABLE2)[0, 0]
     return [
         _row("cm_table1_actuation_stiffness", "Actuation stiffness, Table 1, compliance model", "Sec. 3.2",
              P("fea_table1_actuation_stiffness"), t1.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
-             f"{how}; plane strain: {k1s * N_PER_MM:.1f}"),
+             f"{how}; plane stress: {k1s * N_PER_MM:.1f}"),
         _row("cm_table2_actuation_stiffness", "Actuation stiffness, Table 2, compliance model", "Sec. 7.3",
              P("fea_table2_actuation_stiffness"), t2.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
-             f"{how}, l2 = l1/A_p; plane strain: {k2s * N_PER_MM:.1f}"),
+             f"{how}, l2 = l1/A_p; plane stress: {k2s * N_PER_MM:.1f}"),
         _row("cm_table1_statics_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm, compliance model",
              "Sec. 5.2", P("fea_eq35_actuation_force"), t1.actuation_force(1, 8.1, 0.2e-3), "N", "fea", "K q + A F by reciprocity"),
         _row("cm_table1_natural_frequency", "First natural frequency, Table 1, compliance model K",
@@ -274,7 +274,7 @@ def _geometric() -> list[Row]:
     g1, g2 = geometry.build(TABLE1), geometry.build(lever2)
     f1 = stage.modes(TABLE1, 6, geometry=g1)
     f2 = stage.modes(lever2, 6, geometry=g2)
-    how = "network stiffness (exact hinges, lever beams, PZTs free) with the solids' 6-DOF masses"
+    how = "network stiffness (exact hinges in plane strain, lever beams, PZTs free) with the solids' 6-DOF masses"
     mob = mobility.analyse(g1)
     stiff = mobility.compliance_check(TABLE1)
     return [

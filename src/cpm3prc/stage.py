@@ -48,6 +48,11 @@ __all__ = ["StageResult", "ModalResult", "Assembly", "analyse", "modes", "build_
 HingeModelName = Literal["exact_euler_bernoulli", "prb"]
 HINGE_MODELS = ("exact_euler_bernoulli", "prb")
 HingeState = Literal["plane_stress", "plane_strain"]
+#: Default material state of the exact hinges: plane strain, E / (1 - nu^2).  The evidence is the
+#: 3D solid FE of one notch hinge (cpm3prc.fe3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
+#: gives k_rot ~ 11.09 N m/rad against 11.25 (plane strain) and 9.94 (plane stress); for Table 2's
+#: (w/t = 8.4) ~ 47.0 against 48.37 and 42.98.  The PRB hinge ("prb", Eq. 27) keeps the paper's E.
+DEFAULT_HINGE_STATE = "plane_strain"
 Links = Literal["rigid", "lever_beams"]
 
 #: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
@@ -78,11 +83,19 @@ def _modulus(params: CPMParameters, state: str) -> float:
     return params.E if state == "plane_stress" else params.E / (1.0 - params.nu**2)
 
 
-def _hinge_stiffness(params: CPMParameters, model: str, state: str = "plane_stress") -> np.ndarray:
+def _resolve_state(model: str, state: str | None) -> str:
+    """The hinge state to use: as given, else plane stress for the PRB hinge (Eq. 27 uses E) and
+    :data:`DEFAULT_HINGE_STATE` for the exact one."""
+    if state is not None:
+        return state
+    return "plane_stress" if model == "prb" else DEFAULT_HINGE_STATE
+
+
+def _hinge_stiffness(params: CPMParameters, model: str, state: str | None = None) -> np.ndarray:
     """6x6 stiffness of one hinge at its centre, ordered [rotation; translation] in the
     hinge frame (x: working axis, y: across the notch, z: along the hinge)."""
     _check_choice("hinge_model", model, HINGE_MODELS)
-    E = _modulus(params, state)
+    E = _modulus(params, _resolve_state(model, state))
     C = hinges.compliance_matrix("exact_euler_bernoulli", E, params.nu, params.t, params.r, params.w, at="centre")
     # hinges orders [ux, uy, uz, thx, thy, thz]; the network orders [rotation; translation].
     order = [3, 4, 5, 0, 1, 2]
@@ -252,7 +265,7 @@ def build_network(
     params: CPMParameters,
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     *,
-    hinge_state: HingeState = "plane_stress",
+    hinge_state: HingeState | None = None,
     links: Links = "rigid",
     free_pzt: int | None = None,
     layout=None,
@@ -309,7 +322,7 @@ def analyse(
     params: CPMParameters,
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     *,
-    hinge_state: HingeState = "plane_stress",
+    hinge_state: HingeState | None = None,
     links: Links = "lever_beams",
     layout=None,
     geometry=None,
@@ -327,9 +340,11 @@ def analyse(
         :mod:`cpm3prc.hinges`) or ``"prb"`` (only the working-axis compliance of
         Eq. 27, every other direction rigid: the PRB model of the paper).
     hinge_state : str
-        ``"plane_stress"`` (default; E, as the paper's formulas) or
-        ``"plane_strain"`` (E / (1 - nu^2): a wide hinge, w >> t, bends as a plate).
-        The two bracket the three-dimensional hinge (docs/theory/hinges.md).
+        ``"plane_strain"`` (E / (1 - nu^2): a wide hinge bends as a plate) or
+        ``"plane_stress"`` (E, as the paper's formulas).  Default None: plane strain for
+        the exact hinges (:data:`DEFAULT_HINGE_STATE`; the 3D solid FE of one hinge is
+        closer to it for both Table 1's and Table 2's hinges, docs/fe3d.md) and plane
+        stress for ``"prb"`` (Eq. 27 as printed).
     links : str
         ``"lever_beams"`` (default: the amplifier's lever arms as Euler-Bernoulli /
         Timoshenko beams of the geometry's arm section between their hinges; every
@@ -363,7 +378,7 @@ def analyse(
     compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
     return StageResult(
         hinge_model=hinge_model,
-        hinge_state=hinge_state,
+        hinge_state=_resolve_state(hinge_model, hinge_state),
         links=links,
         actuation_stiffness=stiffness,
         transmission=transmission,
@@ -446,7 +461,7 @@ def modes(
     n_modes: int = 6,
     *,
     hinge_model: HingeModelName = "exact_euler_bernoulli",
-    hinge_state: HingeState = "plane_stress",
+    hinge_state: HingeState | None = None,
     links: Links = "lever_beams",
     pzt: str = "free",
     layout=None,

@@ -41,8 +41,9 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     C.add_design_arguments(p)
     p.add_argument("--hinge-model", choices=("exact_euler_bernoulli", "prb"), default="exact_euler_bernoulli",
                    help="hinge compliance: the full 6x6 exact Euler-Bernoulli (default) or Eq. 27 alone")
-    p.add_argument("--hinge-state", choices=("plane_stress", "plane_strain"), default="plane_stress",
-                   help="E (default) or E/(1 - nu^2) in the hinges")
+    p.add_argument("--hinge-state", choices=("plane_strain", "plane_stress"), default=None,
+                   help="E/(1 - nu^2) or E in the hinges (default: plane strain for the exact hinges, the 3D "
+                   "FE's evidence; plane stress for prb, Eq. 27 as printed)")
     p.add_argument("--links", choices=("lever_beams", "rigid"), default="lever_beams",
                    help="lever arms as beams (default) or every link rigid")
     return p
@@ -65,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     par = res.parasitic_at_full_stroke(1)
     out = {
         "design": label,
-        "hinge_model": args.hinge_model, "hinge_state": args.hinge_state, "links": args.links,
+        "hinge_model": args.hinge_model, "hinge_state": res.hinge_state, "links": args.links,
         "actuation_stiffness_N_per_m": res.actuation_stiffness.tolist(),
         "amplification": res.amplification.tolist(),
         "workspace_edge_m": float(res.amplification[1] * design.stroke),
@@ -83,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         C.emit_json(out)
         return C.EXIT_OK
     k = res.actuation_stiffness * 1e-3
-    print(f"{label}: compliance network of the whole stage ({args.hinge_model}, {args.hinge_state}, {args.links})")
+    print(f"{label}: compliance network of the whole stage ({args.hinge_model}, {res.hinge_state}, {args.links})")
     print(f"  actuation stiffness   {', '.join(f'{x:.2f}' for x in k)} N/mm (PZT 1, 2, 3)")
     print(f"  amplification         {', '.join(f'{x:.4f}' for x in res.amplification)}")
     print(f"  workspace edge        {out['workspace_edge_m'] * 1e6:.2f} um; resolution "
