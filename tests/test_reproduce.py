@@ -124,3 +124,41 @@ def test_validation_page_lists_every_row(table):
 def test_identified_row_is_marked_in_the_table(table):
     row = {r.id: r for r in table}["eq44_natural_frequency"]
     assert row.identified and "ident." in format_table(table)
+
+
+def test_fe3d_rows_are_wired_into_the_table(monkeypatch, capsys):
+    """reproduce --fe3d: fe3d.reproduce_rows' dicts become rows of kind fe3d against the paper's FEA
+    (the FE itself is tested in tests/test_fe3d.py; here its output is stubbed to test the wiring,
+    including a design the FE refused, whose row has no value)."""
+    import cpm3prc.fe3d as fe3d
+
+    fake = [
+        {"id": "fe3d_table1_actuation_stiffness", "quantity": "Actuation stiffness, Table 1 (3D FE)",
+         "value": None, "unit": "N/mm", "paper": 136.0, "kind": "fe3d", "level": 0, "note": "refused: memory"},
+        {"id": "fe3d_table2_actuation_stiffness", "quantity": "Actuation stiffness, Table 2 (3D FE)",
+         "value": 119.6, "unit": "N/mm", "paper": 128.6, "kind": "fe3d", "level": 0, "note": ""},
+    ]
+    monkeypatch.setattr(fe3d, "reproduce_rows", lambda level=None: fake)
+    from cpm3prc import reproduce
+
+    got = {r.id: r for r in reproduce.rows((), with_fe3d=True, fe3d_level=0)}
+    r2 = got["fe3d_table2_actuation_stiffness"]
+    assert r2.kind == "fe3d" and r2.paper == 128.6 and r2.rel_error == pytest.approx(119.6 / 128.6 - 1)
+    r1 = got["fe3d_table1_actuation_stiffness"]
+    assert r1.rel_error is None and r1.as_dict()["model"] is None and "refused" in r1.note
+    out = json.loads(reproduce.to_json(list(got.values())))  # strict JSON: no NaN
+    assert {r["id"] for r in out["rows"]} == set(got)
+    assert "fe3d" in reproduce.format_table(list(got.values()))
+    # the CLI flags
+    monkeypatch.setattr("cpm3prc.reproduce.BUILDERS", ())
+    assert main(["reproduce", "--fe3d", "--fe3d-level", "0", "--json"]) == 0
+    rows_out = json.loads(capsys.readouterr().out)["rows"]
+    assert [r["id"] for r in rows_out] == [f["id"] for f in fake]
+
+
+def test_fe3d_level_needs_fe3d(capsys):
+    try:
+        code = main(["reproduce", "--fe3d-level", "1", "--json"])
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2 and "--fe3d-level needs --fe3d" in json.loads(capsys.readouterr().out)["error"]["message"]

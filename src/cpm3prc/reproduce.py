@@ -6,7 +6,11 @@ library computes from the paper's inputs.  ``kind`` says what the paper's number
 * ``"analytic"`` -- the paper computed it from its own formulas; the library must
   reproduce it to the printed digits (the regression tests check this);
 * ``"fea"`` -- the paper's ANSYS result; the library's analytic value is shown
-  beside it as a comparison, and the gap is the model's error, not a bug.
+  beside it as a comparison, and the gap is the model's error, not a bug;
+* ``"fe3d"`` -- the paper's ANSYS result against the library's own 3D solid FE
+  (:mod:`cpm3prc.fe3d`; only with ``rows(with_fe3d=True)`` / ``reproduce --fe3d``).
+  A row the FE could not run (a model larger than the memory) has no model value
+  (NaN; ``null`` in JSON) and says why in its note.
 
 Rows whose paper value is ``None`` are library values the paper does not print
 (shown for context).  Values are in the display unit of the row (mm, um, N/mm ...).
@@ -30,7 +34,7 @@ from .problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 __all__ = ["Row", "rows", "to_json", "format_table"]
 
-Kind = Literal["analytic", "fea"]
+Kind = Literal["analytic", "fea", "fe3d"]
 
 
 @dataclass(frozen=True)
@@ -54,8 +58,8 @@ class Row:
 
     @property
     def rel_error(self) -> float | None:
-        """(model - paper) / paper, or None if the paper gives no value."""
-        if self.paper is None or self.paper == 0:
+        """(model - paper) / paper, or None if the paper gives no value (or the model none)."""
+        if self.paper is None or self.paper == 0 or not np.isfinite(self.model):
             return None
         return (self.model - self.paper) / self.paper
 
@@ -72,6 +76,7 @@ class Row:
     def as_dict(self) -> dict:
         out = asdict(self)
         out.pop("printed")
+        out["model"] = self.model if np.isfinite(self.model) else None  # not computed (fe3d refused)
         out["rel_error"] = self.rel_error
         out["tolerance"] = self.acceptance
         return out
@@ -353,13 +358,34 @@ BUILDERS: tuple[Callable[[], list[Row]], ...] = (
 
 
 
-def rows(builders: Iterable[Callable[[], list[Row]]] = BUILDERS) -> list[Row]:
-    """Compute every comparison row.
+def fe3d_rows(level: int | None = None) -> list[Row]:
+    """The paper's FEA numbers against the library's 3D solid FE (kind ``"fe3d"``; minutes of
+    work and several GB at the default level: see docs/fe3d.md), from
+    :func:`cpm3prc.fe3d.reproduce_rows` (``level``: its mesh level, default its own)."""
+    from . import fe3d
+
+    out = []
+    for r in fe3d.reproduce_rows(level):
+        paper_id = {"fe3d_" + k[len("fea_"):]: k for k in _paper.PUBLISHED if k.startswith("fea_")}.get(r["id"])
+        number = _paper.get(paper_id) if paper_id else None
+        value = float("nan") if r["value"] is None else float(r["value"])
+        note = f"3D FE level {r['level']}" + (f"; {r['note']}" if r.get("note") else "")
+        out.append(_row(r["id"], r["quantity"], number.where if number else "Sec. 7.3",
+                        number.printed if number else None, value, r["unit"], "fe3d", note))
+    return out
+
+
+def rows(builders: Iterable[Callable[[], list[Row]]] | None = None, *, with_fe3d: bool = False,
+         fe3d_level: int | None = None) -> list[Row]:
+    """Compute every comparison row (``with_fe3d``: also :func:`fe3d_rows` at ``fe3d_level``).
 
     Warnings raised while computing a group of rows (formula validity,
     geometry) are appended to that group's row notes instead of being printed.
     """
     out: list[Row] = []
+    builders = tuple(BUILDERS if builders is None else builders)
+    if with_fe3d:
+        builders += (functools.partial(fe3d_rows, fe3d_level),)
     for build in builders:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -387,13 +413,15 @@ def format_table(table: list[Row]) -> str:
             match = "yes" if abs(r.model - r.paper) <= r.acceptance else "NO"
             if r.identified:
                 match = "ident."  # fitted to this number: not evidence
-        body.append((r.id, r.quantity, r.where, r.printed or "-", f"{r.model:.6g}", r.unit, rel, r.kind, match))
+        model = f"{r.model:.6g}" if np.isfinite(r.model) else "-"
+        body.append((r.id, r.quantity, r.where, r.printed or "-", model, r.unit, rel, r.kind, match))
     out = text_table(head, body, rule=True)
     notes = [f"  {r.id}: {r.note}" for r in table if r.note]
     out += ["", "kind: analytic = the paper's own formula result; match = within half a unit of its last",
             "      printed digit (optimisation rows: 1 % on a, l1, t, r; 0.05 mm on w; 3 % on the cost;",
             "      best of the 10 runs, each run is in docs/optimisation.md); ident. = a constant was",
             "      identified from this number, so it matches by construction;",
-            "      fea = the paper's ANSYS result, shown against the analytic model (a gap, not a bug).",
+            "      fea = the paper's ANSYS result, shown against the analytic model (a gap, not a bug);",
+            "      fe3d = the paper's ANSYS result against the library's 3D solid FE (reproduce --fe3d).",
             "", "Notes:"] + notes
     return "\n".join(out)

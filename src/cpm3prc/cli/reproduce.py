@@ -14,6 +14,12 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p = C.add_command(subparsers, "reproduce", run, progress=True,
                       help="print the paper's numbers side by side with the library's",
                       json_help="print the table as JSON (errors too)")
+    p.add_argument("--fe3d", action="store_true",
+                   help="also run the 3D solid FE of both designs (cpm3prc.fe3d, the [fe] extra) and add its "
+                   "rows, kind fe3d, against the paper's ANSYS results: minutes and several GB at the default "
+                   "level (docs/fe3d.md)")
+    p.add_argument("--fe3d-level", type=C.whole(0), default=None, metavar="N",
+                   help="with --fe3d: the 3D mesh level (default: the FE's converged default)")
     p.add_argument("--figures", metavar="DIR",
                    help="also write the figures of cpm3prc.plot into DIR as PNG (needs matplotlib; "
                    "DIR is created if missing and checked before the work starts)")
@@ -29,6 +35,15 @@ def run(args: argparse.Namespace) -> int:
         except ImportError:
             raise C.UsageError('--figures needs matplotlib: pip install "cpm3prc[plot]"', "figures") from None
         C.check_output_path(args.figures, "--figures", directory=True)
+    if args.fe3d_level is not None and not args.fe3d:
+        raise C.UsageError("--fe3d-level needs --fe3d", "fe3d_level")
+    if args.fe3d:
+        try:
+            from .. import fe3d  # noqa: F401
+            import gmsh  # noqa: F401
+            import skfem  # noqa: F401
+        except ImportError as exc:
+            raise C.UsageError(f'--fe3d needs the [fe] extra: pip install "cpm3prc[fe]" ({exc})', "fe3d") from None
     from .optimize import _estimate
     from ..problem import Problem
 
@@ -39,10 +54,16 @@ def run(args: argparse.Namespace) -> int:
     table = []
     try:
         if C.progress_enabled(args):  # group by group, to move the bar (the same rows as rows())
-            with C.progress(args, len(reproduce.BUILDERS), "reproduce", unit="group") as bar:
+            with C.progress(args, len(reproduce.BUILDERS) + bool(args.fe3d), "reproduce", unit="group") as bar:
                 for build in reproduce.BUILDERS:
                     table.extend(reproduce.rows((build,)))
                     bar.update(1)
+                if args.fe3d:
+                    C.announce(args, "running the 3D FE of Tables 1 and 2 (minutes; docs/fe3d.md) ...")
+                    table.extend(reproduce.rows((), with_fe3d=True, fe3d_level=args.fe3d_level))
+                    bar.update(1)
+        elif args.fe3d:
+            table = reproduce.rows(with_fe3d=True, fe3d_level=args.fe3d_level)
         else:
             table = reproduce.rows()
     except KeyboardInterrupt:
