@@ -22,7 +22,7 @@ def _umask() -> int:
     return old
 
 
-def write_atomic(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> None:
+def write_atomic(path: str | os.PathLike, write: Callable[[IO[bytes]], object]) -> None:
     """Call ``write(fh)`` on a temporary binary file, then rename it to ``path``.
 
     No partial file is ever visible at ``path``, and an existing file there is kept

@@ -535,7 +535,7 @@ class StageGeometry:
         """The parts m0..m4 of Eq. 38, from the solids [kg]: m0 the platform, m1 one output
         block, m2 one lever arm, m3 one input block, m4 one R-R leg (each with half of its
         hinges' material)."""
-        half = {}
+        half: dict[str, float] = {}
         for h in self.hinges:
             for n in h.bodies:
                 half[n] = half.get(n, 0.0) + 0.5 * h.mass
@@ -887,7 +887,7 @@ def effective_mass(params, layout: Layout | None = None):
     rho = p.rho
     hinge_mass = rho * hinge_volume(p.t, p.r, p.w)
     # half of each hinge to each of its bodies (the platform gets its halves from 3 limbs)
-    half = {}
+    half: dict[str, Any] = {}  # floats or arrays (vectorised designs)
     for *_, a, b in hinges:
         for n in (a, b):
             half[n] = half.get(n, 0.0) + 0.5 * hinge_mass

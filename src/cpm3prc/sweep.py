@@ -149,7 +149,9 @@ class SweepResult:
                 "inputs": list(res.inputs), "invalid_reasons": res.invalid_reasons}
         arrays = {f"input:{k}": np.asarray(v) for k, v in res.inputs.items()}
         arrays.update({f"output:{k}": np.asarray(v) for k, v in res.outputs.items()})
-        write_atomic(path, lambda fh: np.savez(fh, valid=res.valid, meta=np.array(json.dumps(meta)), **arrays))
+        # numpy's stub reads **arrays as its allow_pickle flag; at run time they are named arrays
+        write_atomic(path, lambda fh: np.savez(fh, valid=res.valid, meta=np.array(json.dumps(meta)),
+                                               **arrays))  # type: ignore[arg-type]
 
     @classmethod
     def load(cls, path) -> "SweepResult":
