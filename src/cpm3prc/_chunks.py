@@ -78,14 +78,14 @@ def domain_masks(cols: dict) -> dict[str, np.ndarray]:
     bad_dom = np.zeros(shape, dtype=bool)
     for name, a in arrays.items():
         lo, hi, _ = DOMAIN[name]
-        out = ~((a > lo) & (a < hi)) if name == "nu" else ~((a >= lo) & (a <= hi))
+        outside = ~((a > lo) & (a < hi)) if name == "nu" else ~((a >= lo) & (a <= hi))
         if a.ndim == 0:
-            bad_dom |= bool(out)
+            bad_dom |= bool(outside)
             continue
         bad_finite |= ~np.isfinite(a)
         if name != "nu":
             bad_pos |= ~(a > 0)
-        bad_dom |= out
+        bad_dom |= outside
     nu = arrays["nu"]
     ones = np.ones(shape, dtype=bool)
     bad_nu = ~((nu > -1.0) & (nu < 0.5)) & ones

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 import numbers
-from typing import Callable, Iterable, TypeVar
+from typing import Callable, Iterable, TypeVar, cast
 
 import numpy as np
 
@@ -182,7 +182,8 @@ def whole(name: str, value, minimum: int | None = None, maximum: int | None = No
            else f">= {minimum}" if minimum is not None else f"<= {maximum}" if maximum is not None else "any")
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         raise ParameterError(f"{name} = {value!r} is invalid: it must be a whole number (int), allowed range {rng}")
-    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+    value_int = cast(int, value)  # a numbers.Integral: typeshed's ABC has no comparison operators
+    if (minimum is not None and value_int < minimum) or (maximum is not None and value_int > maximum):
         raise ParameterError(f"{name} = {value!r} is invalid: allowed range is {rng}")
     return int(value)
 

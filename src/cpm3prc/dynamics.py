@@ -73,11 +73,11 @@ STANDARD_GRAVITY = 9.80665
 class PartMasses(NamedTuple):
     """Masses of the parts of Eq. 38 [kg] (arrays broadcast like the inputs)."""
 
-    m0: np.ndarray  #: mobile platform
-    m1: np.ndarray  #: amplifier output block (moves with d)
-    m2: np.ndarray  #: one lever arm of the amplifier (pivots, tip moves with d)
-    m3: np.ndarray  #: amplifier input block (moves with q)
-    m4: np.ndarray  #: one R-R leg
+    m0: np.ndarray | float  #: mobile platform
+    m1: np.ndarray | float  #: amplifier output block (moves with d)
+    m2: np.ndarray | float  #: one lever arm of the amplifier (pivots, tip moves with d)
+    m3: np.ndarray | float  #: amplifier input block (moves with q)
+    m4: np.ndarray | float  #: one R-R leg
 
     @property
     def effective(self) -> np.ndarray:

@@ -36,12 +36,15 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from . import _validate as v
 from .errors import ParameterError
+
+if TYPE_CHECKING:
+    from .stage import HingeState
 
 __all__ = [
     "require_fe",
@@ -1281,9 +1284,9 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     vm = np.empty(3)
     vm_all = np.empty(3)
     for i in range(3):
-        k = np.full(3, p.k_pzt)
-        k[i] = 0.0
-        coef = np.linalg.solve(np.eye(3) + np.diag(k) @ C, np.eye(3)[:, i])
+        k_springs = np.full(3, p.k_pzt)
+        k_springs[i] = 0.0
+        coef = np.linalg.solve(np.eye(3) + np.diag(k_springs) @ C, np.eye(3)[:, i])
         u = Phi @ coef
         delta = float(C[i] @ coef)
         stiffness[i] = 1.0 / delta
@@ -1369,7 +1372,7 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
     return client.gather(futures)
 
 
-def compare_network(params, level: int | None = None, *, hinge_state: str = "plane_stress",
+def compare_network(params, level: int | None = None, *, hinge_state: HingeState = "plane_stress",
                     fe: FE3DResult | None = None) -> dict[str, Any]:
     """Network (:func:`cpm3prc.stage.analyse`) against the 3D FE on the same geometry:
     actuation stiffness [N/m] and amplification [-] (means over the three limbs), and

@@ -16,6 +16,7 @@ Notation: ``t`` thinnest thickness, ``r`` notch radius, ``w`` width, all [m];
 from __future__ import annotations
 
 import warnings
+from typing import cast
 
 import numpy as np
 
@@ -366,4 +367,4 @@ def buckling_stroke(params: CPMParameters, stiffness: float) -> float:
     """
     k = v.positive("stiffness (actuation stiffness)", stiffness, "N/m")
     out = buckling_load(params) / k
-    return float(out) if out.ndim == 0 else out
+    return float(out) if out.ndim == 0 else cast(float, out)  # an array of stiffnesses gives an array

@@ -41,7 +41,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, Literal, Mapping
+from typing import Any, Literal, Mapping, cast
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
@@ -293,7 +293,7 @@ class Body:
     def centroid(self) -> np.ndarray:
         """[m]"""
         m = sum(b.volume * b.centre for b in self.boxes) - sum(h.volume * h.centre for h in self.holes)
-        return m / self.volume
+        return cast(np.ndarray, m / self.volume)  # m is an array (sum of volume * centre)
 
     @property
     def inertia(self) -> np.ndarray:
@@ -812,9 +812,12 @@ def _profiles(p, d, limb, R, bodies, hinges) -> list[Profile]:
                 cl = Rinv @ c
                 notches.append((cl[iu], cl[iv], hg.r))
         out.append(Profile(f"limb{limb}_{plate}", limb, np.zeros(3), u_ax, v_ax, p.w,
-                           tuple(tuple(float(x) for x in q) for q in rects),
-                           tuple(tuple(float(x) for x in q) for q in notches),
-                           tuple(tuple(float(x) for x in q) for q in holes)))
+                           cast("tuple[tuple[float, float, float, float], ...]",
+                                tuple(tuple(float(x) for x in q) for q in rects)),
+                           cast("tuple[tuple[float, float, float], ...]",
+                                tuple(tuple(float(x) for x in q) for q in notches)),
+                           cast("tuple[tuple[float, float, float], ...]",
+                                tuple(tuple(float(x) for x in q) for q in holes))))
     return out
 
 

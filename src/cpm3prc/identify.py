@@ -119,7 +119,7 @@ def identify_mass_model(problem: Problem | None = None, table1: CPMParameters | 
     # Largest leg depth that leaves a positive platform mass.
     legs_only = dynamics.part_masses(design2.replace(leg_depth=1.0, platform_ratio=1e-12))
     spare = mass2 - float(dynamics.effective_mass(legs_only._replace(m0=0.0, m4=0.0)))
-    depth_max = spare / (dynamics.MASS_COEFFICIENTS[4] * legs_only.m4) * (1 - 1e-9)
+    depth_max = spare / (dynamics.MASS_COEFFICIENTS[4] * float(legs_only.m4)) * (1 - 1e-9)
     lo, hi = 1e-6, depth_max
     if slope(lo) * slope(hi) > 0:
         raise ConvergenceError(

@@ -14,7 +14,7 @@ and reports convert back with :meth:`CPMParameters.to_display_units`.
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -59,13 +59,25 @@ DOMAIN: dict[str, tuple[float, float, str]] = {
 }
 
 
-def _field(description: str, unit: str, *, display: str | None = None, **limits: float) -> Any:
+def _extra(info: Any, key: str, default: str | None = None) -> str:
+    """The string ``key`` of a field's ``json_schema_extra`` (``extra[key]``, or
+    ``extra.get(key, default)`` when a default is given).
+
+    pydantic types ``json_schema_extra`` as any JSON value or a callable; the
+    fields of cpm3prc's models always carry a dict of strings."""
+    extra = info.json_schema_extra
+    if not isinstance(extra, dict):
+        extra = {}
+    return cast(str, extra[key] if default is None else extra.get(key, default))
+
+
+def _field(description: str, unit: str, *, display: str | None = None, **limits: str) -> Any:
     """A required float field with its SI unit and display-unit family recorded.
 
     The bounds come from :data:`DOMAIN` (entry of the field named by ``key``)."""
     key = limits.pop("key")
     lo, hi, why = DOMAIN[key]
-    bounds = {"gt": lo, "lt": hi} if key == "nu" else {"ge": lo, "le": hi}
+    bounds: dict[str, Any] = {"gt": lo, "lt": hi} if key == "nu" else {"ge": lo, "le": hi}
     return Field(
         description=f"{description} [{unit}]; domain {lo:g} .. {hi:g} {unit if unit != '1' else ''}: {why}".replace(
             "  ", " "),
@@ -138,7 +150,7 @@ class CPMParameters(BaseModel):
     def _a_real_number(cls, value: Any, info: Any) -> Any:
         """Every field is one real number: unit-carrying objects are converted to the
         field's SI unit; bools, strings, complex numbers and arrays are refused."""
-        unit = cls.model_fields[info.field_name].json_schema_extra["unit"]  # type: ignore[index]
+        unit = _extra(cls.model_fields[info.field_name], "unit")
         name = f"{info.field_name} ({_describe(cls.model_fields[info.field_name])})"
         arr = _validate.as_float(name, value, "" if unit == "1" else unit)
         if arr.ndim:
@@ -217,12 +229,12 @@ class CPMParameters(BaseModel):
     @classmethod
     def field_unit(cls, name: str) -> str:
         """SI unit of field ``name``."""
-        return cls.model_fields[name].json_schema_extra["unit"]  # type: ignore[index]
+        return _extra(cls.model_fields[name], "unit")
 
     @classmethod
     def display_unit(cls, name: str) -> tuple[str, float]:
         """Display unit of field ``name`` and its factor to SI (value_SI = value * factor)."""
-        family = cls.model_fields[name].json_schema_extra["display"]  # type: ignore[index]
+        family = _extra(cls.model_fields[name], "display")
         return DISPLAY_UNITS[family]
 
     @classmethod
@@ -339,14 +351,14 @@ def _range_text(info: Any, unit: str) -> str:
     return ("finite and " + " and ".join(parts) + (f" {unit}" if unit else "")).strip()
 
 
-def _unknown_message(cls: type[CPMParameters], names: list[str]) -> str:
+def _unknown_message(cls: type[BaseModel], names: list[str]) -> str:
     return (
         f"unknown field(s) {', '.join(map(repr, names))} for {cls.__name__}; "
         f"valid fields: {', '.join(cls.model_fields)}"
     )
 
 
-def _format_validation_error(cls: type[CPMParameters], exc: ValidationError) -> str:
+def _format_validation_error(cls: type[BaseModel], exc: ValidationError) -> str:
     msgs = []
     unknown = []
     for err in exc.errors():
@@ -359,13 +371,13 @@ def _format_validation_error(cls: type[CPMParameters], exc: ValidationError) -> 
         if info is None or err["type"] == "value_error":  # our own checks: their message says it all
             msgs.append(str(err["msg"]).removeprefix("Value error, "))
             continue
-        unit = (info.json_schema_extra or {}).get("unit", "")  # type: ignore[union-attr]
+        unit = _extra(info, "unit", "")
         unit = "" if unit == "1" else unit
         if err["type"] == "missing":
             msgs.append(f"{name} ({_describe(info)}) is missing: give a value" + (f" in {unit}" if unit else ""))
         else:
-            extra = info.json_schema_extra or {}  # type: ignore[union-attr]
-            reason = f" ({extra['domain_reason']})" if extra.get("domain_reason") else ""  # type: ignore[union-attr]
+            why = _extra(info, "domain_reason", "")
+            reason = f" ({why})" if why else ""
             if err["type"] in ("literal_error", "enum"):
                 msgs.append(f"{name} ({_describe(info)}) = {err.get('input')!r} is invalid: {err['msg']}")
                 continue

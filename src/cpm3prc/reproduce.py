@@ -410,6 +410,7 @@ def format_table(table: list[Row]) -> str:
         rel = "-" if r.rel_error is None else f"{100 * r.rel_error:+.2f}%"
         match = "-"
         if r.kind == "analytic" and r.paper is not None:
+            assert r.acceptance is not None  # paper is set from printed, which sets acceptance
             match = "yes" if abs(r.model - r.paper) <= r.acceptance else "NO"
             if r.identified:
                 match = "ident."  # fitted to this number: not evidence

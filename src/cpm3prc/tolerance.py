@@ -53,7 +53,7 @@ import json
 import numbers
 from pathlib import Path
 from dataclasses import dataclass, field
-from typing import Callable, Literal, Mapping, NamedTuple, Sequence
+from typing import TYPE_CHECKING, Callable, Literal, Mapping, NamedTuple, Sequence, cast
 
 import numpy as np
 
@@ -124,7 +124,9 @@ class Normal:
 
 
 def _check_spread(name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (np.isfinite(value) and value >= 0):
+    # cast: a numbers.Real, whose typeshed ABC has no comparison operators (and numpy's stubs do not take it)
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (
+            np.isfinite(cast(float, value)) and cast(float, value) >= 0):
         raise ParameterError(
             f"{name} = {value!r} is invalid: a tolerance spread must be a finite number >= 0 "
             "(in the SI unit of the field, e.g. m for lengths)"
@@ -571,6 +573,8 @@ class _Plan:
     samples: int
     seed: int | None
     outputs: tuple
+    if TYPE_CHECKING:  # set in __post_init__, not a dataclass field
+        _children: dict[str, np.random.SeedSequence] = field(init=False)
 
     def columns(self, start: int, stop: int) -> dict:
         """The samples start..stop-1 of every field (toleranced ones as arrays)."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import warnings
+from typing import cast
 
 from . import _common as C
 
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
         if bad:
             notes.append(f"{name}: omitted ({', '.join(bad)} not finite for these inputs)")
             continue
-        models[name] = vals
+        models[name] = cast("dict[str, float | None]", vals)
     if args.fe:
         for plane in fe.PLANES:
             res = fe.solve_hinge(**si, plane=plane, level=args.fe_level)
@@ -154,8 +155,8 @@ def run(args: argparse.Namespace) -> int:
               f"E = {args.E:g} GPa, nu = {args.nu:g}, t/(2r) = {args.t / (2 * args.r):.4g}\n")
         head = f"{'model':<28}" + "".join(f"{k + ' [' + u + ']':>30}" for k, u in OUTPUT_KEYS.items())
         print(head)
-        for name, vals in models.items():
-            row = "".join(f"{vals[k]:>30.6g}" if vals.get(k) is not None else f"{'-':>30}" for k in OUTPUT_KEYS)
+        for name, model_vals in models.items():
+            row = "".join(f"{model_vals[k]:>30.6g}" if model_vals.get(k) is not None else f"{'-':>30}" for k in OUTPUT_KEYS)
             print(f"{name:<28}{row}")
         for n in notes:
             print(f"note: {n}")
