@@ -203,6 +203,32 @@ def test_network_and_3d_fe_on_the_same_geometry(small_stage):
     assert np.isfinite(cmp["stiffness_gap"])
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured at level 0 on Table 2 (l2 = l1/2): network 159.0 N/mm (plane strain; 143.5 in plane "
+    "stress) against the 3D FE's 119.6 N/mm, +33 % (+20 %); over six designs the gap is +8 % to +55 %. With the "
+    "bodies made 100x stiffer in the FE the two agree to 2-8 %: the network's rigid links and blocks (output "
+    "block, body D, legs, input block) miss that compliance (docs/fe3d.md)",
+)
+def test_network_actuation_stiffness_within_10_percent_of_the_3d_fe(small_stage):
+    cmp = fe3d.compare_network(_table2(), fe=small_stage)
+    assert abs(cmp["stiffness_gap"]) <= 0.10, cmp
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: Table 1's stage at level 0 needs about 3.7 M unknowns and ~131 GiB (its hinges are 32 t "
+    "wide and t = 0.5 mm), against the ~23 GiB of this machine: the fe3d_table1_* rows of reproduce --fe3d stay "
+    "empty (docs/fe3d.md)",
+)
+def test_table1_stage_fits_this_machine():
+    from cpm3prc import TABLE1
+
+    need = fe3d.stage_size(TABLE1, 0)["memory_bytes"]
+    avail = fe3d.available_memory()
+    assert avail is not None and need <= 0.8 * avail, (need, avail)
+
+
 def test_cli_fe_refuses_bad_level_and_leaves_no_file_when_the_solve_fails(monkeypatch, tmp_path, capsys):
     from cpm3prc.cli import main
 

@@ -1372,11 +1372,12 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
     return client.gather(futures)
 
 
-def compare_network(params, level: int | None = None, *, hinge_state: HingeState = "plane_stress",
+def compare_network(params, level: int | None = None, *, hinge_state: HingeState | None = None,
                     fe: FE3DResult | None = None) -> dict[str, Any]:
     """Network (:func:`cpm3prc.stage.analyse`) against the 3D FE on the same geometry:
     actuation stiffness [N/m] and amplification [-] (means over the three limbs), and
-    their relative gaps network/FE - 1."""
+    their relative gaps network/FE - 1.  ``hinge_state``: the network's (default: its own
+    default, plane strain for the exact hinges)."""
     import warnings
 
     from . import stage as _stage
@@ -1387,7 +1388,7 @@ def compare_network(params, level: int | None = None, *, hinge_state: HingeState
         fe = stage(params, level) if fe is None else fe
     k_n, k_f = float(np.mean(net.actuation_stiffness)), float(np.mean(fe.actuation_stiffness))
     a_n, a_f = float(np.mean(net.amplification)), float(np.mean(fe.amplification))
-    return {"design": _design_dict(params), "level": fe.level, "hinge_state": hinge_state,
+    return {"design": _design_dict(params), "level": fe.level, "hinge_state": net.hinge_state,
             "stiffness_network_N_per_m": k_n, "stiffness_fe3d_N_per_m": k_f, "stiffness_gap": k_n / k_f - 1.0,
             "amplification_network": a_n, "amplification_fe3d": a_f, "amplification_gap": a_n / a_f - 1.0}
 
