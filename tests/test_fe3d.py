@@ -161,10 +161,17 @@ def _table2():
     return TABLE2.replace(l2=TABLE2.l1 / 2)
 
 
+STEPS_SEEN: list = []
+
+
 @pytest.fixture(scope="module")
 def small_stage():
-    """Table 2 (l2 = l1/2) at the coarsest level (~1 min)."""
-    return fe3d.stage(_table2(), level=0)
+    """Table 2 (l2 = l1/2) at the coarsest level (~1 min); records the progress steps."""
+    return fe3d.stage(_table2(), level=0, progress=STEPS_SEEN.append)
+
+
+def test_stage_reports_each_step_to_its_progress_callback(small_stage):
+    assert STEPS_SEEN == list(fe3d.STAGE_STEPS)
 
 
 def test_symmetric_stage_has_three_equal_pzt_stiffnesses(small_stage):

@@ -77,3 +77,12 @@ def test_cli_pareto(capsys, tmp_path):
     assert len(pareto.ParetoResult.load(out)) == len(data["X"])
     assert main(["pareto", "--model", "geometric", "--pop-size", "20", "--generations", "5"]) == 0
     assert "model 'geometric'" in capsys.readouterr().out
+
+
+def test_progress_callback_counts_the_generations():
+    from cpm3prc.pareto import front
+    from cpm3prc.problem import Problem
+
+    seen = []
+    front(Problem(), pop_size=20, n_gen=5, seed=0, progress=seen.append)
+    assert seen == [1, 2, 3, 4, 5]

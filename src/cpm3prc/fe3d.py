@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -802,6 +802,8 @@ STAGE_ACROSS_T = (1.0, 1.25, 1.5, 2.0)
 #: machine (level 2) on stiffness and first frequency -- level 2 itself (docs/fe3d.md: Table 2,
 #: level 1 is 2.6 % stiffer than level 2; level 3 needs ~24 GB).
 STAGE_DEFAULT_LEVEL = 2
+#: The steps of :func:`stage`, in order, as reported to its ``progress`` callback.
+STAGE_STEPS = ("mesh", "assembly", "static", "modes")
 #: Quadratic tetrahedra per unit of V/s^3 in a region meshed at size s (gmsh's
 #: frontal-Delaunay; calibrated on Table 2 levels 0 and 1, benchmarks/fe3d.py).
 _TETS_PER_V_S3 = 13.0
@@ -1165,8 +1167,12 @@ def _design_dict(p) -> dict[str, float]:
 
 def stage(params, level: int | None = None, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
           pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8,
-          keep_fields: bool = False, body_stiffness_factor: float | dict[str, float] = 1.0) -> FE3DResult:
+          keep_fields: bool = False, body_stiffness_factor: float | dict[str, float] = 1.0,
+          progress: Callable[[str], None] | None = None) -> FE3DResult:
     """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
+
+    ``progress``, if given, is called with the name of each of the :data:`STAGE_STEPS` as it
+    finishes (``"mesh"``, ``"assembly"``, ``"static"``, ``"modes"``): the CLI's progress bar.
 
     Parameters
     ----------
@@ -1243,6 +1249,8 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     for k, f in factors.items():
         solid.E[solid.region_names.index(k)] *= float(f)
     timings["mesh"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("mesh")
     clamps = [f"hole:{h.name}" for h in geom.holes]
     couplings = []
     for seat in geom.pzt:
@@ -1252,12 +1260,16 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     t0 = time.perf_counter()
     model = Model(solid, clamps, couplings, mass=True)
     timings["assembly"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("assembly")
     t0 = time.perf_counter()
     B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
     sol = model.solve(B, solver=solver)
     Phi = sol.u  # full fields for a unit force along each PZT axis, all PZTs free
     C = np.array([[float(geom.pzt[i].axis @ sol.master[f"pzt:{i}"][:3, j]) for j in range(3)] for i in range(3)])
     timings["static"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("static")
     # platform nodes
     pdofs = model.region_dofs("platform")
     loc = model.doflocs
@@ -1305,6 +1317,8 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     modal = model.modes(n_modes, solver=solver)
     mode_platform = np.column_stack([platform_motion(modal.shapes[:, j]) for j in range(n_modes)])
     timings["modes"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("modes")
     mesh_stats = {"tetrahedra": solid.n_elements, "vertices": int(solid.mesh.nvertices),
                   "tetrahedra_in_hinges": int(np.sum(solid.region == 1)),
                   "tetrahedra_in_platform": int(np.sum(solid.region == 0)),

@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from typing import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -194,6 +195,7 @@ def front(
     pop_size: int = 100,
     n_gen: int = 400,
     seed: int | None = 0,
+    progress: Callable[[int], None] | None = None,
 ) -> ParetoResult:
     """Run NSGA-II (pymoo) on ``objectives`` of ``problem`` and return the feasible front.
 
@@ -204,6 +206,7 @@ def front(
     objectives : two or three of :data:`OBJECTIVES` (``"error"`` first is usual).
     pop_size, n_gen : NSGA-II population and generations (pop_size * n_gen evaluations).
     seed : pymoo's seed (same seed, same front on the same machine).
+    progress : called with the number of generations done after each one (the CLI's bar).
 
     Returns
     -------
@@ -240,7 +243,12 @@ def front(
             out["G"] = np.where(np.isnan(G), np.inf, G)
 
     t0 = time.perf_counter()
-    res = minimize(Front(), NSGA2(pop_size=int(pop_size)), ("n_gen", int(n_gen)), seed=seed, verbose=False)
+    def callback(algorithm) -> None:
+        if progress is not None:
+            progress(int(algorithm.n_gen))
+
+    res = minimize(Front(), NSGA2(pop_size=int(pop_size)), ("n_gen", int(n_gen)), seed=seed, verbose=False,
+                   callback=callback)
     seconds = time.perf_counter() - t0
     if res.X is None:
         X = np.empty((0, 5))

@@ -66,7 +66,12 @@ def run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            res = fe3d.stage(design, args.level, solver=args.solver)
+            with C.progress(args, len(fe3d.STAGE_STEPS), "fe", unit="step") as bar:
+                def step(name: str) -> None:
+                    bar.set_postfix_str(name)
+                    bar.update(1)
+
+                res = fe3d.stage(design, args.level, solver=args.solver, progress=step)
         except fe3d.FESolveError as exc:
             print(f"cpm3prc fe: error: {exc}", file=sys.stderr)
             if args.json:

@@ -10,7 +10,7 @@ __all__ = ["configure_parser", "run"]
 
 
 def configure_parser(subparsers) -> argparse.ArgumentParser:
-    p = C.add_command(subparsers, "pareto", run, progress=False,
+    p = C.add_command(subparsers, "pareto", run, progress=True,
                       help="NSGA-II front of accuracy (Eq. 45's error) against the first natural frequency",
                       json_help="print the front as JSON (errors too)")
     p.add_argument("--model", choices=("paper", "geometric"), default="paper",
@@ -34,7 +34,12 @@ def run(args: argparse.Namespace) -> int:
     problem = Problem(model=args.model)
     C.announce(args, f"NSGA-II: {args.pop_size} designs x {args.generations} generations "
                      f"({args.pop_size * args.generations} evaluations), a few seconds")
-    res = front(problem, objectives, pop_size=args.pop_size, n_gen=args.generations, seed=args.seed)
+    with C.progress(args, args.generations, "pareto", unit="generation") as bar:
+        def done(n: int) -> None:
+            bar.update(n - bar.n)
+
+        res = front(problem, objectives, pop_size=args.pop_size, n_gen=args.generations, seed=args.seed,
+                    progress=done)
     if args.json:
         data = res.as_dict()
         data.pop("problem")
