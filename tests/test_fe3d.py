@@ -225,15 +225,15 @@ def test_network_actuation_stiffness_within_10_percent_of_the_3d_fe(small_stage)
 @pytest.mark.xfail(
     strict=True,
     reason="measured: Table 1's stage at level 0 needs about 3.7 M unknowns and ~131 GiB (its hinges are 32 t "
-    "wide and t = 0.5 mm), against the ~23 GiB of this machine: the fe3d_table1_* rows of reproduce --fe3d stay "
-    "empty (docs/fe3d.md)",
+    "wide and t = 0.5 mm), against the 24 GiB of this project's machines: the fe3d_table1_* rows of reproduce "
+    "--fe3d stay empty (docs/fe3d.md)",
 )
 def test_table1_stage_fits_this_machine():
     from cpm3prc import TABLE1
 
     need = fe3d.stage_size(TABLE1, 0)["memory_bytes"]
-    avail = fe3d.available_memory()
-    assert avail is not None and need <= 0.8 * avail, (need, avail)
+    budget = 24 * 2**30  # this project's machines: 24 GiB (a fixed budget, not the host's free memory)
+    assert need <= 0.8 * budget, need
 
 
 def test_cli_fe_refuses_bad_level_and_leaves_no_file_when_the_solve_fails(monkeypatch, tmp_path, capsys):
@@ -248,7 +248,7 @@ def test_cli_fe_refuses_bad_level_and_leaves_no_file_when_the_solve_fails(monkey
 
     monkeypatch.setattr(fe3d, "stage", fail)
     out = tmp_path / "fe.json"
-    assert main(["fe", "--design", "table2", "--out", str(out), "--quiet"]) == 4
+    assert main(["fe", "--design", "table2", "--out", str(out), "--quiet"]) == 3
     assert not out.exists()
     assert "failed" in capsys.readouterr().err
 
@@ -293,3 +293,10 @@ def test_reproduce_rows_carry_ids_units_and_paper_values(small_stage, monkeypatc
     assert rows["fe3d_table2_workspace_edge"]["value"] == pytest.approx(small_stage.workspace_edge * 1e6)
     assert rows["fe3d_table2_parasitic_uz"]["unit"] == "um"
     assert all(r["kind"] == "fe3d" for r in rows.values())
+
+
+def test_the_safety_factor_has_one_value():
+    """fe3d's default n_a is the design problem's (Sec. 7, Eq. 24): one value, two layers."""
+    from cpm3prc.problem import Problem
+
+    assert fe3d.N_A == Problem.model_fields["n_a"].default

@@ -184,3 +184,30 @@ def test_cli_report_bad_input_exits_2(tmp_path, capsys, argv, message):
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "r.html").exists()
+
+
+def test_a_design_file_is_judged_by_its_own_problem(tmp_path, capsys):
+    """A design optimised with model="geometric" is reported with that model: its frequency is the
+    geometric model's (at the active bound, margin 0), not the paper model's, and the page says so."""
+    import json
+
+    from cpm3prc.cli import main
+    from cpm3prc.optimize import load_design_file
+
+    runs = tmp_path / "geo.json"
+    assert main(["optimize", "--model", "geometric", "--runs", "1", "--seed", "2", "--out", str(runs),
+                 "--quiet"]) in (0, 3)
+    capsys.readouterr()
+    file = load_design_file(runs)
+    page = tmp_path / "r.html"
+    assert main(["report", "--design-file", str(runs), "--html", str(page), "--json", "--no-figures"]) == 0
+    got = next(iter(json.loads(capsys.readouterr().out)["designs"].values()))
+    assert got["model"] == "geometric"
+    x = [getattr(file.design(), k) * 1e3 for k in ("a", "l1", "t", "r", "w")]
+    import numpy as np
+
+    assert got["performance"]["f1"] == pytest.approx(float(np.ravel(file.problem.frequency(x))[0]), rel=1e-9)
+    assert got["constraint_margins"]["freq_low"] == pytest.approx(0.0, abs=1e-3)  # the active bound
+    assert "model: geometric" in page.read_text()
+    with pytest.raises(ParameterError, match="problem must be a cpm3prc.problem.Problem"):
+        performance(TABLE2, problem="paper")

@@ -30,6 +30,10 @@ def write_atomic(path: str | os.PathLike, write: Callable[[IO[bytes]], object]) 
     gives (as ``open`` would, not mkstemp's 0600); replacing a file keeps its mode.
     """
     path = Path(path)
+    if path.is_dir():
+        from .errors import ParameterError
+
+        raise ParameterError(f"{path} is a directory: give a file name to write to")
     fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
     try:
         try:
@@ -51,3 +55,21 @@ def write_json_atomic(path: str | os.PathLike, data) -> None:
     """Write ``data`` as strict JSON (no NaN) to ``path`` atomically."""
     text = json.dumps(data, indent=2, allow_nan=False)
     write_atomic(path, lambda fh: fh.write(text.encode()))
+
+
+def read_json_result(path, what: str, build):
+    """Read the JSON file ``path`` and ``build(data)`` a result from it; any failure (missing or
+    unreadable file, not JSON, wrong shape) raises the library's ParameterError naming the file
+    and what was expected (``what``, e.g. "an OptimizationResult written by save()")."""
+    import json
+
+    from .errors import CPMValueError, ParameterError
+
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+        return build(data)
+    except CPMValueError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+        raise ParameterError(f"{str(path)!r} cannot be read as {what}: {type(exc).__name__}: {exc}") from None

@@ -65,6 +65,17 @@ __all__ = [
     "SOLVERS",
     "FESolveError",
     "available_memory",
+    "stage",
+    "stage_size",
+    "stage_mesh",
+    "FE3DResult",
+    "check_many",
+    "compare_network",
+    "reduced",
+    "reproduce_rows",
+    "hinge_size",
+    "plot_modes",
+    "STAGE_STEPS",
 ]
 
 #: Linear solvers offered (see the module docstring and docs/fe3d.md).
@@ -165,6 +176,10 @@ def _orient(p: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _layers(w: float, dx_edge: float, dx_max: float, growth: float = 1.25) -> np.ndarray:
     """Layer positions across a width w [m], centred on 0, graded from ``dx_edge`` at both
     free faces (the anticlastic boundary layers) to at most ``dx_max`` inside."""
+    if not (np.isfinite(w) and np.isfinite(dx_edge) and np.isfinite(dx_max) and w > 0 and dx_edge > 0
+            and dx_max > 0 and growth > 1.0):
+        raise ParameterError(f"layers across w = {w!r} m need positive, finite steps (dx_edge = {dx_edge!r} m, "
+                             f"dx_max = {dx_max!r} m) and growth > 1")
     half, x, dx, out = w / 2.0, 0.0, dx_edge, [0.0]
     while x + dx < half - 1e-12:
         x += dx
@@ -181,6 +196,11 @@ def _layers(w: float, dx_edge: float, dx_max: float, growth: float = 1.25) -> np
 def box_mesh(L: float, b: float, h: float, n: tuple[int, int, int]):
     """Structured tetrahedral mesh of the beam box x in [0, L], y in [-b/2, b/2],
     z in [-h/2, h/2] [m] with ``n`` = (nx, ny, nz) cells; returns a scikit-fem MeshTet."""
+    for name, val in (("L", L), ("b", b), ("h", h)):
+        v.positive(name, val, "m")
+    if len(n) != 3 or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= 10_000
+                          for k in n):
+        raise ParameterError(f"n = {n!r} is invalid: give three whole numbers of cells, 1 .. 10000 each")
     skfem = require_fe()
     nx, ny, nz = (int(k) for k in n)
     # 2D mesh of the (x, z) section... extrude along y: reuse the prism splitter
@@ -209,6 +229,13 @@ def hinge_mesh(t: float, r: float, w: float, *, ny: int, block_length: float | N
 
     Returns ``(MeshTet, is_block)``: ``is_block`` marks the elements of the end blocks.
     """
+    from .hinges import check_hinge
+
+    _, _, t, r, w = (float(x) for x in check_hinge(1.0, 0.3, t, r, w))  # geometry only: E, nu nominal
+    if isinstance(ny, bool) or not isinstance(ny, (int, np.integer)) or not 1 <= ny <= 64:
+        raise ParameterError(f"ny = {ny!r} is invalid: allowed range is a whole number 1 .. 64")
+    if block_length is not None:
+        block_length = float(v.positive("block_length", block_length, "m"))
     skfem = require_fe()
     from .fe import _mesh
 
@@ -762,9 +789,11 @@ def hinge_size(t: float, r: float, w: float, *, level: int = HINGE_DEFAULT_LEVEL
                block_length: float | None = None) -> tuple[int, int]:
     """(displacement unknowns, estimated peak memory [B]) of :func:`hinge`, without meshing."""
     from .fe import _mesh
+    from .hinges import check_hinge
 
+    _, _, t, r, w = (float(x) for x in check_hinge(1.0, 0.3, t, r, w))  # geometry only: E, nu nominal
     level = _check_int("level (3D hinge mesh level)", level, 0, HINGE_MAX_LEVEL)
-    bl = 0.5 * r if block_length is None else float(block_length)
+    bl = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))
     ny = 2 + level
     p2, tri = _mesh(float(t), float(r), ny, bl)  # 2D section only: cheap
     nl = _layers(float(w), min(t / ny, w / 2.0), max(2.0 * t, t / ny)).size
@@ -814,7 +843,7 @@ _DOFS_PER_TET = 5.9
 #: SuperLU peak memory model [B] = _LU_A * n_dofs ** _LU_P (fit on the stage meshes, benchmarks).
 _LU_A, _LU_P = 260.0, 1.33
 #: Default safety factor n_a of Eq. 24 (cpm3prc.problem.Problem.n_a).
-N_A = 1.25
+N_A = 1.25  # the safety factor of Sec. 7 (Eq. 24); the same default as cpm3prc.problem.Problem.n_a (a test checks)
 
 
 def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.ndarray, float]]]:
@@ -1134,10 +1163,10 @@ class FE3DResult:
 
     @classmethod
     def load(cls, path) -> "FE3DResult":
-        import json
+        """Read a result written by :meth:`save` (ParameterError for any other file)."""
+        from ._io import read_json_result
 
-        with open(path) as fh:
-            return cls.from_dict(json.load(fh))
+        return read_json_result(path, "an FE3DResult written by save()", cls.from_dict)
 
     def to_pandas(self):
         """One row per limb (stiffness, amplification, parasitic motion at full stroke,

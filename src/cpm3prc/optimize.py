@@ -243,8 +243,10 @@ class OptimizationResult:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "OptimizationResult":
-        """Read a result written by :meth:`save`."""
-        return cls.from_dict(json.loads(Path(path).read_text()))
+        """Read a result written by :meth:`save` (ParameterError for any other file)."""
+        from ._io import read_json_result
+
+        return read_json_result(path, "an OptimizationResult written by save()", cls.from_dict)
 
 
 def _problem_from_dict(data: dict) -> Problem:
@@ -687,6 +689,9 @@ def optimize(
         ``max_violation`` gives the smallest violation found.  Ctrl-C stops the
         run and returns the best design so far (``stop_reason="interrupted"``).
     """
+    if problem is not None and not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, got {type(problem).__name__} "
+                             f"{problem!r}; e.g. Problem(model='paper')")
     problem = Problem() if problem is None else problem
     cost = _unit_cost(problem, backend)
     settings = PSOSettings() if settings is None else settings

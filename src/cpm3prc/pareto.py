@@ -147,10 +147,16 @@ class ParetoResult:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "ParetoResult":
-        """Read a front written by :meth:`save`."""
-        data = json.loads(Path(path).read_text())
+        """Read a front written by :meth:`save` (ParameterError for any other file)."""
+        from ._io import read_json_result
+
+        return read_json_result(path, "a Pareto front written by save()", cls._from_data)
+
+    @classmethod
+    def _from_data(cls, data: dict) -> "ParetoResult":
         if data.get("schema") != "cpm3prc.pareto" or data.get("schema_version", 0) > SCHEMA_VERSION:
-            raise ParameterError(f"{str(path)!r} is not a cpm3prc Pareto front this version can read")
+            raise ParameterError("the file is not a cpm3prc Pareto front this version can read "
+                                 f"(schema {data.get('schema')!r}, version {data.get('schema_version')!r})")
         problem = Problem(**{**data["problem"], "base": CPMParameters(**data["problem"]["base"])})
         k = len(data["objectives"])
         return cls(objectives=tuple(data["objectives"]), X=np.reshape(data["X"], (-1, 5)),

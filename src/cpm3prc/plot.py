@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 import numpy as np
 
 from . import parasitic
+from .errors import ParameterError
 from .params import CPMParameters
 from .problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
@@ -554,8 +555,13 @@ def write_figures(
     from . import reproduce
     from .presets import TABLE1, TABLE2
 
+    from ._io import write_atomic
+
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
+    for name in FIGURE_FILES:  # refuse before the work what the final write would fail on
+        if (out / name).is_dir():
+            raise ParameterError(f"{out / name} is a directory: cannot write the figure {name} there")
     results = reproduce.protocol_runs() if results is None else list(results)
     table = reproduce.rows() if table is None else list(table)
     figures = {
@@ -569,9 +575,19 @@ def write_figures(
     written = []
     for filename, make in figures.items():
         path = out / filename
-        make().savefig(path, dpi=dpi)
+        fig = make()
+
+        def save(fh, fig=fig) -> None:
+            fig.savefig(fh, dpi=dpi, format="png")
+
+        write_atomic(path, save)  # no partial PNG at path
         written.append(path)
     return written
+
+
+#: The files :func:`write_figures` writes.
+FIGURE_FILES = ("parasitic_table1.png", "parasitic_table2.png", "design_space.png", "convergence.png",
+                "swarm_spread.png", "paper_vs_model.png")
 
 
 # --- the stage's geometry (issue 9) ------------------------------------------------------

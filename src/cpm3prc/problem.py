@@ -35,10 +35,10 @@ supplies l2, the hinge stiffness and the effective mass (:data:`MODELS`).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
 
 from . import _kernels as K
 from . import _validate as v
@@ -116,6 +116,14 @@ class Problem(BaseModel):
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bools(cls, value: Any, info: Any) -> Any:
+        """True is not a number here (a frequency, a factor): refuse it, as CPMParameters does."""
+        if isinstance(value, (bool, np.bool_)) and info.field_name not in ("base", "model", "l2_rule"):
+            raise ValueError(f"{info.field_name} = {value!r} is a bool, not a number")
+        return value
 
     base: CPMParameters = Field(description="non-optimised parameters, material and actuator (default: TABLE2)")
     model: str = Field("paper", description="model of l2, hinge stiffness and mass: " + " | ".join(MODELS))
@@ -392,6 +400,9 @@ class Problem(BaseModel):
 
     def _checked(self, X) -> np.ndarray:
         """X as a float array (5,) or (..., 5), finite, > 0, with beta = t/(2r) < 2.3 (else raise)."""
+        raw = np.asarray(X)
+        if raw.dtype.kind not in "iuf":  # complex, bool, strings, objects: refused by the validator
+            X = v.finite("X (designs)", X, "mm", shape_last=5)
         X = np.asarray(X, dtype=float)
         if X.ndim >= 1 and X.shape[-1] == len(VARIABLES):
             # one pass for the common, valid case; the exact messages below otherwise

@@ -66,7 +66,7 @@ QUANTITIES: dict[str, tuple[str, str, str, float, str]] = {
     "resolution": ("platform resolution (Sec. 4.4)", "m", "nm", 1e9, ".4g"),
     "sigma_peak": ("peak hinge stress at full stroke (Eq. 22)", "Pa", "MPa", 1e-6, ".4g"),
     "yield_margin": ("yield margin sigma_y / peak stress", "1", "", 1.0, ".3f"),
-    "elastic_margin": ("elastic-stroke margin (n_a = 1.25) / A_p Q", "1", "", 1.0, ".3f"),
+    "elastic_margin": ("elastic-stroke margin (the problem's n_a) / A_p Q", "1", "", 1.0, ".3f"),
     "P_cr": ("buckling load of one hinge (Eq. 1)", "N", "N", 1.0, ".0f"),
     "buckling_margin": ("buckling margin: stroke at P_cr over Q (Sec. 3.2)", "1", "", 1.0, ".3f"),
     "parasitic_e1": ("parasitic e1 = -u_x at A_p Q (Eq. 9)", "m", "µm", 1e6, ".4g"),
@@ -75,16 +75,17 @@ QUANTITIES: dict[str, tuple[str, str, str, float, str]] = {
     "parasitic_uz": ("net parasitic u_z = e2 - e3 at A_p Q (Eq. 15)", "m", "µm", 1e6, ".4g"),
 }
 
-_N_A = 1.25  # safety factor of Section 7
-
-
-def performance(params: CPMParameters) -> dict[str, float]:
+def performance(params: CPMParameters, problem: Problem | None = None) -> dict[str, float]:
     """Every performance number of one design, SI units (keys of :data:`QUANTITIES`).
 
     Parameters
     ----------
     params : CPMParameters
         The design.
+    problem : Problem or None
+        The design problem it belongs to (e.g. a design file's): its model gives the first
+        natural frequency (``model="geometric"``: the geometric masses, l2 = l1/A_p) and its
+        ``n_a`` the elastic margin.  Default ``Problem(base=params)``: the paper's model.
 
     Returns
     -------
@@ -95,6 +96,7 @@ def performance(params: CPMParameters) -> dict[str, float]:
     """
     if not isinstance(params, CPMParameters):
         raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
+    problem = _check_problem(problem, params)
     d_out = params.amplification * params.stroke  # full output displacement [m]
     K = statics.actuation_stiffness(params, "eq39")
     alpha = d_out / min(params.l, params.l1, params.a)
@@ -103,20 +105,29 @@ def performance(params: CPMParameters) -> dict[str, float]:
         sigma = float(flexure.sigma_max(params.E, params.t, params.r, alpha))
         e = parasitic.translations(params, d_out)
         out = {
-            "f1": float(np.min(dynamics.natural_frequencies(params))),
+            "f1": (float(np.min(dynamics.natural_frequencies(params))) if problem.model == "paper"
+                   else float(np.ravel(problem.frequency(_x_mm(params)))[0])),
             "K_act": float(K),
             "workspace_edge": float(workspace.workspace_edge(params)),
             "workspace_volume": float(workspace.workspace_volume(params)),
             "resolution": float(workspace.output_resolution(params)),
             "sigma_peak": sigma,
             "yield_margin": params.sigma_y / sigma,
-            "elastic_margin": float(workspace.elastic_stroke_limit(params, _N_A)) / d_out,
+            "elastic_margin": float(workspace.elastic_stroke_limit(params, problem.n_a)) / d_out,
             "P_cr": float(flexure.buckling_load(params)),
             "buckling_margin": float(flexure.buckling_stroke(params, K)) / params.stroke,
         }
     out |= {"parasitic_e1": float(e.e1), "parasitic_e2": float(e.e2), "parasitic_e3": float(e.e3),
             "parasitic_uz": float(e.u_z)}
     return out
+
+
+def _check_problem(problem, params: CPMParameters) -> Problem:
+    if problem is None:
+        return Problem(base=params)
+    if not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, got {type(problem).__name__}")
+    return problem
 
 
 def _x_mm(params: CPMParameters) -> np.ndarray:
@@ -140,7 +151,7 @@ def constraint_margins(params: CPMParameters, problem: Problem | None = None) ->
         The inequalities of :data:`cpm3prc.problem.INEQUALITIES`, then ``l1_equals_a``
         (-|l1 - a| / a) and ``bounds`` (-largest normalised distance outside the bounds).
     """
-    problem = Problem(base=params) if problem is None else problem
+    problem = _check_problem(problem, params)
     x = _x_mm(params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -227,7 +238,7 @@ figcaption { font-size: .9em; color: #444; }
 
 def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *,
                 title: str = "cpm3prc design report", figures: bool = True,
-                problem: Problem | None = None) -> Path:
+                problem: Problem | Mapping[str, Problem] | None = None) -> Path:
     """Write one self-contained HTML page comparing ``designs`` side by side.
 
     The page is :func:`html_page`; it is written atomically (no partial file at ``path``).
@@ -269,7 +280,7 @@ def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *
 
 
 def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc design report",
-              figures: bool = True, problem: Problem | None = None) -> str:
+              figures: bool = True, problem: Problem | Mapping[str, Problem] | None = None) -> str:
     """The self-contained HTML page of :func:`html_report`, as a string.
 
     Parameters
@@ -280,9 +291,10 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
         Page title.
     figures : bool
         Inline the figures (base64 PNG; needs matplotlib, the ``[plot]`` extra).
-    problem : Problem or None
-        Problem whose constraints are checked; default each design's own
-        ``Problem(base=design)``.
+    problem : Problem, Mapping[str, Problem] or None
+        Problem whose model and constraints each design is judged by: one for all, or one per
+        design name (e.g. each design file's own); default each design's own
+        ``Problem(base=design)``, the paper's model.  The page names each design's model.
 
     Returns
     -------
@@ -301,7 +313,10 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
         if not isinstance(d, CPMParameters):
             raise ParameterError(f"design {name!r} is a {type(d).__name__}, not a CPMParameters")
     names = list(designs)
-    head = "".join(f"<th>{html.escape(n)}</th>" for n in names)
+    given = {n: (problem.get(n) if isinstance(problem, Mapping) else problem) for n in names}
+    problems: dict[str, Problem] = {n: _check_problem(p, designs[n]) for n, p in given.items()}
+    head = "".join(f"<th>{html.escape(n)}<br><small>model: {html.escape(problems[n].model)}</small></th>"
+                   for n in names)
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
              f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
              f"<h1>{html.escape(title)}</h1>",
@@ -320,7 +335,7 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
     parts.append("</table>")
 
     # performance
-    perf = {n: performance(designs[n]) for n in names}
+    perf = {n: performance(designs[n], problems[n]) for n in names}
     parts.append(f"<h2>Performance</h2><table><tr><th>quantity</th><th>unit</th>{head}</tr>")
     for key, (label, _, unit, factor, fmt) in QUANTITIES.items():
         row = []
@@ -333,7 +348,7 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
     parts.append("</table><p>Margins are ratios: above 1 is safe, below 1 (red) is not.</p>")
 
     # constraints
-    margins = {n: constraint_margins(designs[n], problem) for n in names}
+    margins = {n: constraint_margins(designs[n], problems[n]) for n in names}
     parts.append("<h2>Constraints of Section 7: margin -g</h2>"
                  f"<table><tr><th>constraint</th><th>unit</th>{head}</tr>")
     for key, text in _CONSTRAINT_TEXT.items():

@@ -15,7 +15,8 @@ Examples::
 
 Exit codes: 0 ok; 1 the result could not be written where asked (saved elsewhere);
 2 bad input (a level beyond the range, a model larger than the memory -- refused before
-meshing, with the numbers); 4 the mesh or the solve failed (no output file is left).
+meshing, with the numbers); 3 the mesh or the solve failed: no valid answer (no output
+file is left).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from . import _common as C
 
 __all__ = ["configure_parser", "run"]
 
-EXIT_SOLVE = 4
+EXIT_SOLVE = C.EXIT_INVALID  # a failed mesh or solve is an invalid answer (docs/errors.md: exit 3)
 
 
 def configure_parser(subparsers) -> argparse.ArgumentParser:

@@ -82,13 +82,14 @@ def _catalogue_changes(items):
     return suffix, apply
 
 
-def _designs(args) -> dict:
+def _designs(args) -> tuple[dict, dict]:
     from pathlib import Path
 
     from ..presets import TABLE1, TABLE2
 
     sources = args.sources or [["preset", "table2", None]]
     designs = {}
+    problems = {}
     for kind, value, run_k in sources:
         if kind == "preset":
             label, design = ("Table 1", TABLE1) if value == "table1" else ("Table 2", TABLE2)
@@ -97,12 +98,15 @@ def _designs(args) -> dict:
                 raise C.UsageError(f"--design-file {value!r}: no such file", "design_file")
             from ..optimize import load_design_file
 
-            design = load_design_file(value).design(run=run_k)
+            file = load_design_file(value)
+            design = file.design(run=run_k)
             label = f"{Path(value).name}, run {run_k}" if run_k is not None else f"{Path(value).name}, best run"
         while label in designs:  # the same design twice keeps two columns
             label += "'"
         designs[label] = design
-    return designs
+        if kind != "preset" and file.problem is not None:  # judged by the file's own problem (its model)
+            problems[label] = file.problem
+    return designs, problems
 
 
 def run(args: argparse.Namespace) -> int:
@@ -112,8 +116,13 @@ def run(args: argparse.Namespace) -> int:
 
     out = C.check_output_path(args.html, "--html")
     suffix, apply = _catalogue_changes(args.set)
-    designs = {label + suffix: apply(d) for label, d in _designs(args).items()}
-    page = html_page(designs, figures=not args.no_figures).encode("utf-8")
+    found, found_problems = _designs(args)
+    designs = {label + suffix: apply(d) for label, d in found.items()}
+    # a design file's problem holds its model and targets; with --set the material changes, so its
+    # base follows the changed design
+    problems = {label + suffix: (p if not suffix else p.replace(base=designs[label + suffix]))
+                for label, p in found_problems.items()}
+    page = html_page(designs, figures=not args.no_figures, problem=problems).encode("utf-8")
     assert out is not None  # --html is required
 
     def write(path) -> None:
@@ -124,8 +133,10 @@ def run(args: argparse.Namespace) -> int:
     written = C.write_output(out, write, what="report")
     if args.json:
         C.emit_json({"html": str(out), "written": written,
-                     "designs": {n: {"parameters": d.model_dump(), "performance": performance(d),
-                                     "constraint_margins": constraint_margins(d)}
+                     "designs": {n: {"parameters": d.model_dump(),
+                                     "model": problems[n].model if n in problems else "paper",
+                                     "performance": performance(d, problems.get(n)),
+                                     "constraint_margins": constraint_margins(d, problems.get(n))}
                                  for n, d in designs.items()}})
     else:
         print(f"cpm3prc report: {len(designs)} design(s) ({', '.join(designs)}) -> {out}")

@@ -34,7 +34,12 @@ def run(args: argparse.Namespace) -> int:
             import matplotlib  # noqa: F401
         except ImportError:
             raise C.UsageError('--figures needs matplotlib: pip install "cpm3prc[plot]"', "figures") from None
-        C.check_output_path(args.figures, "--figures", directory=True)
+        folder = C.check_output_path(args.figures, "--figures", directory=True)
+        from ..plot import FIGURE_FILES
+
+        for name in FIGURE_FILES:  # each figure's own target, the way its final write would fail
+            if folder is not None and (folder / name).exists():
+                C.check_output_path(str(folder / name), "--figures")
     if args.fe3d_level is not None and not args.fe3d:
         raise C.UsageError("--fe3d-level needs --fe3d", "fe3d_level")
     if args.fe3d:
