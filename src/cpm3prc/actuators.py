@@ -29,10 +29,9 @@ Examples
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
-from .errors import ParameterError
+from . import _catalogue
 
 __all__ = ["Actuator", "ACTUATORS", "get", "names"]
 
@@ -118,12 +117,7 @@ _ENTRIES = [
 ACTUATORS: dict[str, Actuator] = {a.key: a for a in _ENTRIES}
 
 
-def _norm(name: str) -> str:
-    return re.sub(r"[\s_\-./]+", "", name).lower()
-
-
-_LOOKUP = {_norm(k): k for k in ACTUATORS}
-_LOOKUP.update({"pip17850": "p178_50", "p178": "p178_50"})
+_LOOKUP = _catalogue.index(ACTUATORS, {"pip17850": "p178_50", "p178": "p178_50"})
 
 
 def names() -> list[str]:
@@ -139,10 +133,4 @@ def get(name: str) -> Actuator:
     ParameterError
         For a name not in the catalogue; the message lists the catalogue.
     """
-    if not isinstance(name, str):
-        raise ParameterError(f"actuator name must be a string, got {name!r}")
-    key = _LOOKUP.get(_norm(name))
-    if key is None:
-        listing = "; ".join(f"{k} ({a.name})" for k, a in ACTUATORS.items())
-        raise ParameterError(f"unknown actuator {name!r}; the catalogue has: {listing}")
-    return ACTUATORS[key]
+    return _catalogue.get("actuator", name, ACTUATORS, _LOOKUP)

@@ -23,10 +23,9 @@ Examples
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
-from .errors import ParameterError
+from . import _catalogue
 
 __all__ = ["Material", "MATERIALS", "get", "names"]
 
@@ -139,11 +138,7 @@ _ALIASES = {
 }
 
 
-def _norm(name: str) -> str:
-    return re.sub(r"[\s_\-./]+", "", name).lower()
-
-
-_LOOKUP = {**{_norm(k): k for k in MATERIALS}, **_ALIASES}
+_LOOKUP = _catalogue.index(MATERIALS, _ALIASES)
 
 
 def names() -> list[str]:
@@ -159,10 +154,4 @@ def get(name: str) -> Material:
     ParameterError
         For a name not in the catalogue; the message lists the catalogue.
     """
-    if not isinstance(name, str):
-        raise ParameterError(f"material name must be a string, got {name!r}")
-    key = _LOOKUP.get(_norm(name))
-    if key is None:
-        listing = "; ".join(f"{k} ({m.name})" for k, m in MATERIALS.items())
-        raise ParameterError(f"unknown material {name!r}; the catalogue has: {listing}")
-    return MATERIALS[key]
+    return _catalogue.get("material", name, MATERIALS, _LOOKUP)
