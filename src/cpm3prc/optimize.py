@@ -39,7 +39,7 @@ import contextlib
 import json
 import os
 import sys
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Literal
 
@@ -529,6 +529,18 @@ class _StopRule:
         return None
 
 
+def _end_of_iteration(it: int, best: float, history: list, callback, bar, rule):
+    """The bookkeeping after one PSO iteration, the same in both loops: record the global best,
+    report it (callback, progress bar) and return the stop rule's reason, or None to go on."""
+    history.append(best)
+    if callback is not None:
+        callback(it, best)
+    if bar is not None:
+        bar.update(1)
+        bar.set_postfix(best=f"{best:.6g}", refresh=False)
+    return rule.update(best)
+
+
 def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None, callback=None):
     """The paper's PSO loop on the pyswarms backend, in the unit cube [0, 1]^ndim.
 
@@ -565,13 +577,7 @@ def _pso_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=None
                 swarm.current_cost = cost(swarm.position)
                 swarm.pbest_pos, swarm.pbest_cost = P.compute_pbest(swarm)
                 swarm.best_pos, swarm.best_cost = topology.compute_gbest(swarm)
-                history.append(float(swarm.best_cost))
-                if callback is not None:
-                    callback(it, history[-1])
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
-                reason = rule.update(history[-1])
+                reason = _end_of_iteration(it, float(swarm.best_cost), history, callback, bar, rule)
                 if reason is not None:
                     stop = reason
                     break
@@ -625,13 +631,7 @@ def _lean_loop(cost, ndim: int, settings: PSOSettings, seed: int | None, bar=Non
                 k = int(pbest_cost.argmin())  # Star.compute_gbest
                 if pbest_cost[k] < best_cost:
                     best_pos, best_cost = pbest_pos[k], pbest_cost[k]
-                history.append(float(best_cost))
-                if callback is not None:
-                    callback(it, history[-1])
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix(best=f"{history[-1]:.6g}", refresh=False)
-                reason = rule.update(history[-1])
+                reason = _end_of_iteration(it, float(best_cost), history, callback, bar, rule)
                 if reason is not None:
                     stop = reason
                     break
