@@ -887,7 +887,6 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
     # each hinge's three nested boxes: volume of the solid in each shell at its size
     p = geom.params
     Vh = sum(h.volume for h in geom.hinges)
-    n_h = len(geom.hinges)
     shells = []
     prev = 0.0
     for k in range(3):

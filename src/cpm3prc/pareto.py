@@ -27,12 +27,10 @@ bound eta f_mech = f_max / 15 (or another active constraint).
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from typing import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 

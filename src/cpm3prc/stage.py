@@ -209,7 +209,7 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
     across it (the stack's guide).  PZT ``free_pzt`` (an int, or ``"all"``) gets no
     axial stiffness; ``pzt="free"`` frees them all.
     """
-    p, d = geom.params, geom.dims
+    p = geom.params
     node: dict[str, int] = {}
     count = 2
     for b in geom.bodies:
