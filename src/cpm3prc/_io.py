@@ -22,6 +22,30 @@ def _umask() -> int:
     return old
 
 
+def new_file_mode(path: str | os.PathLike) -> int:
+    """The mode a file written at ``path`` gets: an existing file's own, else 0666 less the
+    umask (as ``open`` would give, not mkstemp's 0600)."""
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except FileNotFoundError:
+        return 0o666 & ~_umask()
+
+
+def temp_beside(path: str | os.PathLike, suffix: str = ".tmp") -> Path:
+    """An empty temporary file in ``path``'s folder (same file system, so a rename is atomic),
+    for writers that need a path rather than a file handle (gmsh, ezdxf)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=suffix)
+    os.close(fd)
+    return Path(tmp)
+
+
+def publish(tmp: str | os.PathLike, final: str | os.PathLike) -> None:
+    """Give ``tmp`` the mode of :func:`new_file_mode` (``final``) and rename it onto ``final``."""
+    os.chmod(tmp, new_file_mode(final))
+    os.replace(tmp, final)
+
+
 def write_atomic(path: str | os.PathLike, write: Callable[[IO[bytes]], object]) -> None:
     """Call ``write(fh)`` on a temporary binary file, then rename it to ``path``.
 
@@ -36,11 +60,7 @@ def write_atomic(path: str | os.PathLike, write: Callable[[IO[bytes]], object]) 
         raise ParameterError(f"{path} is a directory: give a file name to write to")
     fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
     try:
-        try:
-            mode = stat.S_IMODE(os.stat(path).st_mode)
-        except FileNotFoundError:
-            mode = 0o666 & ~_umask()
-        os.chmod(tmp, mode)
+        os.chmod(tmp, new_file_mode(path))
         with os.fdopen(fd, "wb") as fh:
             write(fh)
             fh.flush()

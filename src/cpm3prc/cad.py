@@ -29,6 +29,7 @@ from typing import Any, Iterator, Literal
 
 import numpy as np
 
+from ._io import publish, temp_beside
 from .errors import CPMValueError, GeometryError
 
 __all__ = ["export_step", "export_dxf", "profile_outline", "Loop", "read_step_volume", "dxf_area"]
@@ -73,25 +74,6 @@ def _probe(directory: Path, label: str) -> None:
     except OSError as exc:
         raise CPMValueError(f"{label}: directory {str(directory)!r} is not writable "
                             f"({exc.strerror or exc})") from None
-
-
-def _publish(tmp: Path, final: Path) -> None:
-    """Rename ``tmp`` to ``final`` with the mode a new file would get (mkstemp makes
-    0600 files): an existing file's mode, else 0666 less the umask."""
-    try:
-        mode = final.stat().st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    os.chmod(tmp, mode)
-    os.replace(tmp, final)
-
-
-def _temp_beside(path: Path, suffix: str) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
-    os.close(fd)
-    return Path(tmp)
 
 
 @contextlib.contextmanager
@@ -155,7 +137,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
     target = _check_file(path, "STEP")
     from ._occ import build_occ, gmsh_session
 
-    tmp = _temp_beside(target, ".step")
+    tmp = temp_beside(target, ".step")
     try:
         with gmsh_session("cpm3prc-step") as gmsh:
             occ_model = build_occ(geom, fragment=(solids == "fragmented"), scale=1e3)
@@ -174,7 +156,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
                 gmsh.write(str(tmp))
         if tmp.stat().st_size == 0:
             raise OSError(f"gmsh wrote an empty STEP file for {str(target)!r}")
-        _publish(tmp, target)
+        publish(tmp, target)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -411,11 +393,11 @@ def export_dxf(geom: Any, directory: str | os.PathLike) -> list[Path]:
     try:
         for p, doc in docs:
             final = target / f"{p.name}.dxf"
-            tmp = _temp_beside(final, ".dxf")
+            tmp = temp_beside(final, ".dxf")
             temps.append((tmp, final))
             doc.saveas(tmp)
         for tmp, final in temps:
-            _publish(tmp, final)
+            publish(tmp, final)
     except BaseException:
         for tmp, _ in temps:
             tmp.unlink(missing_ok=True)
