@@ -4,6 +4,19 @@ import pytest
 import cpm3prc
 
 
+def run_cli(argv, capsys):
+    """Run ``cpm3prc argv`` in-process: (exit code, stdout, stderr).  Usage errors that argparse
+    reports leave ``main`` through SystemExit, with the same code, and count the same."""
+    from cpm3prc.cli import main
+
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
 def printed_tolerance(printed: str) -> float:
     """Half a unit of the last printed digit: '27.55' -> 0.005, '468' -> 0.5."""
     decimals = len(printed.split(".")[1]) if "." in printed else 0

@@ -10,7 +10,7 @@ import pytest
 
 from cpm3prc import _chunks
 from cpm3prc.cli import _common as C
-from cpm3prc.cli import main
+from conftest import run_cli
 from cpm3prc.params import DOMAIN, CPMParameters
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
@@ -56,11 +56,7 @@ def _examples():
 @pytest.mark.parametrize("command, code, message", _examples(), ids=[e[0][8:40] for e in _examples()])
 def test_documented_examples(command, code, message, use_json, capsys):
     argv = shlex.split(command)[1:] + (["--json"] if use_json else [])
-    try:
-        got = main(argv)
-    except SystemExit as exc:
-        got = exc.code
-    out, err = capsys.readouterr()
+    got, out, err = run_cli(argv, capsys)
     assert got == code, (command, out, err)
     assert message in err, err
     assert "Traceback" not in err

@@ -291,16 +291,10 @@ def test_plot_geometry_iso_and_given_axes_and_bad_view():
 
 import json  # noqa: E402
 
-from cpm3prc.cli import main  # noqa: E402
+from conftest import run_cli  # noqa: E402
 
 
-def _cli(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+_cli = run_cli  # conftest: (code, stdout, stderr) of cpm3prc argv
 
 
 @pytest.fixture(scope="module")

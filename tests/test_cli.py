@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from conftest import run_cli
 from cpm3prc.cli import build_parser, commands, main
 
 #: (argv, exit code, part of the message) -- all refused before any long work starts.
@@ -97,13 +98,7 @@ CASES = {
 }
 
 
-def _run(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+_run = run_cli  # conftest: (code, stdout, stderr) of cpm3prc argv
 
 
 def _cases():

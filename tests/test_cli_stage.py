@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cpm3prc import TABLE1, geometry, stage
+from conftest import run_cli
 from cpm3prc.cli import main
 
 
@@ -39,10 +40,7 @@ def test_stage_text_and_options(capsys):
     (["stage", "--run", "2"], "--run needs --design-file"),
 ])
 def test_stage_bad_input_exits_2_with_json_error(capsys, argv, message):
-    try:
-        code = main(argv + ["--json"])
-    except SystemExit as exc:  # argparse-level errors leave through SystemExit, with the same code
-        code = exc.code
+    code, out, _ = run_cli(argv + ["--json"], capsys)
     assert code == 2
-    err = json.loads(capsys.readouterr().out)["error"]
+    err = json.loads(out)["error"]
     assert message in err["message"]

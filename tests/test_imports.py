@@ -121,22 +121,5 @@ def _cycles(graph):
 
 
 def test_no_import_cycles():
-    seen, stack, cycles = set(), [], []
-
-    def visit(m):
-        if m in stack:
-            cycles.append(stack[stack.index(m):] + [m])
-            return
-        if m in seen:
-            return
-        seen.add(m)
-        stack.append(m)
-        for t in sorted(TOP[m]):
-            if t.startswith(m + "."):  # a package importing its own submodule is no cycle
-                continue
-            visit(t)
-        stack.pop()
-
-    for m in sorted(MODULES):
-        visit(m)
+    cycles = _cycles(TOP)  # the imports that run when a module is imported
     assert not cycles, cycles

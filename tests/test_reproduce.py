@@ -5,7 +5,7 @@ import pytest
 from cpm3prc import TABLE1, flexure, statics
 from cpm3prc.cli import main
 from cpm3prc.reproduce import format_table, rows
-from conftest import printed_tolerance
+from conftest import printed_tolerance, run_cli
 
 REQUIRED_IDS = {"eq1_buckling_load", "eq1_buckling_stroke", "eq35_actuation_force", "workspace_edge"}
 
@@ -157,8 +157,5 @@ def test_fe3d_rows_are_wired_into_the_table(monkeypatch, capsys):
 
 
 def test_fe3d_level_needs_fe3d(capsys):
-    try:
-        code = main(["reproduce", "--fe3d-level", "1", "--json"])
-    except SystemExit as exc:
-        code = exc.code
-    assert code == 2 and "--fe3d-level needs --fe3d" in json.loads(capsys.readouterr().out)["error"]["message"]
+    code, out, _ = run_cli(["reproduce", "--fe3d-level", "1", "--json"], capsys)
+    assert code == 2 and "--fe3d-level needs --fe3d" in json.loads(out)["error"]["message"]
