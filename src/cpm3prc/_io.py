@@ -40,6 +40,14 @@ def temp_beside(path: str | os.PathLike, suffix: str = ".tmp") -> Path:
     return Path(tmp)
 
 
+def probe_writable(directory: str | os.PathLike, name: str = "x") -> None:
+    """Create and remove a temporary file in ``directory``, the way :func:`write_atomic` and
+    :func:`temp_beside` will write there; raises the OSError a real write would meet."""
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{name}.", suffix=".tmp")
+    os.close(fd)
+    os.unlink(tmp)
+
+
 def publish(tmp: str | os.PathLike, final: str | os.PathLike) -> None:
     """Give ``tmp`` the mode of :func:`new_file_mode` (``final``) and rename it onto ``final``."""
     os.chmod(tmp, new_file_mode(final))

@@ -22,14 +22,13 @@ import contextlib
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Literal
 
 import numpy as np
 
-from ._io import publish, temp_beside
+from ._io import probe_writable, publish, temp_beside
 from .errors import CPMValueError, GeometryError
 
 __all__ = ["export_step", "export_dxf", "profile_outline", "Loop", "read_step_volume", "dxf_area"]
@@ -68,9 +67,7 @@ def _probe(directory: Path, label: str) -> None:
     if not directory.is_dir():
         raise CPMValueError(f"{label}: directory {str(directory)!r} does not exist")
     try:
-        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".cpm3prc-probe.", suffix=".tmp")
-        os.close(fd)
-        os.unlink(tmp)
+        probe_writable(directory, "cpm3prc-probe")
     except OSError as exc:
         raise CPMValueError(f"{label}: directory {str(directory)!r} is not writable "
                             f"({exc.strerror or exc})") from None

@@ -394,10 +394,10 @@ def check_output_path(value: str | None, option: str = "--out", *, directory: bo
         probe_dir = path.resolve().parent
         if not probe_dir.is_dir():
             raise UsageError(f"{option} {value!r}: directory {str(probe_dir)!r} does not exist or is not writable", field)
+    from .._io import probe_writable
+
     try:
-        fd, tmp = tempfile.mkstemp(dir=probe_dir, prefix=f".{path.name or 'x'}.", suffix=".tmp")
-        os.close(fd)
-        os.unlink(tmp)
+        probe_writable(probe_dir, path.name or "x")
     except OSError as exc:
         raise UsageError(f"{option} {value!r}: directory {str(probe_dir)!r} does not exist or is not writable "
                          f"({exc.strerror or exc})", field) from None
