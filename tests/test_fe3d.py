@@ -47,6 +47,27 @@ def test_block_assembly_equals_scikit_fem_forms():
         assert abs(M - M_ref).max() <= 1e-12 * abs(M_ref).max()
 
 
+def test_the_direct_solvers_agree_and_refuse_an_unheld_model():
+    """PARDISO (Cholesky, the default when pypardiso is installed) and SuperLU give the same
+    cantilever; a model free to move rigidly is refused by both with FESolveError."""
+    import pypardiso  # noqa: F401  (in the [fe] extra, so in [test]: a missing install must fail)
+
+    L, b, h = 0.02, 0.002, 0.003
+    _mesh, solid = _beam(L, b, h, (10, 2, 2))
+    model = fe3d.Model(solid, ["root"], [("tip", np.array([L, b / 2, h / 2]), np.zeros(6), np.eye(3))])
+    F = model.master_load("tip", np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
+    assert model.solve(F).solver == "pardiso"  # "direct" prefers PARDISO
+    sols = {s: model.solve(F, solver=s) for s in ("pardiso", "superlu")}
+    assert {s.solver for s in sols.values()} == {"pardiso", "superlu"}
+    np.testing.assert_allclose(sols["pardiso"].u, sols["superlu"].u, rtol=0, atol=1e-9 * np.abs(sols["superlu"].u).max())
+    free = fe3d.Model(solid, [], [])
+    for s in ("pardiso", "superlu"):
+        with pytest.raises(fe3d.FESolveError, match="not held"):
+            free.solve(np.ones(free.n_q), solver=s)
+    with pytest.raises(ParameterError, match="pardiso"):
+        model.solve(F, solver="cholmod")
+
+
 def test_cantilever_tip_stiffness_against_timoshenko():
     """Uniform shear traction P/A on the tip face, deflection = work-conjugate mean of u_z;
     Timoshenko: P L^3 / (3 E I) + P L / (kappa G A), Cowper's kappa = 10(1+nu)/(12+11nu)."""

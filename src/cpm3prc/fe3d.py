@@ -20,8 +20,10 @@ SOLID186/187 elements, the six fixing holes clamped) built from free libraries:
   axis, see :func:`stage`), be held (rigid guide) or free;
 * **rigid fit**: the platform's motion is the least-squares rigid motion
   :math:`\min_{U,\Theta} \sum_i |u_i - U - \Theta \times (x_i - c)|^2` over its nodes;
-* **solvers**: ``"direct"`` (SuperLU, ``scipy.sparse.linalg.splu``: one factorisation
-  serves every load case and the shift-invert of the modal solve) and ``"amg"``
+* **solvers**: ``"direct"`` (a sparse Cholesky factorisation by Intel MKL PARDISO through
+  ``pypardiso`` when it is installed -- it is in the ``[fe]`` extra -- else SuperLU,
+  ``scipy.sparse.linalg.splu``; one factorisation serves every load case and the
+  shift-invert of the modal solve; ``"pardiso"`` and ``"superlu"`` ask for one of them) and ``"amg"``
   (conjugate gradient preconditioned by ``pyamg.smoothed_aggregation_solver`` with the
   six rigid-body modes as near-null space, Vanek, Mandel & Brezina 1996); modes by
   ``scipy.sparse.linalg.eigsh`` in shift-invert mode about 0 (direct), or LOBPCG
@@ -78,8 +80,10 @@ __all__ = [
     "STAGE_STEPS",
 ]
 
-#: Linear solvers offered (see the module docstring and docs/fe3d.md).
-SOLVERS = ("direct", "amg")
+#: Linear solvers offered (see the module docstring and docs/fe3d.md): ``"direct"`` is PARDISO
+#: when ``pypardiso`` imports, else SuperLU.
+SOLVERS = ("direct", "pardiso", "superlu", "amg")
+_DIRECT = ("direct", "pardiso", "superlu")
 #: Largest refinement level of :func:`hinge` (``ny = 2 + level`` elements across t).
 HINGE_MAX_LEVEL = 4
 
@@ -301,6 +305,81 @@ def _rigid_block(d: np.ndarray) -> np.ndarray:
     return np.array([[1, 0, 0, 0, dz, -dy], [0, 1, 0, -dz, 0, dx], [0, 0, 1, dy, -dx, 0]], dtype=float)
 
 
+def _have_pardiso() -> bool:
+    try:
+        import pypardiso  # noqa: F401
+    except (ImportError, OSError):  # OSError: the wheel's libmkl_rt did not load
+        return False
+    return True
+
+
+class _SuperLUFactor:
+    """SuperLU (``scipy.sparse.linalg.splu``) of an SPD matrix: MMD ordering on A^T + A,
+    symmetric mode, no pivoting (docs/fe3d.md: 2.4x faster than the COLAMD default)."""
+
+    name = "superlu"
+
+    def __init__(self, A) -> None:
+        from scipy.sparse.linalg import splu
+
+        try:
+            self._lu = splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True})
+        except RuntimeError as exc:  # "Factor is exactly singular"
+            raise FESolveError(f"the stiffness matrix could not be factorised ({exc}): the model "
+                               "is not held against a rigid-body motion") from None
+        self.factor_bytes = int(self._lu.L.nnz + self._lu.U.nnz) * 12
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._lu.solve(np.asarray(b, float))
+
+
+class _PardisoFactor:
+    """Sparse Cholesky (LL^T, real symmetric positive definite: PARDISO matrix type 2) by
+    Intel MKL PARDISO through ``pypardiso``, METIS nested-dissection ordering (PARDISO's
+    default).  Only the upper triangle is passed, as PARDISO's symmetric types require."""
+
+    name = "pardiso"
+
+    def __init__(self, A) -> None:
+        import pypardiso
+        from scipy import sparse
+
+        self._A = sparse.triu(A, format="csr")
+        self._A.sort_indices()
+        self._s = pypardiso.PyPardisoSolver(mtype=2)
+        try:
+            self._s.factorize(self._A)
+        except pypardiso.pardiso_wrapper.PyPardisoError as exc:  # -4: zero pivot (not positive definite)
+            raise FESolveError(f"the stiffness matrix could not be factorised (PARDISO: {exc}): the model "
+                               "is not held against a rigid-body motion") from None
+        # iparm(15..17), 1-based: peak memory of the analysis, permanent and factor memory [KB]
+        ip = self._s.iparm
+        self.factor_bytes = int(max(ip[14], ip[15] + ip[16])) * 1024
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        b = np.asfortranarray(np.asarray(b, float))
+        # phase 33 (solve with the stored factors) directly: pypardiso's solve() would hash
+        # the whole matrix on every call to check it is the factorised one
+        self._s.set_phase(33)
+        return self._s._call_pardiso(self._A, b)
+
+    def __del__(self) -> None:  # release MKL's memory with the factors
+        try:
+            self._s.free_memory(everything=False)
+        except Exception:
+            pass
+
+
+def _factorise(A, solver: str):
+    """A direct factorisation of the SPD matrix A for ``solver`` in :data:`_DIRECT`."""
+    if solver == "superlu" or (solver == "direct" and not _have_pardiso()):
+        return _SuperLUFactor(A)
+    if not _have_pardiso():
+        raise ImportError("solver='pardiso' needs pypardiso (in the [fe] extra): pip install 'cpm3prc[fe]'")
+    return _PardisoFactor(A)
+
+
 class Model:
     """3D linear elasticity of a :class:`Solid` with clamps, rigid couplings and springs.
 
@@ -464,8 +543,16 @@ class Model:
         F2 = F.reshape(self.n_q, -1)
         t0 = time.perf_counter()
         iters: list[int] = []
-        if solver == "direct":
-            Q = self._direct().solve(F2)
+        if solver in _DIRECT:
+            Q = self._direct(solver).solve(F2)
+            # a singular K (a rigid-body motion left free) is not always caught by the
+            # factorisation (rounding leaves tiny pivots): check the residual of every case
+            res = np.linalg.norm(self.Kq @ Q - F2, axis=0)
+            if np.any(~np.isfinite(res)) or np.any(res > 1e-6 * np.linalg.norm(F2, axis=0) + 1e-300):
+                raise FESolveError("the direct solve left a residual of "
+                                   f"{float(np.nanmax(res / (np.linalg.norm(F2, axis=0) + 1e-300))):.3g} "
+                                   "(relative; allowed <= 1e-6): the model is not held against a "
+                                   "rigid-body motion, or the stiffness is singular to rounding")
         else:
             from scipy.sparse.linalg import cg
 
@@ -494,19 +581,14 @@ class Model:
                                "(a rigid-body motion is free) or the mesh is degenerate")
         u = self.P @ Q
         masters = {cp.name: self.master_motion(cp.name, Q) for cp in self.couplings}
-        return StaticSolution(u=u, master=masters, solver=solver, seconds=time.perf_counter() - t0,
+        used = self._lu.name if solver in _DIRECT else solver
+        return StaticSolution(u=u, master=masters, solver=used, seconds=time.perf_counter() - t0,
                               iterations=iters)
 
-    def _direct(self):
-        if self._lu is None:
-            from scipy.sparse.linalg import splu
-
-            try:
-                self._lu = splu(self.Kq, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                options={"SymmetricMode": True})
-            except RuntimeError as exc:  # "Factor is exactly singular"
-                raise FESolveError(f"the stiffness matrix could not be factorised ({exc}): the model "
-                                   "is not held against a rigid-body motion") from None
+    def _direct(self, solver: str = "direct"):
+        """The factorisation of Kq (made once, kept for the later solves and the modes)."""
+        if self._lu is None or (solver != "direct" and self._lu.name != solver):
+            self._lu = _factorise(self.Kq, solver)
         return self._lu
 
     def _amg_solver(self):
@@ -527,8 +609,8 @@ class Model:
 
         t0 = time.perf_counter()
         n = int(n)
-        if solver == "direct":
-            lu = self._direct()
+        if solver in _DIRECT:
+            lu = self._direct(solver)
             op = LinearOperator(self.Kq.shape, matvec=lu.solve, dtype=float)
             lam, phi = eigsh(self.Kq, k=n, M=self.Mq, sigma=0.0, which="LM", OPinv=op, tol=tol)
         else:
@@ -545,7 +627,8 @@ class Model:
         # mass-normalise
         phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, self.Mq @ phi))
         freqs = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
-        return ModalSolution(frequencies=freqs, shapes=self.P @ phi, solver=solver,
+        used = self._lu.name if solver in _DIRECT else solver
+        return ModalSolution(frequencies=freqs, shapes=self.P @ phi, solver=used,
                              seconds=time.perf_counter() - t0)
 
     # --- post-processing ------------------------------------------------------------
@@ -740,7 +823,7 @@ def hinge(E, nu, t, r, w, *, level: int = HINGE_DEFAULT_LEVEL, block_length: flo
         end blocks' length [m] (default r/2), modulus ``block_stiffness_factor``
         x E (default 1000: the rigid links of the beam models, as :mod:`cpm3prc.fe`)
     solver : str
-        ``"direct"`` or ``"amg"``
+        one of :data:`SOLVERS` (``"direct"``: PARDISO if installed, else SuperLU)
 
     Raises
     ------
@@ -1210,7 +1293,8 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
         Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t);
         default :data:`STAGE_DEFAULT_LEVEL`.
     solver : str
-        ``"direct"`` (default) or ``"amg"``.
+        ``"direct"`` (default: PARDISO when ``pypardiso`` is installed, else SuperLU),
+        ``"pardiso"``, ``"superlu"`` or ``"amg"``; the result records the one used.
     n_modes : int
         number of natural frequencies [-], 1 .. 20.
     pzt_modes : str
@@ -1353,8 +1437,9 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
                   "elements_across_t": STAGE_ACROSS_T[level], "body_size_m": solid.info["body_size_m"],
                   "curved": bool(solid.info["curved"]), "estimated_n_dofs": est["n_dofs"],
                   "estimated_memory_bytes": est["memory_bytes"],
+                  "factor_bytes": int(getattr(model._lu, "factor_bytes", 0)),
                   "von_mises_max_anywhere_Pa": vm_all.tolist()}
-    return FE3DResult(design=_design_dict(p), level=level, across_t=STAGE_ACROSS_T[level], solver=solver,
+    return FE3DResult(design=_design_dict(p), level=level, across_t=STAGE_ACROSS_T[level], solver=modal.solver,
                       pzt_modes=pzt_modes, actuation_stiffness=stiffness, transmission=transmission,
                       frequencies=modal.frequencies, mode_platform=mode_platform, von_mises_max=vm,
                       sigma_allowed=p.sigma_y / n_a, stroke=p.stroke, pzt_resolution=p.pzt_resolution,
@@ -1394,7 +1479,7 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
     level : int
         mesh level of :func:`stage` (checked before anything runs).
     solver : str
-        ``"direct"`` or ``"amg"``.
+        one of :data:`SOLVERS` (as :func:`stage`).
 
     Returns
     -------
