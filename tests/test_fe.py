@@ -99,10 +99,10 @@ def test_missing_scikit_fem_message(monkeypatch):
 
 
 def test_cli_fe_entries(capsys):
-    from cpm3prc import cli_hinge
+    from cpm3prc.cli import hinge as cli_hinge
 
     p = argparse.ArgumentParser(prog="cpm3prc")
-    cli_hinge.register(p.add_subparsers(dest="command", required=True))
+    cli_hinge.configure_parser(p.add_subparsers(dest="command", required=True))
     args = p.parse_args(["hinge", "--t", "0.5", "--r", "5", "--w", "16", "--E", "113.8",
                          "--nu", "0.342", "--fe", "--fe-level", "2", "--json"])
     assert args.func(args) == 0

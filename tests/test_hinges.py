@@ -1,4 +1,4 @@
-"""Tests of cpm3prc.hinges (closed forms vs quadrature, limits, errors) and cpm3prc.cli_hinge."""
+"""Tests of cpm3prc.hinges (closed forms vs quadrature, limits, errors) and cpm3prc.cli.hinge."""
 
 import argparse
 import json
@@ -207,11 +207,11 @@ def test_unknown_model_and_at():
 
 
 def _parser():
-    from cpm3prc import cli_hinge
+    from cpm3prc.cli import hinge as cli_hinge
 
     p = argparse.ArgumentParser(prog="cpm3prc")
     sub = p.add_subparsers(dest="command", required=True)
-    cli_hinge.register(sub)
+    cli_hinge.configure_parser(sub)
     return p
 
 

@@ -116,6 +116,14 @@ def test_constraint_margins_are_minus_g(page):
     assert p.cells[("l1_equals_a", "Table 2")][0] == 0.0
 
 
+def test_every_constraint_has_one_label_from_the_problem():
+    from cpm3prc import problem, report
+
+    assert report._CONSTRAINT_TEXT is problem.CONSTRAINT_LABELS
+    assert set(problem.CONSTRAINT_LABELS) == set(INEQUALITIES) | {"l1_equals_a", "bounds"}
+    assert set(constraint_margins(TABLE2)) == set(problem.CONSTRAINT_LABELS)
+
+
 def test_margins_and_physics():
     perf = performance(TABLE2)
     assert perf["yield_margin"] == pytest.approx(TABLE2.sigma_y / perf["sigma_peak"])

@@ -7,7 +7,7 @@ import pytest
 
 from cpm3prc import ParameterError, TABLE2, sweep
 from cpm3prc import tolerance as T
-from cpm3prc.cli_tolerance import register
+from cpm3prc.cli.tolerance import configure_parser as register
 
 WIRE_EDM = {"t": T.plus_minus(0.01e-3)}  # Section 7: t +- 0.01 mm
 

@@ -54,6 +54,7 @@ __all__ = [
     "INEQUALITIES",
     "EQUALITIES",
     "CONSTRAINTS",
+    "CONSTRAINT_LABELS",
     "MODELS",
     "PUBLISHED_OPTIMUM",
     "PUBLISHED_COST",
@@ -65,6 +66,17 @@ VARIABLES = ("a", "l1", "t", "r", "w")
 INEQUALITIES = K.INEQUALITIES
 #: Names of the equality constraints, the columns of H (l1 - a [mm]).
 EQUALITIES = ("l1_minus_a",)
+#: One-line statement of every constraint of Section 7, with the paper's number: the
+#: inequalities (the columns of G), the equality (H) and the bounds (the report's labels).
+CONSTRAINT_LABELS = {
+    "stiffness": "(1) K_q / eta <= K_PZT",
+    "freq_low": "(2) 2 f_ctrl <= eta f_mech",
+    "freq_high": "(2) eta f_mech <= f_max / 15",
+    "elastic": "(4) min(l, l1, a) >= L_min, Eq. 24",
+    "validity": "(5) t / (2r) <= 0.2, Eq. 20",
+    "l1_equals_a": "(3) l1 = a, Eq. 15",
+    "bounds": "(6) bounds of a, l1, t, r, w",
+}
 #: The columns of g returned by :meth:`Problem.evaluate`: the inequalities (kept under its old
 #: name; it no longer holds the equality l1 = a nor the bounds, which are given separately).
 CONSTRAINTS = INEQUALITIES

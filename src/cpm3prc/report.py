@@ -52,7 +52,7 @@ import numpy as np
 from . import __version__, dynamics, flexure, parasitic, statics, workspace
 from .errors import ParameterError
 from .params import CPMParameters
-from .problem import INEQUALITIES, VARIABLES, Problem
+from .problem import CONSTRAINT_LABELS, INEQUALITIES, VARIABLES, Problem
 
 __all__ = ["QUANTITIES", "performance", "constraint_margins", "html_report", "html_page"]
 
@@ -163,15 +163,8 @@ def constraint_margins(params: CPMParameters, problem: Problem | None = None) ->
 
 
 #: What each constraint says, for the report.
-_CONSTRAINT_TEXT = {
-    "stiffness": "(1) K_q / eta <= K_PZT",
-    "freq_low": "(2) 2 f_ctrl <= eta f_mech",
-    "freq_high": "(2) eta f_mech <= f_max / 15",
-    "elastic": "(4) min(l, l1, a) >= L_min, Eq. 24",
-    "validity": "(5) t / (2r) <= 0.2, Eq. 20",
-    "l1_equals_a": "(3) l1 = a, Eq. 15",
-    "bounds": "(6) bounds of a, l1, t, r, w",
-}
+#: The constraints' labels: problem.py's table (one home), in the report's order.
+_CONSTRAINT_TEXT = CONSTRAINT_LABELS
 
 
 def _png(fig) -> str:
