@@ -87,7 +87,8 @@ class OccModel:
     scale : float
         Model units per metre (1: the tags' geometry is in m).
     body_volumes : dict[str, list[int]]
-        Body name -> its volume tags (one per box of the body).
+        Body name -> its volume tags (one per box of the body; one per body with
+        ``build_occ(..., hexahedral_hinges=True)``).
     hinge_volumes : dict[str, list[int]]
         Hinge name -> its volume tag(s) (the notched blank).
     hole_surfaces : dict[str, list[int]]
@@ -142,7 +143,31 @@ def _containing_box(body: Any, point: np.ndarray) -> int:
     raise CPMValueError(f"hole centre {point} lies in no box of body {body.name}")
 
 
-def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0) -> OccModel:
+def _seam_outward(gmsh: Any, cyl: int, centre: np.ndarray, axis: np.ndarray, outward: np.ndarray) -> None:
+    """Rotate the notch cylinder ``cyl`` about its own axis so that its seam (the line at
+    parameter 0 of its circles, where OCC closes the periodic surface) points along
+    ``outward``, away from the neck: the seam then lies in the part of the cylinder outside
+    the blank, and the notch surface left by the cut is one face, not two (a split notch
+    face would make the hinge volume a 7-face solid, which a transfinite mesh refuses)."""
+    gmsh.model.occ.synchronize()
+    surf = [s for _d, s in gmsh.model.getBoundary([(3, cyl)], oriented=False)
+            if gmsh.model.getType(2, s) == "Cylinder"]
+    if not surf:
+        return
+    curve = abs(gmsh.model.getBoundary([(2, surf[0])], oriented=False)[0][1])
+    lo, _hi = gmsh.model.getParametrizationBounds(1, curve)
+    seam = np.asarray(gmsh.model.getValue(1, curve, [float(lo[0])]), float)
+    ax = np.asarray(axis, float) / np.linalg.norm(axis)
+    d = seam - np.asarray(centre, float)
+    d = d - (d @ ax) * ax
+    o = np.asarray(outward, float) - (np.asarray(outward, float) @ ax) * ax
+    angle = math.atan2(float(ax @ np.cross(d, o)), float(d @ o))
+    if abs(angle) > 1e-12:
+        gmsh.model.occ.rotate([(3, cyl)], *np.asarray(centre, float), *ax, angle)
+
+
+def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
+              hexahedral_hinges: bool = False) -> OccModel:
     """Build the stage's solid in the current gmsh model with ``gmsh.model.occ``.
 
     Parameters
@@ -158,6 +183,14 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0) -> OccMod
         Model units per metre (default 1: the model is in m, as the geometry; 1000
         builds it in mm, for a STEP file).  Scaling at construction keeps the notch and
         hole cylinders exact (``occ.dilate`` would turn them into approximate B-splines).
+    hexahedral_hinges : bool
+        Fuse each body's boxes into one solid (OCC's union unifies their coplanar faces)
+        before fragmenting, so that no seam between two boxes of a body splits a hinge's
+        end face: every hinge volume is then a topological hexahedron (2 end faces, 2 notch
+        faces, 2 side faces; 12 curves, 8 corners) that a transfinite mesh accepts
+        (:mod:`cpm3prc.fe3d`).  ``body_volumes`` then holds one tag per body.  Default
+        False: one volume per box, as a STEP file lists them.  The notch cylinders' seams
+        always point away from the neck (so a notch surface is one face).
 
     Returns
     -------
@@ -188,9 +221,20 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0) -> OccMod
                 v = out[0][1]
             tags.append(v)
             owners.append(("body", body.name))
+        if hexahedral_hinges and len(body.boxes) > 1:
+            mine = [(3, t) for t, (_k, n) in zip(tags, owners) if n == body.name]
+            out, _ = occ.fuse(mine[:1], mine[1:])
+            vols = [t for d, t in out if d == 3]  # boxes touching only along an edge stay apart
+            n_keep = len(tags) - len(mine)
+            tags = tags[:n_keep] + vols
+            owners = owners[:n_keep] + [("body", body.name)] * len(vols)
     for hg in geom.hinges:
         v = _add_box(occ, hg.blank, scale)
-        tools = [(3, _add_cylinder(occ, c, hg.axis, hg.w, hg.r, scale)) for c in hg.notch_centres]
+        tools = []
+        for c in hg.notch_centres:
+            cyl = _add_cylinder(occ, c, hg.axis, hg.w, hg.r, scale)
+            _seam_outward(gmsh, cyl, scale * np.asarray(c, float), hg.axis, np.asarray(c, float) - hg.centre)
+            tools.append((3, cyl))
         out, _ = occ.cut([(3, v)], tools)
         if len(out) != 1:
             raise CPMValueError(f"cutting the notches of {hg.name} gave {len(out)} solids, not 1")

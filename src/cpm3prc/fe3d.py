@@ -76,6 +76,7 @@ __all__ = [
     "reduced",
     "reproduce_rows",
     "hinge_size",
+    "hinge_divisions",
     "plot_modes",
     "STAGE_STEPS",
 ]
@@ -904,91 +905,216 @@ def hinge_compliance(name: str, E, nu, t, r, w, *, at: str = "centre") -> np.nda
 # --------------------------------------------------------------------------------------
 
 #: Mesh levels of :func:`stage`: level L puts ``STAGE_ACROSS_T[L]`` quadratic elements
-#: across t at every neck (element size t / n there), grading to w/2 in the lever arms
-#: and w in the other bodies.
+#: across t at every section of every notch hinge, whose volume is a structured
+#: (transfinite) block of tetrahedra (:func:`hinge_divisions`); the bodies are meshed
+#: unstructured, graded from the hinges' end faces to w/2 in the lever arms and w elsewhere.
 STAGE_MAX_LEVEL = 3
-#: Elements across t at each level (a quadratic tetrahedron has a mid-side node, so one
-#: element across t already carries a linear bending strain).
-STAGE_ACROSS_T = (1.0, 1.25, 1.5, 2.0)
+#: Elements across t at each level (whole numbers: the structured hinge block has n_t cells
+#: across every section, from the neck to the end faces).
+STAGE_ACROSS_T = (2, 3, 4, 6)
 #: Default level of :func:`stage`: the coarsest within 2 % of the finest that runs on this
-#: machine (level 2) on stiffness and first frequency -- level 2 itself (docs/fe3d.md: Table 2,
-#: level 1 is 2.6 % stiffer than level 2; level 3 needs ~24 GB).
+#: machine on stiffness and first frequency (docs/fe3d.md, "mesh convergence").
 STAGE_DEFAULT_LEVEL = 2
 #: The steps of :func:`stage`, in order, as reported to its ``progress`` callback.
 STAGE_STEPS = ("mesh", "assembly", "static", "modes")
-#: Quadratic tetrahedra per unit of V/s^3 in a region meshed at size s (gmsh's
-#: frontal-Delaunay; calibrated on Table 2 levels 0 and 1, benchmarks/fe3d.py).
+#: Quadratic tetrahedra per unit of V/s^3 in a body region meshed at size s (gmsh's
+#: frontal-Delaunay; calibrated on the bodies of the structured-hinge meshes of Table 2,
+#: levels 0 and 1, benchmarks/fe3d.py).
 _TETS_PER_V_S3 = 13.0
-#: Growth of the hinges' tetrahedra with the elements across t (Table 2: 18.4k -> 31.1k, n 1 -> 1.25).
-_HINGE_EXPONENT = 2.35
-#: Displacement unknowns per tetrahedron of a P2 mesh (3 components x ~1.95 nodes; Table 2 level 0).
-_DOFS_PER_TET = 5.9
-#: SuperLU peak memory model [B] = _LU_A * n_dofs ** _LU_P (fit on the stage meshes, benchmarks).
+#: Displacement unknowns per tetrahedron of the bodies' unstructured P2 mesh (3 components x
+#: ~1.5 nodes per tetrahedron, measured on Table 2's bodies).
+_DOFS_PER_TET = 4.5
+#: Direct-solver peak memory model [B] = _LU_A * n_dofs ** _LU_P (PARDISO, fit on the
+#: structured-hinge stage meshes, benchmarks/fe3d.py); includes the assembly's peak.
 _LU_A, _LU_P = 260.0, 1.33
 #: Default safety factor n_a of Eq. 24 (cpm3prc.problem.Problem.n_a).
 N_A = 1.25  # the safety factor of Sec. 7 (Eq. 24); the same default as cpm3prc.problem.Problem.n_a (a test checks)
 
 
-def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.ndarray, float]]]:
-    """Body size [m] and the refinement boxes (lo, hi, size): three nested boxes around
-    each notch (t/n within sqrt(r t) of the neck, 2t/n within 2 sqrt(r t), 4t/n over the
-    blank; n = STAGE_ACROSS_T[level]) and the lever arms at w/2 (they bend, :mod:`stage`
-    models them as beams); every other body at w (they are nearly rigid)."""
+def _bump_count(length: float, s_mid: float, s_end: float) -> tuple[int, float]:
+    """Elements and gmsh "Bump" coefficient of a curve of ``length`` [m] whose element size
+    varies as a parabola in the arc length from ``s_mid`` at its middle to ``s_end`` at both
+    ends (gmsh's Bump law: the size is a parabola, end/middle ratio = coef).
+
+    The count is the integral of ds / size(s): L / s_mid * atan(sqrt(c - 1)) / sqrt(c - 1)
+    for c = s_end / s_mid > 1 (refined at the middle), atanh(sqrt(1 - c)) / sqrt(1 - c) for
+    c < 1 (refined at the ends), rounded, at least 1."""
+    c = s_end / s_mid
+    if abs(c - 1.0) < 1e-9:
+        return max(1, int(round(length / s_mid))), 1.0
+    g = (math.atan(math.sqrt(c - 1.0)) / math.sqrt(c - 1.0) if c > 1.0
+         else math.atanh(math.sqrt(1.0 - c)) / math.sqrt(1.0 - c))
+    return max(1, int(round(length / s_mid * g))), c
+
+
+def hinge_divisions(t: float, r: float, w: float, n_t: int) -> dict[str, Any]:
+    """Divisions of the structured mesh of one notch hinge of :func:`stage` (SI).
+
+    Each hinge blank (``2r`` long, ``t + 2r`` deep, ``w`` wide, two half-cylinder notches)
+    is a topological hexahedron meshed as a transfinite block of ``n_arc x n_t x n_w`` cells,
+    each split into 6 tetrahedra (gmsh's transfinite volume, not recombined).  The rule,
+    tied to ``n_t`` (elements across t):
+
+    * across the depth: ``n_t`` uniform cells at every section (``t / n_t`` at the neck);
+    * along each notch arc (length pi r): size ``t / n_t`` at the neck growing as a
+      parabola (gmsh "Bump") to ``min((t + 2r) / n_t, pi r / 8)`` at the end faces -- the
+      neck cells are cubes, an end face's cells are about square, and no quadratic edge
+      spans more than 22.5 deg of the notch circle;
+    * along the width w: ``t / n_t`` at both side faces (the anticlastic boundary layer of a
+      wide hinge), growing as a parabola to ``min(w / 4, (t + 2r) / n_t)`` at mid-width.
+
+    Returns a dict: ``n_t``, ``n_arc``, ``n_w`` and the Bump coefficients ``arc_coef``,
+    ``width_coef``; ``cells``, ``tetrahedra`` (6 per cell), ``vertices`` and ``p2_nodes``
+    (vertices + edges of the 6-tetrahedron split: 7 edges per cell) of one hinge, and
+    ``end_size`` [m], the size of an end face's cells (the bodies' mesh grows from it).
+    """
+    n_t = _check_int("n_t (elements across t)", n_t, 1, 64)
+    t, r, w = float(t), float(r), float(w)
+    depth = t + 2.0 * r
+    s0 = t / n_t
+    n_arc, arc_coef = _bump_count(math.pi * r, s0, max(s0, min(depth / n_t, math.pi * r / 8.0)))
+    n_w, width_coef = _bump_count(w, max(s0, min(w / 4.0, depth / n_t)), s0)
+    a, b, c = n_arc, n_t, n_w
+    cells = a * b * c
+    verts = (a + 1) * (b + 1) * (c + 1)
+    edges = (a * (b + 1) * (c + 1) + (a + 1) * b * (c + 1) + (a + 1) * (b + 1) * c  # grid lines
+             + a * b * (c + 1) + a * (b + 1) * c + (a + 1) * b * c  # one diagonal per quad face
+             + cells)  # one interior diagonal per cell
+    return {"n_t": n_t, "n_arc": n_arc, "n_w": n_w, "arc_coef": arc_coef, "width_coef": width_coef,
+            "cells": cells, "tetrahedra": 6 * cells, "vertices": verts, "p2_nodes": verts + edges,
+            "end_size": min(depth / n_t, w / 2.0)}
+
+
+def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.ndarray, float, float]]]:
+    """Body size [m] and the refinement boxes (lo, hi, size, grading distance) of the bodies' unstructured
+    mesh: around each hinge (its blank grown by the body size on every side) the size of
+    its end faces' cells (:func:`hinge_divisions`), grading linearly to the body size over
+    that distance; the lever arms at w/2 (they bend, :mod:`stage` models them as beams);
+    a box of the hole diameter around each fixing hole at d/2; every other body at w."""
     p = geom.params
-    n = STAGE_ACROSS_T[level]
     s_body = p.w
     s_arm = p.w / 2.0
+    div = hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level])
     boxes = []
-    a = math.sqrt(p.r * p.t)
     for hg in geom.hinges:
-        for reach, size in ((min(a, p.r), p.t / n), (min(2.0 * a, p.r), 2.0 * p.t / n), (p.r, 4.0 * p.t / n)):
-            size = min(size, s_arm)
-            half = (np.abs(hg.along) * reach + np.abs(hg.across) * hg.blank_depth / 2.0
-                    + np.abs(hg.axis) * hg.w / 2.0)
-            boxes.append((hg.centre - half, hg.centre + half, size))
+        bl = hg.blank
+        boxes.append((bl.lo, bl.hi, min(div["end_size"], s_arm), s_body))
     for b in geom.bodies:
         if b.kind == "link" and ("arm_" in b.name):
             for bx in b.boxes:
-                boxes.append((bx.lo, bx.hi, s_arm))
+                boxes.append((bx.lo, bx.hi, s_arm, 2.0 * s_arm))
     for hole in geom.holes:  # the clamped walls: a few elements around each hole
         half = np.full(3, hole.diameter)
-        boxes.append((hole.centre - half, hole.centre + half, min(hole.diameter / 2.0, s_arm)))
+        size = min(hole.diameter / 2.0, s_arm)
+        boxes.append((hole.centre - half, hole.centre + half, size, 2.0 * size))
     return s_body, boxes
 
 
 def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[str, float]:
     """Estimate the mesh of :func:`stage` at ``level`` without meshing: tetrahedra,
     displacement unknowns, peak memory [B] of the direct solver.  ``level`` 0 ..
-    :data:`STAGE_MAX_LEVEL`."""
+    :data:`STAGE_MAX_LEVEL`.
+
+    The hinges' part is exact (:func:`hinge_divisions`: cells x 6 tetrahedra, vertices +
+    edges); the bodies' unstructured part is estimated from their volume at the sizes of
+    :func:`_stage_sizes` (``_TETS_PER_V_S3``, ``_DOFS_PER_TET``), the memory from the
+    unknowns (``_LU_A``, ``_LU_P``), both calibrated on measured runs (benchmarks/fe3d.py).
+    """
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     from . import stage as _stage
 
     geom = _stage._geometry(params, layout, geometry, stacklevel=3)
-    s_body, boxes = _stage_sizes(geom, level)
-    V = geom.volume
-    tets = 0.0
-    # each hinge's three nested boxes: volume of the solid in each shell at its size
     p = geom.params
+    s_body, boxes = _stage_sizes(geom, level)
+    div = hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level])
+    nh = len(geom.hinges)
+    V = geom.volume
     Vh = sum(h.volume for h in geom.hinges)
-    shells = []
-    prev = 0.0
-    for k in range(3):
-        lo, hi, size = boxes[k]
-        frac = float(np.prod(hi - lo)) / float(np.prod(geom.hinges[0].blank.size))
-        shells.append((max(frac - prev, 0.0), size))
-        prev = frac
-    n = STAGE_ACROSS_T[level]
-    for frac, size in shells:
-        # gmsh's count grows as n^2.35, not n^3, with the neck size t/n (measured, Table 2
-        # levels 0 and 1: the size field's transitions overlap the solid less)
-        tets += _TETS_PER_V_S3 * frac * Vh / size**3 * n ** (_HINGE_EXPONENT - 3.0)
     arms = [b for b in geom.bodies if b.kind == "link" and "arm_" in b.name]
     Va = sum(b.volume for b in arms)
-    tets += _TETS_PER_V_S3 * (Va / (p.w / 2.0) ** 3 + (V - Vh - Va) / s_body**3)
-    n_dofs = int(_DOFS_PER_TET * tets)
-    return {"tetrahedra": int(tets), "n_dofs": n_dofs, "memory_bytes": float(_LU_A * n_dofs**_LU_P),
-            "across_t": STAGE_ACROSS_T[level], "body_size_m": s_body}
+    # the bodies' tetrahedra next to a hinge: a layer of the hinge's end-face size, one
+    # body size deep, on both end faces (the size field grades over that distance)
+    s_end = min(div["end_size"], p.w / 2.0)
+    V_near = nh * 2.0 * (p.t + 2.0 * p.r) * p.w * s_body
+    tets_body = _TETS_PER_V_S3 * (V_near / s_end**3 + Va / (p.w / 2.0) ** 3
+                                  + max(V - Vh - Va - V_near, 0.0) / s_body**3)
+    tets = nh * div["tetrahedra"] + tets_body
+    n_dofs = int(3 * nh * div["p2_nodes"] + _DOFS_PER_TET * tets_body)
+    return {"tetrahedra": int(tets), "tetrahedra_in_hinges": int(nh * div["tetrahedra"]), "n_dofs": n_dofs,
+            "memory_bytes": float(_LU_A * n_dofs**_LU_P), "across_t": STAGE_ACROSS_T[level],
+            "body_size_m": s_body, "hinge_divisions": div}
 
+
+def _structure_hinges(gmsh, occm, geom, level: int) -> dict[str, Any]:
+    """Make every hinge volume a transfinite block (:func:`hinge_divisions`): its 4 notch
+    arcs, 4 depth lines and 4 width lines get their node distributions, its 6 faces and the
+    volume are transfinite (not recombined: 6 tetrahedra per cell).  Raises FESolveError
+    when a hinge volume is not a topological hexahedron (6 faces, 12 curves, 8 corners)."""
+    p = geom.params
+    div = hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level])
+    for hg in geom.hinges:
+        for vol in occm.hinge_volumes[hg.name]:
+            faces = [f for _d, f in gmsh.model.getBoundary([(3, vol)], oriented=False)]
+            curves = sorted({abs(c) for f in faces for _d, c in gmsh.model.getBoundary([(2, f)], oriented=False)})
+            corners = gmsh.model.getBoundary([(3, vol)], recursive=True)
+            if len(faces) != 6 or len(curves) != 12 or len(corners) != 8:
+                raise FESolveError(f"hinge {hg.name}'s volume has {len(faces)} faces, {len(curves)} curves and "
+                                   f"{len(corners)} corners, not the 6, 12 and 8 of a structured block")
+            for c in curves:
+                if gmsh.model.getType(1, c) == "Circle":
+                    gmsh.model.mesh.setTransfiniteCurve(c, div["n_arc"] + 1, "Bump", div["arc_coef"])
+                    continue
+                b = np.array(gmsh.model.getBoundingBox(1, c))
+                ext = b[3:] - b[:3]
+                if float(np.abs(hg.axis) @ ext) > 0.5 * hg.w:  # along the width
+                    gmsh.model.mesh.setTransfiniteCurve(c, div["n_w"] + 1, "Bump", div["width_coef"])
+                else:  # across the depth, at an end face
+                    gmsh.model.mesh.setTransfiniteCurve(c, div["n_t"] + 1)
+            for f in faces:
+                gmsh.model.mesh.setTransfiniteSurface(f, "Left")
+            gmsh.model.mesh.setTransfiniteVolume(vol)
+    # gmsh splits each cell of a transfinite volume into 6 tetrahedra along fixed diagonals
+    # and does not check that its faces' triangles follow them (meshGRegionTransfinite.cpp:
+    # "there is no coherence check"); which of the "Left"/"Right" arrangements of a face
+    # matches depends on how OCC parametrised it.  So mesh the hinges alone once, flip the
+    # faces whose triangles are not faces of their volume's tetrahedra, and check again.
+    vols = [v for tags_ in occm.hinge_volumes.values() for v in tags_]
+    gmsh.model.setVisibility(gmsh.model.getEntities(3), 0)
+    gmsh.model.setVisibility([(3, v) for v in vols], 1, recursive=True)
+    gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
+    try:
+        for attempt in range(2):
+            gmsh.model.mesh.generate(3)
+            bad = _mismatched_faces(gmsh, vols)
+            gmsh.model.mesh.clear()
+            if not bad:
+                break
+            if attempt == 1:
+                raise FESolveError(f"{len(bad)} faces of the structured hinge blocks do not match their "
+                                   "volumes' tetrahedra in either arrangement")
+            for f in bad:
+                gmsh.model.mesh.setTransfiniteSurface(f, "Right")
+    finally:
+        gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
+        gmsh.model.setVisibility(gmsh.model.getEntities(3), 1, recursive=True)
+    return div
+
+
+def _mismatched_faces(gmsh, volumes: list[int]) -> list[int]:
+    """Faces of ``volumes`` (meshed) with a triangle that is not a face of the volume's
+    tetrahedra."""
+    bad = []
+    for vol in volumes:
+        _types, _e, enodes = gmsh.model.mesh.getElements(3, vol)
+        tets = np.concatenate([n.reshape(-1, 4) for n in enodes])
+        keys = np.sort(np.vstack([tets[:, list(c)] for c in ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3))]), axis=1)
+        have = set(map(tuple, keys))
+        for _d, f in gmsh.model.getBoundary([(3, vol)], oriented=False):
+            _t, _e2, fn = gmsh.model.mesh.getElements(2, f)
+            tri = np.sort(np.concatenate([n.reshape(-1, 3) for n in fn]), axis=1)
+            if any(tuple(k) not in have for k in tri):
+                bad.append(f)
+    return bad
 
 
 def _gmsh_solid(gmsh, occm, geom) -> Solid:
@@ -1038,6 +1164,19 @@ def _gmsh_solid(gmsh, occm, geom) -> Solid:
     if np.median(np.linalg.norm(pts[:, t10[4]] - mid, axis=0) / L01) > 0.05:
         raise FESolveError("gmsh's 10-node tetrahedra do not have the expected node order")
     mesh = skfem.MeshTet2(pts, t10)
+    # conformity: the mesh's boundary facets are exactly the triangles of the free surfaces
+    # (those bounding one volume); a transfinite hinge block whose tetrahedra did not match
+    # its faces' triangles, or a body mesh not matching a hinge's end face, leaves cracks
+    n_free = 0
+    for _d, s in gmsh.model.getEntities(2):
+        up, _down = gmsh.model.getAdjacencies(2, s)
+        if len(up) == 1:
+            _types, etags_s, _n = gmsh.model.mesh.getElements(2, s)
+            n_free += sum(len(e) for e in etags_s)
+    n_bnd = int(mesh.boundary_facets().size)
+    if n_bnd != n_free:
+        raise FESolveError(f"the volume mesh is not conforming: {n_bnd} boundary facets against {n_free} "
+                           "triangles on the free surfaces (a crack between volumes)")
     # faces: boundary triangles of the physical surfaces -> facet indices
     nv = mesh.p.shape[1] if hasattr(mesh, "p") else pts.shape[1]
     f = np.sort(mesh.facets, axis=0).astype(np.int64)
@@ -1091,9 +1230,10 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     t0 = time.perf_counter()
     with gmsh_session("cpm3prc-fe3d") as gmsh:
         try:
-            occm = build_occ(geom)
+            occm = build_occ(geom, hexahedral_hinges=True)
+            div = _structure_hinges(gmsh, occm, geom, level)
             fields = []
-            for lo, hi, size in boxes:
+            for lo, hi, size, grading in boxes:
                 fb = gmsh.model.mesh.field.add("Box")
                 for name, val in zip(("XMin", "YMin", "ZMin"), lo):
                     gmsh.model.mesh.field.setNumber(fb, name, float(val))
@@ -1101,7 +1241,7 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
                     gmsh.model.mesh.field.setNumber(fb, name, float(val))
                 gmsh.model.mesh.field.setNumber(fb, "VIn", float(size))
                 gmsh.model.mesh.field.setNumber(fb, "VOut", float(s_body))
-                gmsh.model.mesh.field.setNumber(fb, "Thickness", float(2.0 * size))
+                gmsh.model.mesh.field.setNumber(fb, "Thickness", float(grading))
                 fields.append(fb)
             fmin = gmsh.model.mesh.field.add("Min")
             gmsh.model.mesh.field.setNumbers(fmin, "FieldsList", fields)
