@@ -44,3 +44,19 @@ def test_stage_bad_input_exits_2_with_json_error(capsys, argv, message):
     assert code == 2
     err = json.loads(out)["error"]
     assert message in err["message"]
+
+
+def test_stage_links_frames_matches_the_api(capsys):
+    assert main(["stage", "--design", "table1", "--links", "frames", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    res = stage.analyse(TABLE1, links="frames")
+    assert out["links"] == "frames"
+    assert np.allclose(out["actuation_stiffness_N_per_m"], res.actuation_stiffness, rtol=1e-12)
+    assert np.allclose(out["frequencies_Hz"], stage.modes(TABLE1, links="frames").frequencies, rtol=1e-12)
+
+
+def test_stage_links_unknown_lists_the_choices(capsys):
+    code, out, _ = run_cli(["stage", "--links", "beams", "--json"], capsys)
+    assert code == 2
+    message = json.loads(out)["error"]["message"]
+    assert "invalid choice" in message and all(c in message for c in ("lever_beams", "frames", "rigid"))

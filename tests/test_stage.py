@@ -8,6 +8,7 @@ import warnings
 from cpm3prc import TABLE1, TABLE2, GeometryWarning, ParameterError, statics
 from cpm3prc.network import Joint, Network
 from cpm3prc.stage import analyse, beam_stiffness, build_network
+from cpm3prc.stage import modes as stage_modes
 
 KW = np.diag([10.0, 1e9, 1e9, 1e12, 1e12, 1e12])  # a hinge: compliant about its local x only
 
@@ -168,3 +169,137 @@ def test_compliance_model_workspace_near_fea():
     """What the model does reach: the workspace edge within 5 % (lever bending lowers A_p)."""
     res = analyse(TABLE2_LEVER)
     assert res.amplification[1] * TABLE2.stroke == pytest.approx(FEA_WORKSPACE, rel=0.05)
+
+
+# --- bodies as frames of beams (links="frames") ------------------------------------------------
+
+from cpm3prc import geometry as _geometry_mod  # noqa: E402
+from cpm3prc.geometry import Body, Box  # noqa: E402
+from cpm3prc.stage import LINKS, _assemble, _body_frame, _hinge_stiffness, _solve_stage  # noqa: E402
+
+
+def _bar(lo, hi):
+    return Body("bar", "link", 0, (Box(np.array(lo, float), np.array(hi, float)),), 2700.0)
+
+
+@pytest.mark.parametrize("stations", [[0.0, 0.1], [0.0, 0.03, 0.1]], ids=["two nodes", "three nodes"])
+def test_frame_of_one_box_is_the_timoshenko_cantilever(stations):
+    """A body of one box, clamped at one end (its first node is the ground) and loaded at the
+    other, is the Euler-Bernoulli + Timoshenko cantilever, however many nodes it has; the load
+    applied 5 mm off the axis acts through a rigid offset (its moment is F e)."""
+    E, nu, L, b, h = 70e9, 0.33, 0.1, 0.012, 0.008  # beam along x, b along y, h along z
+    body = _bar([0.0, -b / 2, -h / 2], [L, b / 2, h / 2])
+    att = [(f"p{k}", 0, np.array([s, 0.0, 0.0])) for k, s in enumerate(stations)]
+    fr = _body_frame(body, att, 0)
+    assert fr.axes == (0,) and fr.stations == (tuple(stations),)
+    net = Network(len(stations))
+    for joint in fr.beams(E, nu):
+        net.add(joint)
+    F, e = 2.0, 0.005
+    tip = fr.attach[f"p{len(stations) - 1}"]
+    q = net.solve({tip: Network.force_at([L, 0.0, e], [0.0, 0.0, F])})  # along z, bending across h
+    G = E / (2 * (1 + nu))
+    I = b * h**3 / 12
+    assert Network.motion_at(q[tip], [L, 0, 0])[2] == pytest.approx(F * L**3 / (3 * E * I) + F * L / (5 / 6 * G * b * h),
+                                                                       rel=1e-9)
+    q = net.solve({tip: Network.force_at([L, 0.0, e], [F, 0.0, 0.0])})  # axial, and the moment F e
+    assert q[tip][1] == pytest.approx(F * e * L / (E * I), rel=1e-9)  # rotation about y: M L / EI
+    assert Network.motion_at(q[tip], [L, 0, 0])[0] == pytest.approx(F * L / (E * b * h), rel=1e-9)
+
+
+def test_frame_nodes_sit_at_hinge_projections_and_box_junctions():
+    """Table 2's output block m1 (a C-frame of two boxes): its bar facing D has nodes at the two
+    R-R hinges and at the junction with the top bar; the top bar at the two lever tips and the
+    junction, which both boxes share; a lever arm keeps the three nodes of links='lever_beams'."""
+    g = _geometry_mod.build(TABLE2_LEVER)
+    asm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
+    d = g.dims
+    m1 = asm.frames["limb0.m1"]
+    assert m1.axes == (2, 0)  # the bar facing D along z, the top bar along x
+    top = d["zm1_top"] + d["bd"] / 2
+    assert np.allclose(m1.stations[0], [-d["zR"], d["zR"], top])
+    assert np.allclose(m1.stations[1], [d["xarm_out"], d["xarm_in"], d["xF"] - d["bd"]])
+    assert m1.nodes[0][2] == m1.nodes[1][2] and len(m1.node_ids) == 5
+    assert m1.attach["hinge:limb0.rr_hinge_upper_m1"] == m1.nodes[0][1]
+    assert m1.attach["hinge:limb0.lever_tip_outer"] == m1.nodes[1][0]
+    arm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "lever_beams", None).frames
+    assert set(arm) == {f"limb{k}.arm_{s}" for k in range(3) for s in ("outer", "inner")}
+    r = TABLE2_LEVER.r
+    assert np.allclose(arm["limb0.arm_outer"].stations, [[d["zpiv"] + r, d["zin"]], [d["zin"], d["ztip"] - r]])
+    assert len(arm["limb0.arm_outer"].node_ids) == 3
+
+
+@pytest.mark.parametrize("design", [TABLE1, TABLE2_LEVER], ids=["TABLE1", "TABLE2 l2=l1/A_p"])
+def test_frames_tend_to_rigid_links_as_the_bodies_stiffen(design):
+    """Bodies 1e4 times stiffer: links='frames' gives links='rigid' (fixing blocks clamped at
+    their holes become the ground) to first order in 1/factor: the bodies' share of the
+    compliance (< 25 %) over 1e4, so 1e-3 bounds it with margin (measured <= 7e-5 for Table 2,
+    1.2e-5 for Table 1); and ten times softer bodies are ten times farther (Table 2)."""
+    g = _geometry_mod.build(design)
+    Kh = _hinge_stiffness(design, "exact_euler_bernoulli")
+    k_r, t_r, c_r = _solve_stage(g, Kh, "rigid")
+    gaps = []
+    for factor in (1e3, 1e4):
+        k, t, c = _solve_stage(g, Kh, "frames", body_modulus=design.E * factor)
+        gaps.append(np.max(np.abs(k / k_r - 1)))
+        if factor == 1e4:
+            assert np.allclose(k, k_r, rtol=1e-3)
+            assert np.allclose(t, t_r, rtol=1e-3, atol=1e-3 * np.abs(t_r).max())
+            assert np.allclose(c, c_r, rtol=1e-3, atol=1e-3 * np.abs(c_r).max())
+    if design is TABLE2_LEVER:
+        assert 5 < gaps[0] / gaps[1] < 20
+
+
+@pytest.mark.parametrize("design", [TABLE1, TABLE2_LEVER], ids=["TABLE1", "TABLE2 l2=l1/A_p"])
+def test_frames_are_symmetric_softer_and_keep_the_amplification(design):
+    """Three equal PZT stiffnesses (1e-6: the limbs are cyclic copies), a symmetric positive
+    platform compliance, a stage softer than with lever beams alone, and an amplification within
+    3 % of links='lever_beams': the bodies other than the arms lie mostly in series with the
+    lever (the PZT's load path), not in its ratio (measured: -0.6 % Table 1, -1.8 % Table 2; the
+    six 3D FE designs of docs/fe3d.md: -0.7 .. -2.2 %)."""
+    res = analyse(design, links="frames")
+    beams = analyse(design, links="lever_beams")
+    assert np.allclose(res.actuation_stiffness, res.actuation_stiffness[0], rtol=1e-6)
+    assert np.all(res.actuation_stiffness < beams.actuation_stiffness)
+    assert np.allclose(res.amplification, beams.amplification, rtol=0.03)
+    C = res.platform_compliance
+    assert np.allclose(C, C.T, rtol=1e-6, atol=1e-12 * np.abs(C).max())
+    assert np.all(np.linalg.eigvalsh(0.5 * (C + C.T)) > 0)
+
+
+def test_frame_masses_sum_to_the_solids():
+    """On a rigid motion of the whole stage the frames' node masses sum to the solids': every
+    body's exact mass matrix (holes included) and every hinge's (the fixing blocks' frames carry
+    theirs); and modes() keeps the moving mass of links='lever_beams'."""
+    from cpm3prc.geometry import _rigid_mass_matrix
+
+    g = _geometry_mod.build(TABLE2_LEVER)
+    asm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
+    M = asm.mass_matrix()
+    n = asm.network.n_bodies
+    S = np.vstack([np.eye(6)] * n)[6:]  # every node (not the ground, node 0) moving alike
+    total = S.T @ M[6:, 6:] @ S
+    expected = sum(b.mass_matrix() for b in g.bodies) + sum(
+        _rigid_mass_matrix(h.mass, h.centre, np.zeros((3, 3))) for h in g.hinges)
+    assert np.allclose(total, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+    assert total[3, 3] == pytest.approx(g.mass, rel=1e-12)
+    m = stage_modes(TABLE2_LEVER, 3, links="frames")
+    assert m.total_mass == pytest.approx(stage_modes(TABLE2_LEVER, 3).total_mass, rel=1e-12)
+    assert m.total_mass == pytest.approx(g.moving_mass, rel=1e-12)
+    assert set(m.kinds) == {"u_x", "u_y", "u_z"}
+    assert np.ptp(m.frequencies) < 0.05 * m.frequencies[0]
+
+
+def test_links_unknown_names_the_allowed_values():
+    assert LINKS == ("rigid", "lever_beams", "frames")
+    for call in (lambda: analyse(TABLE1, links="beams"), lambda: stage_modes(TABLE1, links="beams"),
+                 lambda: build_network(TABLE1, links="beams")):
+        with pytest.raises(ParameterError, match="links = 'beams' is not known: use one of rigid, lever_beams, frames"):
+            call()
+
+
+def test_beam_stiffness_bad_input():
+    with pytest.raises(ParameterError, match=r"beam length = 0(\.0)? m is invalid: allowed range is finite and > 0 m"):
+        beam_stiffness(70e9, 0.33, 0.0, 0.01, 0.01)
+    with pytest.raises(ParameterError, match="beam E"):
+        beam_stiffness(float("nan"), 0.33, 0.1, 0.01, 0.01)

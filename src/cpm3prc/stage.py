@@ -1,7 +1,8 @@
 r"""Compliance-matrix model of the complete 3-PRC stage.
 
 Every notch hinge of the stage is a 6x6 compliance (:mod:`cpm3prc.hinges`) placed
-at its location and orientation; the links between hinges are rigid bodies; the
+at its location and orientation; the links between hinges are rigid bodies, or
+(``links``) the lever arms or every body but the platform frames of beams; the
 limbs are assembled in series from the base to the platform and the three
 limbs in parallel at the platform, all by one linear assembly
 (:class:`cpm3prc.network.Network`).  The PZTs are springs of stiffness K_PZT
@@ -17,7 +18,9 @@ Geometry: every position, axis and link section comes from the parametric solid
 of :mod:`cpm3prc.geometry` (``geometry.build(params, layout)``; its dimensions
 and their sources are in docs/theory/geometry.md).  Each notch hinge of the solid
 is a joint at its centre in its own frame; each rigid body is a network body (the
-three fixing blocks are the ground, the platform is body 1).  The lever amplifies
+three fixing blocks are the ground, the platform is body 1); with ``links="frames"``
+each body but the platform is a frame of Timoshenko beams along its boxes
+(:class:`BodyFrame`), the fixing blocks' frames clamped at their fixing holes.  The lever amplifies
 by ``params.amplification`` (l2 = l1/A_p) unless ``Layout(lever="params")`` is
 asked for; :data:`ASSUMPTIONS` lists the modelling assumptions.
 
@@ -33,7 +36,8 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Literal
+from types import MappingProxyType
+from typing import Literal, Mapping
 
 import numpy as np
 
@@ -43,7 +47,8 @@ from .geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
 from .network import Joint, Network
 from .params import CPMParameters
 
-__all__ = ["StageResult", "ModalResult", "Assembly", "analyse", "modes", "build_network", "ASSUMPTIONS", "HINGE_MODELS"]
+__all__ = ["StageResult", "ModalResult", "Assembly", "BodyFrame", "analyse", "modes", "build_network", "ASSUMPTIONS",
+           "HINGE_MODELS", "LINKS"]
 
 HingeModelName = Literal["exact_euler_bernoulli", "prb"]
 HINGE_MODELS = ("exact_euler_bernoulli", "prb")
@@ -53,13 +58,18 @@ HingeState = Literal["plane_stress", "plane_strain"]
 #: gives k_rot ~ 11.09 N m/rad against 11.25 (plane strain) and 9.94 (plane stress); for Table 2's
 #: (w/t = 8.4) ~ 47.0 against 48.37 and 42.98.  The PRB hinge ("prb", Eq. 27) keeps the paper's E.
 DEFAULT_HINGE_STATE = "plane_strain"
-Links = Literal["rigid", "lever_beams"]
+Links = Literal["rigid", "lever_beams", "frames"]
+#: The link models: every body rigid; the lever arms as beams; every body but the platform a frame of beams.
+LINKS = ("rigid", "lever_beams", "frames")
 
 #: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
 ASSUMPTIONS = {
     "geometry": "every hinge position, axis and link section from cpm3prc.geometry.build(params, layout)",
     "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.hinges), or Eq. 27 alone ('prb')",
-    "links": "rigid bodies, except the lever arms with links='lever_beams' (beams of the arm section)",
+    "links": "rigid bodies (links='rigid'); the lever arms as beams of the arm section ('lever_beams'); or "
+    "every body but the platform as a frame of beams along its boxes, nodes at the hinges' projections and "
+    "the boxes' junctions, the fixing blocks clamped at their holes ('frames'); Euler-Bernoulli bending, "
+    "Timoshenko shear, Roark torsion; the hinges' roots into the bodies rigid",
     "PZT": "a spring of K_PZT along its axis; its end fixture holds the input block against rotation and "
     "out-of-plane motion, free across the axis in the lever's plane",
     "linear": "small displacements: no second-order shortening (the 1 - cos terms of Eqs. 9-14)",
@@ -113,9 +123,20 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
 
     Frame and order as the hinges': [rotation x, y, z; translation x, y, z] with x along
     ``width`` [m], y along ``depth`` [m], z along the beam of ``length`` [m]; E [Pa], nu [-].
-    Euler-Bernoulli bending, Timoshenko shear (kappa = 5/6), torsion with Roark's
-    J = (b c^3 / 3)(1 - 0.63 c/b), b >= c (12 % below the exact value for a square).
+    Euler-Bernoulli bending, Timoshenko shear (kappa = 5/6, the rectangle's shear coefficient;
+    Timoshenko & Gere, *Mechanics of Materials*), torsion with Roark's J = (b c^3 / 3)(1 -
+    0.63 c/b), b >= c (Young & Budynas, *Roark's Formulas for Stress and Strain*, 7th ed.,
+    solid rectangular section; 12 % below the exact value for a square).  The two ends are
+    clamped to the bodies they join (the network's nodes), so the 6x6 compliance at the
+    centre is diagonal: rotations L/(E I), L/(G J); translations L^3/(12 E I) + L/(kappa G A)
+    across, L/(E A) along.  Raises :class:`~cpm3prc.errors.ParameterError` unless every
+    length, E and 1 + nu are finite and > 0.
     """
+    from . import _validate as v
+
+    for name, value, unit in (("E", E, "Pa"), ("length", length, "m"), ("width", width, "m"),
+                              ("depth", depth, "m"), ("1 + nu", 1.0 + nu, "")):
+        v.positive(f"beam {name}", value, unit)
     G = E / (2.0 * (1.0 + nu))
     A = width * depth
     Ix = width * depth**3 / 12.0  # bending about x, across the depth
@@ -134,30 +155,279 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
     return np.linalg.inv(C)
 
 
+_TOL = 1e-9  #: [m] stations closer than this are one node; faces closer than this touch (as geometry's)
+
+
+def _is_arm(name: str) -> bool:
+    return name.rsplit(".", 1)[-1] in ("arm_outer", "arm_inner")
+
+
+def _framed_bodies(geom, links: str) -> set[str]:
+    """Names of the bodies modelled as frames of beams: none (``"rigid"``), the lever arms
+    (``"lever_beams"``), or every body but the platform (``"frames"``)."""
+    if links == "frames":
+        return {b.name for b in geom.bodies if b.kind != "platform"}
+    if links == "lever_beams":
+        return {b.name for b in geom.bodies if _is_arm(b.name)}
+    return set()
+
+
+def _box_distance(box, point: np.ndarray) -> float:
+    """Distance [m] from ``point`` [m] to an axis-aligned box (0 inside)."""
+    gap = np.maximum(np.maximum(box.lo - point, point - box.hi), 0.0)
+    return float(np.linalg.norm(gap))
+
+
+def _point_box(body, point: np.ndarray) -> int:
+    """Index of the box of ``body`` that holds ``point`` [m], else the nearest one."""
+    return int(np.argmin([_box_distance(bx, point) for bx in body.boxes]))
+
+
+def _hinge_box(body, hinge) -> int:
+    """Index of the box of ``body`` whose face carries ``hinge``'s blank: the largest contact
+    area, as :meth:`cpm3prc.geometry.StageGeometry.check` measures a notch's fit; else the box
+    nearest to the hinge's centre."""
+    blank = hinge.blank
+    along = np.abs(hinge.along)
+    cross = along < 0.5
+    best, area = None, 0.0
+    for i, bx in enumerate(body.boxes):
+        ov = bx.overlap(blank)
+        if abs(float(along @ ov)) > _TOL:  # not touching the blank's end face
+            continue
+        a = float(np.prod(np.maximum(ov[cross], 0.0)))
+        if a > area:
+            best, area = i, a
+    return _point_box(body, hinge.centre) if best is None else best
+
+
+def _beam_axis(box, points: list[np.ndarray]) -> int:
+    """Global axis (0, 1, 2) of a box's beam: its longest edge; between edges of equal length,
+    the one along which the box's attachment points ``points`` [m] spread most (the load path)."""
+    size = box.size
+    longest = np.flatnonzero(size >= size.max() * (1.0 - 1e-9))
+    if len(longest) == 1 or not points:
+        return int(longest[0])
+    spread = [float(np.ptp([p[k] for p in points])) for k in longest]
+    return int(longest[int(np.argmax(spread))])
+
+
+def _beam_axes(k: int) -> np.ndarray:
+    """Right-handed beam frame as columns: local x, y across the beam, z along global axis k."""
+    return np.eye(3)[:, [(k + 1) % 3, (k + 2) % 3, k]]
+
+
+@dataclass(frozen=True)
+class BodyFrame:
+    """One body of the geometry as a frame of beams (``links="frames"`` / ``"lever_beams"``).
+
+    Each box of the body is a uniform beam along its long axis (``axes[i]``, a global axis
+    index).  Its nodes sit on that axis at ``stations[i]`` [m] (coordinates along the axis):
+    the projections of the body's attachment points on that box (hinge centres, fixing holes,
+    the PZT contact), clipped to the box, and of the faces it shares with the body's other
+    boxes.  Each node is a rigid 6-DOF network body (``nodes[i]``): a hinge off the axis acts on
+    it through a rigid offset, and the boxes meeting at a junction share one node.
+    ``attach`` maps each attachment (``"hinge:<name>"``, ``"hole:<name>"``, ``"pzt:<limb>"``)
+    to its node.
+    """
+
+    body: str
+    boxes: tuple  #: the body's boxes (cpm3prc.geometry.Box)
+    axes: tuple[int, ...]
+    stations: tuple[tuple[float, ...], ...]
+    nodes: tuple[tuple[int, ...], ...]
+    attach: Mapping[str, int]
+    box_of: Mapping[str, int]  #: attachment -> index of the box it sits on
+
+    @property
+    def node_ids(self) -> tuple[int, ...]:
+        """Every node of the frame, once, ascending."""
+        return tuple(sorted({n for ns in self.nodes for n in ns}))
+
+    def point(self, i: int, s: float) -> np.ndarray:
+        """The point [m] at station ``s`` [m] on box ``i``'s axis."""
+        c = np.array(self.boxes[i].centre, dtype=float)
+        c[self.axes[i]] = s
+        return c
+
+    def beams(self, E: float, nu: float) -> list[Joint]:
+        """The beams between consecutive nodes of each box (:func:`beam_stiffness` of the box's
+        section and the stations' distance, E [Pa], nu [-]), as network joints at their centres."""
+        out = []
+        for i, (bx, k) in enumerate(zip(self.boxes, self.axes)):
+            R = _beam_axes(k)
+            size = bx.size
+            width, depth = float(size[(k + 1) % 3]), float(size[(k + 2) % 3])
+            st, ns = self.stations[i], self.nodes[i]
+            for j in range(len(st) - 1):
+                if ns[j] == ns[j + 1]:
+                    continue  # a closed loop through one junction node: nothing to bend
+                length = st[j + 1] - st[j]
+                out.append(Joint(ns[j], ns[j + 1], self.point(i, 0.5 * (st[j] + st[j + 1])), R,
+                                 beam_stiffness(E, nu, length, width, depth),
+                                 f"{self.body} beam {i}.{j}-{j + 1}"))
+        return out
+
+    def tie(self, key: str, point: np.ndarray, E: float, nu: float) -> Joint:
+        """A clamp of attachment ``key`` at ``point`` [m] to the ground (node 0): :data:`_RIGID`
+        times the stiffness of its whole box as one beam (E [Pa], nu [-]), so it is rigid on
+        the scale of every beam of that box."""
+        i = self.box_of[key]
+        k = self.axes[i]
+        size = self.boxes[i].size
+        K = _RIGID * beam_stiffness(E, nu, float(size[k]), float(size[(k + 1) % 3]), float(size[(k + 2) % 3]))
+        return Joint(0, self.attach[key], point, _beam_axes(k), K, f"{self.body} {key} clamp")
+
+    def masses(self, rho: float) -> list[tuple[int, np.ndarray]]:
+        """Each box's mass shared among its nodes, as (node, 6x6 rigid-body mass matrix) pairs
+        on the network coordinates [kg, kg m, kg m^2]: each piece of the box between two
+        stations gives half of its rigid mass matrix to each end node; the overhangs beyond the
+        end stations go whole to the nearest node.  Density ``rho`` [kg/m^3]; the body's holes
+        are the caller's (they sit on nodes)."""
+        from .geometry import Box, _rigid_mass_matrix
+
+        out = []
+        for i, (bx, k) in enumerate(zip(self.boxes, self.axes)):
+            st, ns = self.stations[i], self.nodes[i]
+            cuts = [float(bx.lo[k]), *st, float(bx.hi[k])]
+            owners: list[tuple[int, ...]] = [(ns[0],)]
+            owners += [(ns[j], ns[j + 1]) for j in range(len(st) - 1)]
+            owners.append((ns[-1],))
+            for (s0, s1), who in zip(zip(cuts[:-1], cuts[1:]), owners):
+                if s1 - s0 <= _TOL:
+                    continue
+                lo, hi = np.array(bx.lo, dtype=float), np.array(bx.hi, dtype=float)
+                lo[k], hi[k] = s0, s1
+                piece = Box(lo, hi)
+                m = rho * piece.volume
+                Mb = _rigid_mass_matrix(m, piece.centre, piece.inertia(m))
+                for n in who:
+                    out.append((n, Mb / len(who)))
+        return out
+
+
+def _body_frame(body, attachments: list[tuple[str, int, np.ndarray]], first: int) -> BodyFrame:
+    """The frame of ``body``: ``attachments`` are (key, box index, point [m]); its nodes are
+    numbered from ``first``.  Boxes that share a face meet at one node."""
+    from .errors import GeometryError
+
+    boxes = body.boxes
+    n_box = len(boxes)
+    # the faces two boxes share: (i, j, the shared face's centre)
+    junctions = []
+    for i in range(n_box):
+        for j in range(i + 1, n_box):
+            ov = boxes[i].overlap(boxes[j])
+            touch = np.abs(ov) <= _TOL
+            if touch.sum() == 1 and np.all(ov[~touch] > _TOL):
+                c = 0.5 * (np.maximum(boxes[i].lo, boxes[j].lo) + np.minimum(boxes[i].hi, boxes[j].hi))
+                junctions.append((i, j, c))
+    points: list[list[np.ndarray]] = [[] for _ in range(n_box)]
+    for _, i, p in attachments:
+        points[i].append(np.asarray(p, dtype=float))
+    for i, j, c in junctions:
+        points[i].append(c)
+        points[j].append(c)
+    axes = tuple(_beam_axis(bx, pts) for bx, pts in zip(boxes, points))
+
+    def station(i: int, p: np.ndarray) -> float:
+        k = axes[i]
+        return float(np.clip(p[k], boxes[i].lo[k], boxes[i].hi[k]))
+
+    # distinct stations per box, then one node per station, junction stations merged (union-find)
+    stations: list[list[float]] = []
+    for i in range(n_box):
+        raw = sorted(station(i, p) for p in points[i])
+        if not raw:
+            raise GeometryError(f"{body.name}: box {i} carries no hinge and touches no other box of the body")
+        uniq = [raw[0]]
+        for s in raw[1:]:
+            if s - uniq[-1] > _TOL:
+                uniq.append(s)
+        stations.append(uniq)
+
+    def index(i: int, p: np.ndarray) -> tuple[int, int]:
+        s = station(i, p)
+        return i, int(np.argmin([abs(s - x) for x in stations[i]]))
+
+    parent = {(i, j): (i, j) for i in range(n_box) for j in range(len(stations[i]))}
+
+    def root(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for i, j, c in junctions:
+        ra, rb = root(index(i, c)), root(index(j, c))
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    numbers: dict[tuple[int, int], int] = {}
+    for key in sorted(parent):
+        r = root(key)
+        if r not in numbers:
+            numbers[r] = first + len(numbers)
+    nodes = tuple(tuple(numbers[root((i, j))] for j in range(len(stations[i]))) for i in range(n_box))
+    if _components(n_box, junctions) > 1:
+        raise GeometryError(f"{body.name}: its boxes do not form one connected body")
+    attach = {key: nodes[i][index(i, p)[1]] for key, i, p in attachments}
+    return BodyFrame(body.name, boxes, axes, tuple(tuple(s) for s in stations), nodes,
+                     MappingProxyType(attach), MappingProxyType({key: i for key, i, _ in attachments}))
+
+
+def _components(n: int, junctions) -> int:
+    """Number of connected groups of ``n`` boxes joined by ``junctions`` (i, j, ...)."""
+    group = list(range(n))
+    for i, j, _ in junctions:
+        gi, gj = group[i], group[j]
+        group = [gi if g == gj else g for g in group]
+    return len(set(group))
+
+
 class Assembly:
     """The network of a :class:`~cpm3prc.geometry.StageGeometry` and how its nodes map
-    back to the solids: ``node`` (body or arm-segment name -> network body index; the
-    fixing blocks are node 0, the platform node 1), ``inputs`` (each limb's input-block
+    back to the solids: ``node`` (rigid body name -> network body index; the fixing blocks
+    are node 0 unless they are frames, the platform is node 1), ``frames`` (body name ->
+    :class:`BodyFrame` for the bodies modelled as beams), ``inputs`` (each limb's input-block
     node), ``contacts`` (each PZT's contact point [m]) and ``axes`` (each PZT's unit axis)."""
 
     def __init__(self, network: Network, node: dict[str, int], inputs: list[int],
-                 contacts: list[np.ndarray], axes: list[np.ndarray], geometry) -> None:
+                 contacts: list[np.ndarray], axes: list[np.ndarray], geometry,
+                 frames: Mapping[str, BodyFrame] | None = None) -> None:
         self.network = network
         self.node = node
         self.inputs = inputs
         self.contacts = contacts
         self.axes = axes
         self.geometry = geometry
+        self.frames = MappingProxyType(dict(frames or {}))
+
+    def node_of(self, body: str, key: str) -> int:
+        """The network node of attachment ``key`` (``"hinge:<name>"``, ``"hole:<name>"``,
+        ``"pzt:<limb>"``) on body ``body``."""
+        if body in self.frames:
+            return self.frames[body].attach[key]
+        return self.node[body]
+
+    @property
+    def ground_nodes(self) -> tuple[int, ...]:
+        """The nodes of the fixing blocks' frames (empty when the fixing blocks are node 0)."""
+        g = self.geometry
+        return tuple(n for b in g.bodies if b.kind == "ground" and b.name in self.frames
+                     for n in self.frames[b.name].node_ids)
 
     def mass_matrix(self) -> np.ndarray:
         """Global 6n x 6n rigid-body mass matrix on the network's coordinates [kg, kg m, kg m^2].
 
-        Each body contributes its exact 6x6 mass matrix (boxes, holes; :meth:`Body.mass_matrix`);
-        a lever arm modelled as beams gives each of its three nodes half of each adjacent
-        segment; each hinge gives half its mass, as a point mass at its centre, to each body
-        it joins.  The fixing blocks (node 0) are fixed and carry no mass.
+        Each rigid body contributes its exact 6x6 mass matrix (boxes, holes;
+        :meth:`cpm3prc.geometry.Body.mass_matrix`); a body modelled as a frame shares each box
+        among its nodes (:meth:`BodyFrame.masses`: half of each piece between two nodes to
+        each, overhangs to the nearest node) and its holes' (negative) mass at their nodes;
+        each hinge gives half its mass, as a point mass at its centre, to the node it attaches
+        to on each body it joins.  Node 0 (the ground) is fixed and carries no mass.  On a rigid
+        motion of a whole frame its nodes' blocks sum to the body's own mass matrix.
         """
-        from .geometry import _rigid_mass_matrix
+        from .geometry import Body, _rigid_mass_matrix
 
         g = self.geometry
         n = self.network.n_bodies
@@ -168,81 +438,78 @@ class Assembly:
                 M[6 * node:6 * node + 6, 6 * node:6 * node + 6] += Mb
 
         for b in g.bodies:
-            if b.kind == "ground":
-                continue
-            if b.name in self.node:
+            if b.name in self.frames:
+                for node, Mb in self.frames[b.name].masses(b.rho):
+                    add(node, Mb)
+                for hole in b.holes:  # a body of the hole alone: its (negative) mass matrix
+                    add(self.node_of(b.name, f"hole:{hole.name}"),
+                        Body(hole.name, b.kind, b.limb, (), b.rho, (hole,)).mass_matrix())
+            elif b.kind != "ground":
                 add(self.node[b.name], b.mass_matrix())
-                continue
-            # a lever arm split into beam nodes: low, mid, up; boxes (pivot side, tip side)
-            lo, mid, up = (self.node[f"{b.name}@{k}"] for k in ("low", "mid", "up"))
-            for box, ends in zip(b.boxes, ((lo, mid), (mid, up))):
-                m = b.rho * box.volume
-                Mb = _rigid_mass_matrix(m, box.centre, box.inertia(m))
-                for e in ends:
-                    add(e, 0.5 * Mb)
         for h in g.hinges:
             Mp = _rigid_mass_matrix(0.5 * h.mass, h.centre, np.zeros((3, 3)))
             for name in h.bodies:
-                add(self._hinge_node(h, name), Mp)
+                add(self.node_of(name, f"hinge:{h.name}"), Mp)
         return M
 
-    def _hinge_node(self, h, name: str) -> int:
-        if name in self.node:
-            return self.node[name]
-        if name.endswith("arm_outer") or name.endswith("arm_inner"):
-            if "pivot" in h.name:
-                return self.node[f"{name}@low"]
-            if "tip" in h.name:
-                return self.node[f"{name}@up"]
-            return self.node[f"{name}@mid"]
-        return 0  # a fixing block
 
-
-def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring") -> Assembly:
+def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring",
+              body_modulus: float | None = None) -> Assembly:
     """Assemble the network of a geometry.
 
-    Each rigid body of the geometry is one network body (the fixing blocks are the
-    ground, 0; the platform is 1); each notch hinge is a joint of stiffness ``Kh``
-    (in the hinge frame) at its centre; with ``links="lever_beams"`` each lever arm is
-    three nodes (pivot end, input height, tip end) joined by two beams of the arm's
-    section; each PZT is a spring of K_PZT along its axis at its contact point, rigid
-    across it (the stack's guide).  PZT ``free_pzt`` (an int, or ``"all"``) gets no
-    axial stiffness; ``pzt="free"`` frees them all.
+    Each rigid body of the geometry is one network body (the fixing blocks are the ground,
+    0, unless they are frames; the platform is 1); the bodies of :func:`_framed_bodies`
+    (``links``) are frames of beams (:class:`BodyFrame`; a fixing block's frame clamped to
+    the ground at its fixing holes); each notch hinge is a joint of stiffness ``Kh`` (in the
+    hinge frame) at its centre; each PZT is a spring of K_PZT along its axis at its contact
+    point, rigid across it (the stack's guide), to the ground as in the 3D FE
+    (:func:`cpm3prc.fe3d.stage`).  PZT ``free_pzt`` (an int, or ``"all"``) gets no axial
+    stiffness; ``pzt="free"`` frees them all.  ``body_modulus`` [Pa] replaces E in the
+    beams (default ``params.E``; a large value gives the rigid-body limit, for tests).
     """
     p = geom.params
+    E_body = p.E if body_modulus is None else float(body_modulus)
+    framed = _framed_bodies(geom, links)
+    bodies = {b.name: b for b in geom.bodies}
+    attachments: dict[str, list[tuple[str, int, np.ndarray]]] = {name: [] for name in framed}
+    for h in geom.hinges:
+        for name in h.bodies:
+            if name in framed:
+                attachments[name].append((f"hinge:{h.name}", _hinge_box(bodies[name], h), h.centre))
+    for hole in geom.holes:
+        if hole.body in framed:
+            attachments[hole.body].append((f"hole:{hole.name}", _point_box(bodies[hole.body], hole.centre),
+                                           hole.centre))
+    for seat in geom.pzt:
+        if seat.input_body in framed:
+            attachments[seat.input_body].append((f"pzt:{seat.limb}", _point_box(bodies[seat.input_body],
+                                                                                 seat.contact), seat.contact))
     node: dict[str, int] = {}
+    frames: dict[str, BodyFrame] = {}
     count = 2
     for b in geom.bodies:
-        if b.kind == "ground":
+        if b.name in framed:
+            fr = _body_frame(b, attachments[b.name], count)
+            frames[b.name] = fr
+            count += len(fr.node_ids)
+        elif b.kind == "ground":
             node[b.name] = 0
         elif b.kind == "platform":
             node[b.name] = 1
-        elif links == "lever_beams" and b.name.rsplit(".", 1)[1] in ("arm_outer", "arm_inner"):
-            for k in ("low", "mid", "up"):
-                node[f"{b.name}@{k}"] = count
-                count += 1
         else:
             node[b.name] = count
             count += 1
     net = Network(n_bodies=count)
-    tmp = Assembly(net, node, [], [], [], geom)
+    asm = Assembly(net, node, [], [], [], geom, frames)
     for h in geom.hinges:
-        a, b = (tmp._hinge_node(h, n) for n in h.bodies)
+        a, b = (asm.node_of(n, f"hinge:{h.name}") for n in h.bodies)
         net.add(Joint(a, b, h.centre, h.frame(), Kh, h.name))
-    if links == "lever_beams":
-        for b in geom.bodies:
-            if b.name in node or b.kind != "link":
-                continue
-            pivot = next(h for h in geom.hinges if b.name in h.bodies and "pivot" in h.name)
-            # width (w, the hinge axis), depth (the arm's, across the notch), along the arm
-            axes = np.column_stack([pivot.axis, pivot.across, pivot.along])
-            for box, (ka, kb) in zip(b.boxes, (("low", "mid"), ("mid", "up"))):  # pivot side, tip side
-                length = float(np.abs(pivot.along) @ box.size)
-                depth = float(np.abs(pivot.across) @ box.size)
-                Kb = beam_stiffness(p.E, p.nu, length, p.w, depth)
-                net.add(Joint(node[f"{b.name}@{ka}"], node[f"{b.name}@{kb}"], box.centre, axes, Kb,
-                              f"{b.name} beam {ka}-{kb}"))
-    inputs, contacts, axes_out = [], [], []
+    for fr in frames.values():
+        for joint in fr.beams(E_body, p.nu):
+            net.add(joint)
+    for hole in geom.holes:
+        if hole.body in frames:
+            net.add(frames[hole.body].tie(f"hole:{hole.name}", hole.centre, E_body, p.nu))
     rigid = _RIGID * p.k_pzt
     arm2 = (p.l1 / 4) ** 2  # rotational scale of the guide [m^2]
     for seat in geom.pzt:
@@ -253,12 +520,12 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
         # end fixture (rigid); in the lever's plane, across the axis: free, because the input
         # hinge sits beside the arm and moves by theta (ad/2 + r) across the axis to first order
         K_pzt = np.diag([rigid * arm2] * 3 + [k_axial, rigid, 0.0])
-        m3 = node[seat.input_body]
+        m3 = asm.node_of(seat.input_body, f"pzt:{seat.limb}")
         net.add(Joint(0, m3, seat.contact, R, K_pzt, f"limb{seat.limb}.PZT"))
-        inputs.append(m3)
-        contacts.append(seat.contact)
-        axes_out.append(seat.axis)
-    return Assembly(net, node, inputs, contacts, axes_out, geom)
+        asm.inputs.append(m3)
+        asm.contacts.append(seat.contact)
+        asm.axes.append(seat.axis)
+    return asm
 
 
 def build_network(
@@ -274,12 +541,13 @@ def build_network(
     the fixing blocks, body 1: the platform).
 
     PZT ``free_pzt`` (0, 1, 2) gets no axial stiffness (it is the one loaded); the
-    others are springs of stiffness ``params.k_pzt`` [N/m].  Returns the network, the
-    input-block body of each limb, and each PZT's contact point [m].
+    others are springs of stiffness ``params.k_pzt`` [N/m].  ``links`` is one of
+    :data:`LINKS` (see :func:`analyse`).  Returns the network, the input-block node of
+    each limb, and each PZT's contact point [m].
     """
     from . import geometry
 
-    _check_choice("links", links, ("rigid", "lever_beams"))
+    _check_choice("links", links, LINKS)
     geom = geometry.build(params, layout)
     asm = _assemble(geom, _hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
     return asm.network, asm.inputs, asm.contacts
@@ -346,9 +614,13 @@ def analyse(
         closer to it for both Table 1's and Table 2's hinges, docs/fe3d.md) and plane
         stress for ``"prb"`` (Eq. 27 as printed).
     links : str
-        ``"lever_beams"`` (default: the amplifier's lever arms as Euler-Bernoulli /
-        Timoshenko beams of the geometry's arm section between their hinges; every
-        other link rigid) or ``"rigid"`` (the PRB assumption).
+        One of :data:`LINKS`: ``"lever_beams"`` (default: the amplifier's lever arms as
+        Euler-Bernoulli / Timoshenko beams of the geometry's arm section between their
+        hinges; every other link rigid), ``"frames"`` (every body but the platform a frame
+        of such beams along its boxes, the fixing blocks clamped at their holes,
+        :class:`BodyFrame`; against the 3D FE of six designs it is within 10 % for five
+        and 22 % stiffer for the sixth, docs/theory/stage.md) or ``"rigid"`` (the PRB
+        assumption).
     layout : cpm3prc.geometry.Layout, optional
         The dimensions the paper does not give (default ``Layout()``).
     geometry : cpm3prc.geometry.StageGeometry, optional
@@ -362,20 +634,10 @@ def analyse(
     >>> round(float(prb.actuation_stiffness[1] / actuation_stiffness(TABLE1, "eq39")), 3)
     1.0
     """
-    _check_choice("links", links, ("rigid", "lever_beams"))
+    _check_choice("links", links, LINKS)
     geom = _geometry(params, layout, geometry, stacklevel=3)
     Kh = _hinge_stiffness(geom.params, hinge_model, hinge_state)  # once: one warning, one computation
-    stiffness = np.empty(3)
-    transmission = np.empty((6, 3))
-    for limb in range(3):
-        asm = _assemble(geom, Kh, links, free_pzt=limb)
-        axis = asm.axes[limb]
-        q = asm.network.solve({asm.inputs[limb]: Network.force_at(asm.contacts[limb], axis)})
-        delta = float(Network.motion_at(q[asm.inputs[limb]], asm.contacts[limb]) @ axis)
-        stiffness[limb] = 1.0 / delta
-        transmission[:, limb] = q[1] / delta
-    asm = _assemble(geom, Kh, links, free_pzt=None)
-    compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
+    stiffness, transmission, compliance = _solve_stage(geom, Kh, links)
     return StageResult(
         hinge_model=hinge_model,
         hinge_state=_resolve_state(hinge_model, hinge_state),
@@ -385,6 +647,24 @@ def analyse(
         platform_compliance=compliance,
         stroke=geom.params.stroke,
     )
+
+
+def _solve_stage(geom, Kh: np.ndarray, links: str, *, body_modulus: float | None = None):
+    """Actuation stiffness [N/m] (3,), transmission (6, 3) [-] and platform compliance (6, 6) of
+    the network of ``geom`` (hinge stiffness ``Kh``, ``links``; ``body_modulus`` [Pa] as
+    :func:`_assemble`): each PZT in turn free and pushed by a unit force, the others springs."""
+    stiffness = np.empty(3)
+    transmission = np.empty((6, 3))
+    for limb in range(3):
+        asm = _assemble(geom, Kh, links, free_pzt=limb, body_modulus=body_modulus)
+        axis = asm.axes[limb]
+        q = asm.network.solve({asm.inputs[limb]: Network.force_at(asm.contacts[limb], axis)})
+        delta = float(Network.motion_at(q[asm.inputs[limb]], asm.contacts[limb]) @ axis)
+        stiffness[limb] = 1.0 / delta
+        transmission[:, limb] = q[1] / delta
+    asm = _assemble(geom, Kh, links, free_pzt=None, body_modulus=body_modulus)
+    compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
+    return stiffness, transmission, compliance
 
 
 def _geometry(params, layout, geometry, stacklevel: int = 3):
@@ -469,8 +749,9 @@ def modes(
 ) -> ModalResult:
     """The lowest ``n_modes`` natural frequencies [Hz] of the stage from its geometry.
 
-    Stiffness: the compliance network (:func:`analyse`'s options); mass: each body's
-    6-DOF rigid-body mass matrix from the solids (:meth:`Assembly.mass_matrix`);
+    Stiffness: the compliance network (:func:`analyse`'s options, ``links`` one of
+    :data:`LINKS`); mass: each body's 6-DOF rigid-body mass matrix from the solids, a
+    frame's shared among its nodes (:meth:`Assembly.mass_matrix`);
     solved as K phi = omega^2 M phi with :func:`scipy.linalg.eigh`.  ``pzt="free"``
     (default: the mechanism alone, as Eq. 44 and, by its frequencies, the paper's FEA)
     or ``"spring"`` (each PZT a spring of K_PZT along its axis).
@@ -478,7 +759,7 @@ def modes(
     import scipy.linalg
 
     _check_choice("pzt", pzt, ("free", "spring"))
-    _check_choice("links", links, ("rigid", "lever_beams"))
+    _check_choice("links", links, LINKS)
     if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
         raise ParameterError(f"n_modes = {n_modes!r} is invalid: allowed range is a whole number >= 1")
     geom = _geometry(params, layout, geometry, stacklevel=3)
@@ -498,5 +779,7 @@ def modes(
     freqs = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
     shapes = phi[:6, :]  # network body 1 (the platform) is the first block after the ground
     kinds = _mode_kinds(freqs, shapes, phi, M, geom.dims["s"])
-    moving = float(sum(M[6 * i + 3, 6 * i + 3] for i in range(M.shape[0] // 6)))
+    # the fixing blocks' frames (links="frames") move only on their clamps: not moving mass
+    ground = set(asm.ground_nodes)
+    moving = float(sum(M[6 * i + 3, 6 * i + 3] for i in range(M.shape[0] // 6) if i + 1 not in ground))
     return ModalResult(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
