@@ -303,3 +303,11 @@ def test_beam_stiffness_bad_input():
         beam_stiffness(70e9, 0.33, 0.0, 0.01, 0.01)
     with pytest.raises(ParameterError, match="beam E"):
         beam_stiffness(float("nan"), 0.33, 0.1, 0.01, 0.01)
+
+
+def test_frames_stiffness_within_10_percent_of_fea():
+    """With every body a frame of beams (plane-strain hinges) the goal the default misses is met:
+    -6.2 % for Table 1, -1.5 % for Table 2 (l2 = l1/A_p) against the paper's FEA."""
+    for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):
+        k = analyse(design, links="frames").actuation_stiffness[1]
+        assert abs(k / FEA_STIFFNESS[name] - 1) <= 0.10, (name, k)
