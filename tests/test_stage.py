@@ -135,8 +135,9 @@ FEA_PARASITIC_UX, FEA_PARASITIC_UZ, FEA_WORKSPACE = 10.9e-6, 0.6e-6, 141e-6  # m
     strict=True,
     reason="measured on the parametric geometry with the default plane-strain hinges: actuation stiffness "
     "128.6 N/mm vs FEA 136.0 (-5.5 %) for Table 1 and 159.0 vs 128.6 (+23.6 %) for Table 2 (l2 = l1/A_p); "
-    "plane stress gives -16.5 % / +11.6 %: no one setting is within 10 % for both; the 3D FE of the same "
-    "geometry puts the compliance the network misses in its links and blocks (docs/fe3d.md)",
+    "plane stress gives -16.5 % / +11.6 %: no one setting of the default links='lever_beams' is within 10 % for "
+    "both; links='frames' is (-6.2 % / -1.5 %, test_frames_stiffness_within_10_percent_of_fea) but misses the 3D "
+    "FE of spread_0 by +21.7 %, so it is not the default (docs/theory/stage.md)",
 )
 def test_compliance_model_stiffness_within_10_percent_of_fea():
     for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):

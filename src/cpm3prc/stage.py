@@ -729,7 +729,7 @@ class ModalResult:
     shapes: np.ndarray
     kinds: tuple[str, ...]
     pzt: str
-    total_mass: float  #: moving mass in the model [kg]
+    total_mass: float  #: moving mass in the model [kg] (the fixing blocks' frames, with links="frames", not counted)
 
     def to_dict(self) -> dict:
         return {"frequencies_Hz": self.frequencies.tolist(), "kinds": list(self.kinds),
