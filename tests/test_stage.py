@@ -312,3 +312,14 @@ def test_frames_stiffness_within_10_percent_of_fea():
     for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):
         k = analyse(design, links="frames").actuation_stiffness[1]
         assert abs(k / FEA_STIFFNESS[name] - 1) <= 0.10, (name, k)
+
+
+def test_frame_of_a_disconnected_or_unattached_body_is_a_geometry_error():
+    from cpm3prc.errors import GeometryError
+
+    a, b = Box(np.zeros(3), np.array([0.1, 0.01, 0.01])), Box(np.array([0.2, 0, 0]), np.array([0.3, 0.01, 0.01]))
+    two = Body("two", "link", 0, (a, b), 2700.0)
+    with pytest.raises(GeometryError, match="two: its boxes do not form one connected body"):
+        _body_frame(two, [("p", 0, np.zeros(3)), ("q", 1, np.array([0.3, 0, 0]))], 1)
+    with pytest.raises(GeometryError, match="two: box 1 carries no hinge and touches no other box"):
+        _body_frame(two, [("p", 0, np.zeros(3))], 1)
