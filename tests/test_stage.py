@@ -255,9 +255,11 @@ def test_frames_tend_to_rigid_links_as_the_bodies_stiffen(design):
 def test_frames_are_symmetric_softer_and_keep_the_amplification(design):
     """Three equal PZT stiffnesses (1e-6: the limbs are cyclic copies), a symmetric positive
     platform compliance, a stage softer than with lever beams alone, and an amplification within
-    3 % of links='lever_beams': the bodies other than the arms lie mostly in series with the
-    lever (the PZT's load path), not in its ratio (measured: -0.6 % Table 1, -1.8 % Table 2; the
-    six 3D FE designs of docs/fe3d.md: -0.7 .. -2.2 %)."""
+    3 % of links='lever_beams'.  The bodies' compliance changes the lever's ratio only a little
+    (it lies mostly in series with the PZT, not between input and output); 3 % is the margin
+    by which lever_beams already matched the 3D FE's amplification (within 3.3 % on six designs),
+    so the frames do not trade the amplification for the stiffness.  Measured: -0.3 % Table 1,
+    -1.9 % Table 2 (the six 3D FE designs: -3.2 .. +1.8 %, frames within 2.6 % of the 3D FE)."""
     res = analyse(design, links="frames")
     beams = analyse(design, links="lever_beams")
     assert np.allclose(res.actuation_stiffness, res.actuation_stiffness[0], rtol=1e-6)
