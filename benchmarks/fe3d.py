@@ -5,6 +5,7 @@ on 2 cores; one hinge <= 30 s), plus the mesh-convergence runs behind docs/fe3d.
     python benchmarks/fe3d.py hinge                 # the two paper hinges, 3D vs EB vs 2D FE
     python benchmarks/fe3d.py stage --levels 0 1 2  # Table 2 (l2 = l1/2) at each level, one process each
     python benchmarks/fe3d.py solvers               # direct vs AMG-CG on two sizes
+    python benchmarks/fe3d.py hingecheck            # the stage's structured hinge mesh vs fe3d.hinge
 
 Each stage level runs in its own process (peak memory = that run's), one after the other.
 Results go to benchmarks/fe3d_results/*.json (docs/fe3d.md is written from them).
@@ -55,6 +56,29 @@ def hinge(levels):
     (OUT / "hinges.json").write_text(json.dumps(rows, indent=1))
 
 
+def hingecheck(levels, ref_levels):
+    """One hinge meshed as in the stage (fe3d.hinge_block, structured transfinite block) against
+    the structured single-hinge solver fe3d.hinge, for the Table 1 and Table 2 hinges; both with
+    end blocks of modulus E (block_stiffness_factor 1, as the stage's bodies)."""
+    from cpm3prc import fe3d
+
+    rows = []
+    for name, P in _designs().items():
+        E, nu, t, r, w = P.E, P.nu, P.t, P.r, P.w
+        for L in ref_levels:
+            res = fe3d.hinge(E, nu, t, r, w, level=L, block_stiffness_factor=1.0)
+            rows.append({"design": name, "model": "hinge", "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
+                         "seconds": res.seconds, "k_rot": res.k_rot, "diag_stiffness": [1 / res.compliance[i, i] for i in range(6)]})
+            print(rows[-1], flush=True)
+        for L in levels:
+            res = fe3d.hinge_block(E, nu, t, r, w, level=L)
+            rows.append({"design": name, "model": "hinge_block", "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
+                         "seconds": res.seconds, "k_rot": res.k_rot, "diag_stiffness": [1 / res.compliance[i, i] for i in range(6)]})
+            print(rows[-1], flush=True)
+    OUT.mkdir(exist_ok=True)
+    (OUT / "hingecheck.json").write_text(json.dumps(rows, indent=1))
+
+
 def stage_one(design, level, solver):
     from cpm3prc import fe3d
 
@@ -93,8 +117,12 @@ def consistency_one(name, level):
 
     warnings.simplefilter("ignore")
     P = _designs()[name] if name in _designs() else _spread(int(name.split("_")[1]))
+    saved = OUT / f"stage_{name}_level{level}.json"
     try:
-        res = fe3d.stage(P, level, keep_fields=(name == "table2"))
+        if name == "table1" and saved.exists():  # the same run as `stage --design table1` (5 min): reuse it
+            res = fe3d.FE3DResult.load(saved)
+        else:
+            res = fe3d.stage(P, level, keep_fields=(name == "table2"))
     except Exception as exc:  # refusal (memory) or failure: record it
         row = {"name": name, "error": f"{type(exc).__name__}: {exc}"}
         print(row, flush=True)
@@ -166,16 +194,39 @@ def docs():
 
 
 def solvers():
-    """Direct (SuperLU) vs AMG-CG on the stage's stiffness at level 0 and on a hinge."""
+    """PARDISO (Cholesky) vs SuperLU on the same matrices: the reduced stiffness of Table 2's
+    stage at level 0 (three PZT loads) and of Table 2's hinge (fe3d.hinge, level 1, six loads);
+    factorisation + solves wall time and factor memory."""
     from cpm3prc import TABLE2, fe3d
 
-    for label, fn in (("hinge table2 level 1", lambda: fe3d.hinge(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r, TABLE2.w,
-                                                                     level=1, solver="direct")),
-                      ("hinge table2 level 1 amg", lambda: fe3d.hinge(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r,
-                                                                         TABLE2.w, level=1, solver="amg"))):
+    warnings.simplefilter("ignore")
+    P = _designs()["table2"]
+    solid = fe3d.stage_mesh(P, 0)
+    geom = __import__("cpm3prc.geometry", fromlist=["build"]).build(P)
+    clamps = [f"hole:{h.name}" for h in geom.holes]
+    couplings = []
+    for seat in geom.pzt:
+        R = np.linalg.matrix_power(np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), seat.limb)
+        couplings.append((f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]), R))
+    model = fe3d.Model(solid, clamps, couplings)
+    B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
+    rows = []
+    for s in ("pardiso", "superlu"):
+        model._lu = None
         t0 = time.perf_counter()
-        res = fn()
-        print(f"{label}: {res.n_dofs} DOFs, {time.perf_counter() - t0:.1f} s, k_rot {res.k_rot:.6g}", flush=True)
+        sol = model.solve(B, solver=s)
+        rows.append({"problem": "table2 stage level 0", "n_q": model.n_q, "solver": s,
+                     "seconds": time.perf_counter() - t0, "factor_bytes": model._lu.factor_bytes,
+                     "u_pzt0": float(sol.master["pzt:0"][0, 0])})
+        print(rows[-1], flush=True)
+    for s in ("pardiso", "superlu"):
+        t0 = time.perf_counter()
+        res = fe3d.hinge(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r, TABLE2.w, level=1, solver=s)
+        rows.append({"problem": "table2 hinge level 1", "n_q": res.n_dofs, "solver": s,
+                     "seconds": time.perf_counter() - t0, "k_rot": res.k_rot})
+        print(rows[-1], flush=True)
+    OUT.mkdir(exist_ok=True)
+    (OUT / "solvers.json").write_text(json.dumps(rows, indent=1))
 
 
 def main(argv=None):
@@ -189,6 +240,9 @@ def main(argv=None):
     s.add_argument("--solver", default="direct")
     s.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     sub.add_parser("solvers")
+    hc = sub.add_parser("hingecheck")
+    hc.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
+    hc.add_argument("--ref-levels", type=int, nargs="+", default=[2, 3, 4])
     sub.add_parser("docs")
     c = sub.add_parser("consistency")
     c.add_argument("--level", type=int, default=0)
@@ -197,6 +251,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.cmd == "hinge":
         hinge(a.levels)
+    elif a.cmd == "hingecheck":
+        hingecheck(a.levels, a.ref_levels)
     elif a.cmd == "solvers":
         solvers()
     elif a.cmd == "docs":

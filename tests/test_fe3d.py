@@ -211,6 +211,30 @@ def test_symmetric_stage_has_three_equal_pzt_stiffnesses(small_stage):
     assert small_stage.wall_seconds > 0 and small_stage.peak_memory_bytes > 2**20
 
 
+def test_stage_hinges_are_structured_blocks_of_exactly_counted_tetrahedra(small_stage):
+    """Every notch hinge is a transfinite block of n_arc x n_t x n_w cells, 6 tetrahedra each:
+    the count stage_size predicts is the mesh's, exactly; the whole estimate is within 5 %."""
+    P = _table2()
+    div = fe3d.hinge_divisions(P.t, P.r, P.w, fe3d.STAGE_ACROSS_T[0])
+    assert div["tetrahedra"] == 6 * div["n_arc"] * div["n_t"] * div["n_w"]
+    est = fe3d.stage_size(P, 0)
+    assert small_stage.mesh["tetrahedra_in_hinges"] == est["tetrahedra_in_hinges"] == 39 * div["tetrahedra"]
+    assert abs(est["n_dofs"] / small_stage.n_dofs - 1) < 0.05, (est["n_dofs"], small_stage.n_dofs)
+
+
+def test_stage_hinge_mesh_agrees_with_the_structured_hinge_solver():
+    """Table 2's hinge meshed as in the stage (hinge_block: the transfinite block and the graded
+    unstructured end blocks) at the default stage level against fe3d.hinge at its finest level,
+    both with end blocks of modulus E: the working-axis stiffness within 2 %."""
+    from cpm3prc import TABLE2
+
+    P = TABLE2
+    block = fe3d.hinge_block(P.E, P.nu, P.t, P.r, P.w, level=fe3d.STAGE_DEFAULT_LEVEL)
+    ref = fe3d.hinge(P.E, P.nu, P.t, P.r, P.w, level=fe3d.HINGE_MAX_LEVEL, block_stiffness_factor=1.0)
+    assert abs(block.k_rot / ref.k_rot - 1) < 0.02, (block.k_rot, ref.k_rot)
+    assert block.ny == fe3d.STAGE_ACROSS_T[fe3d.STAGE_DEFAULT_LEVEL]
+
+
 def test_stage_result_round_trips_json_and_pandas(small_stage, tmp_path):
     path = tmp_path / "fe.json"
     small_stage.save(path)
@@ -243,13 +267,9 @@ def test_network_actuation_stiffness_within_10_percent_of_the_3d_fe(small_stage)
     assert abs(cmp["stiffness_gap"]) <= 0.10, cmp
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: Table 1's stage at level 0 needs about 3.7 M unknowns and ~131 GiB (its hinges are 32 t "
-    "wide and t = 0.5 mm), against the 24 GiB of this project's machines: the fe3d_table1_* rows of reproduce "
-    "--fe3d stay empty (docs/fe3d.md)",
-)
 def test_table1_stage_fits_this_machine():
+    """With structured hinge blocks Table 1 (hinges 32 t wide, t = 0.5 mm) fits: level 0 is
+    about 0.73 M unknowns (the isotropic mesh needed 3.7 M, ~131 GiB)."""
     from cpm3prc import TABLE1
 
     need = fe3d.stage_size(TABLE1, 0)["memory_bytes"]
@@ -293,7 +313,7 @@ def test_check_many_on_a_local_cluster_of_two_workers():
 
 def test_reproduce_rows_carry_ids_units_and_paper_values(small_stage, monkeypatch):
     """The rows' plumbing, with the Table 2 result of the fixture (the real run is the
-    lead's `cpm3prc reproduce --fe3d`, ~2.5 min); Table 1 is refused as on this machine."""
+    lead's `cpm3prc reproduce --fe3d`); Table 1 refused here, as a machine too small for it would."""
     from cpm3prc.paper import PUBLISHED
 
     def fake(params, level=None, **k):

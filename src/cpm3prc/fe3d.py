@@ -77,6 +77,7 @@ __all__ = [
     "reproduce_rows",
     "hinge_size",
     "hinge_divisions",
+    "hinge_block",
     "plot_modes",
     "STAGE_STEPS",
 ]
@@ -545,10 +546,20 @@ class Model:
         t0 = time.perf_counter()
         iters: list[int] = []
         if solver in _DIRECT:
-            Q = self._direct(solver).solve(F2)
+            lu = self._direct(solver)
+            Q = lu.solve(F2)
             # a singular K (a rigid-body motion left free) is not always caught by the
-            # factorisation (rounding leaves tiny pivots): check the residual of every case
-            res = np.linalg.norm(self.Kq @ Q - F2, axis=0)
+            # factorisation (rounding leaves tiny pivots): check the residual of every case,
+            # after up to two steps of iterative refinement (which restore the accuracy an
+            # ill-conditioned but regular K loses to rounding, and leave a singular one's
+            # residual large)
+            for _step in range(3):
+                R = F2 - self.Kq @ Q
+                res = np.linalg.norm(R, axis=0)
+                if np.all(np.isfinite(res)) and np.all(res <= 1e-6 * np.linalg.norm(F2, axis=0) + 1e-300):
+                    break
+                if _step < 2:
+                    Q = Q + lu.solve(R)
             if np.any(~np.isfinite(res)) or np.any(res > 1e-6 * np.linalg.norm(F2, axis=0) + 1e-300):
                 raise FESolveError("the direct solve left a residual of "
                                    f"{float(np.nanmax(res / (np.linalg.norm(F2, axis=0) + 1e-300))):.3g} "
@@ -650,8 +661,12 @@ def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: in
     from scipy import sparse
     from skfem.models.elasticity import lame_parameters
 
-    N = 3 * skfem.Basis(mesh, skfem.ElementTetP2(), elements=np.arange(1), intorder=1).N
-    rows, cols, kv, mv = [], [], [], []
+    from skfem.assembly import Dofs
+
+    elem = skfem.ElementTetP2()
+    dofs_all = Dofs(mesh, elem)  # numbered once (a Basis per chunk would renumber the whole mesh)
+    mapping = mesh._mapping()
+    N = 3 * int(dofs_all.N)
     lam_e = np.empty(solid.n_elements)
     mu_e = np.empty(solid.n_elements)
     rho_e = np.empty(solid.n_elements)
@@ -660,9 +675,11 @@ def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: in
         sel = solid.region == k
         lam_e[sel], mu_e[sel], rho_e[sel] = lam, mu, float(solid.rho[k])
     eye3 = np.eye(3)
+    Ks, Ms = [], []  # per-chunk CSR matrices: the triplets of one chunk at a time (peak memory)
     for start in range(0, solid.n_elements, chunk):
         els = np.arange(start, min(start + chunk, solid.n_elements))
-        sb = skfem.Basis(mesh, skfem.ElementTetP2(), elements=els, intorder=intorder)
+        sb = skfem.CellBasis(mesh, elem, mapping=mapping, elements=els, intorder=intorder, dofs=dofs_all,
+                             disable_doflocs=True)
         dx = sb.dx  # (nel, nqp), quadrature weights times |det J|
         grad = np.stack([sb.basis[i][0].grad for i in range(10)])  # (10, 3, nel, nqp)
         # G[i, j, a, b, e] = int d_a phi_i d_b phi_j
@@ -674,17 +691,22 @@ def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: in
         vd = 3 * dofs[:, None, :] + np.arange(3)[None, :, None]  # (i, a, e)
         R = np.broadcast_to(vd[:, None, :, None, :], Ke.shape)
         C = np.broadcast_to(vd[None, :, None, :, :], Ke.shape)
-        rows.append(R.ravel())
-        cols.append(C.ravel())
-        kv.append(Ke.ravel())
+        r, c = R.ravel().astype(np.int32 if N < 2**31 else np.int64), C.ravel().astype(np.int32 if N < 2**31 else np.int64)
+        Ks.append(sparse.coo_matrix((Ke.ravel(), (r, c)), shape=(N, N)).tocsr())
         if mass:
             phi = np.stack([sb.basis[i][0].value for i in range(10)])  # (10, nel, nqp)
             Me = np.einsum("ieq,jeq,eq->ije", phi, phi, dx * rho_e[els][:, None], optimize=True)
-            mv.append((Me[:, :, None, None, :] * eye3[None, None, :, :, None]).ravel())
-    r, c = np.concatenate(rows), np.concatenate(cols)
-    K = sparse.coo_matrix((np.concatenate(kv), (r, c)), shape=(N, N)).tocsr()
-    M = sparse.coo_matrix((np.concatenate(mv), (r, c)), shape=(N, N)).tocsr() if mass else None
-    return K, M
+            Ms.append(sparse.coo_matrix(((Me[:, :, None, None, :] * eye3[None, None, :, :, None]).ravel(), (r, c)),
+                                        shape=(N, N)).tocsr())
+    return _tree_sum(Ks), (_tree_sum(Ms) if mass else None)
+
+
+def _tree_sum(mats: list) -> Any:
+    """Sum of sparse matrices pairwise (a balanced tree: each entry is copied ~log2(n) times,
+    not n times as a running sum would)."""
+    while len(mats) > 1:
+        mats = [mats[i] + mats[i + 1] if i + 1 < len(mats) else mats[i] for i in range(0, len(mats), 2)]
+    return mats[0].tocsr()
 
 
 def _rigid_columns(x: np.ndarray, comp: np.ndarray) -> np.ndarray:
@@ -913,20 +935,27 @@ STAGE_MAX_LEVEL = 3
 #: across every section, from the neck to the end faces).
 STAGE_ACROSS_T = (2, 3, 4, 6)
 #: Default level of :func:`stage`: the coarsest within 2 % of the finest that runs on this
-#: machine on stiffness and first frequency (docs/fe3d.md, "mesh convergence").
-STAGE_DEFAULT_LEVEL = 2
+#: machine on stiffness and first frequency -- level 1 (docs/fe3d.md, "mesh convergence":
+#: Table 2, level 1 is 0.98 % stiffer than level 2 with a 0.51 % higher f1; level 0 is 3.7 %
+#: stiffer; level 3, about 2.5 M unknowns and ~36 GiB, does not fit 24 GB).
+STAGE_DEFAULT_LEVEL = 1
 #: The steps of :func:`stage`, in order, as reported to its ``progress`` callback.
 STAGE_STEPS = ("mesh", "assembly", "static", "modes")
-#: Quadratic tetrahedra per unit of V/s^3 in a body region meshed at size s (gmsh's
-#: frontal-Delaunay; calibrated on the bodies of the structured-hinge meshes of Table 2,
-#: levels 0 and 1, benchmarks/fe3d.py).
-_TETS_PER_V_S3 = 13.0
-#: Displacement unknowns per tetrahedron of the bodies' unstructured P2 mesh (3 components x
-#: ~1.5 nodes per tetrahedron, measured on Table 2's bodies).
-_DOFS_PER_TET = 4.5
-#: Direct-solver peak memory model [B] = _LU_A * n_dofs ** _LU_P (PARDISO, fit on the
-#: structured-hinge stage meshes, benchmarks/fe3d.py); includes the assembly's peak.
-_LU_A, _LU_P = 260.0, 1.33
+#: The bodies' unstructured tetrahedra: _TETS_PER_V_S3 per unit of V/s^3 of a body region
+#: meshed at size s, plus _TETS_PER_END_TRIANGLE per triangle of the hinges' end faces (the
+#: graded layer next to them).  Least-squares fit to the bodies of four measured meshes
+#: (Table 2 levels 0, 1, 2 and Table 1 level 0: 19338, 25012, 31873 and 17131 tetrahedra;
+#: the fit is within -13 % .. +5 % of them; benchmarks/fe3d.py).
+_TETS_PER_V_S3 = 12.6
+_TETS_PER_END_TRIANGLE = 3.8
+#: P2 nodes per tetrahedron of the bodies' unstructured mesh, counting the nodes they share
+#: with the hinges' end faces (measured 2.15 -- 2.19 on the same four meshes).
+_NODES_PER_BODY_TET = 2.19
+#: Peak memory model of :func:`stage` [B] = _LU_A * n_dofs ** _LU_P (the process's peak RSS:
+#: assembly, reduced matrices, PARDISO's Cholesky factors, the modal solve), least-squares fit
+#: on Table 2's structured-hinge meshes at levels 0, 1, 2 (301728 unknowns: 3.01 GiB;
+#: 543468: 5.88 GiB; 945435: 10.94 GiB; the fit is within 0.3 % of each; benchmarks/fe3d.py).
+_LU_A, _LU_P = 2106.0, 1.129
 #: Default safety factor n_a of Eq. 24 (cpm3prc.problem.Problem.n_a).
 N_A = 1.25  # the safety factor of Sec. 7 (Eq. 24); the same default as cpm3prc.problem.Problem.n_a (a test checks)
 
@@ -1017,8 +1046,9 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
 
     The hinges' part is exact (:func:`hinge_divisions`: cells x 6 tetrahedra, vertices +
     edges); the bodies' unstructured part is estimated from their volume at the sizes of
-    :func:`_stage_sizes` (``_TETS_PER_V_S3``, ``_DOFS_PER_TET``), the memory from the
-    unknowns (``_LU_A``, ``_LU_P``), both calibrated on measured runs (benchmarks/fe3d.py).
+    :func:`_stage_sizes` and from the hinges' end-face triangles (``_TETS_PER_V_S3``,
+    ``_TETS_PER_END_TRIANGLE``, ``_NODES_PER_BODY_TET``), the memory from the unknowns
+    (``_LU_A``, ``_LU_P``), both calibrated on measured runs (benchmarks/fe3d.py).
     """
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     from . import stage as _stage
@@ -1032,27 +1062,23 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
     Vh = sum(h.volume for h in geom.hinges)
     arms = [b for b in geom.bodies if b.kind == "link" and "arm_" in b.name]
     Va = sum(b.volume for b in arms)
-    # the bodies' tetrahedra next to a hinge: a layer of the hinge's end-face size, one
-    # body size deep, on both end faces (the size field grades over that distance)
-    s_end = min(div["end_size"], p.w / 2.0)
-    V_near = nh * 2.0 * (p.t + 2.0 * p.r) * p.w * s_body
-    tets_body = _TETS_PER_V_S3 * (V_near / s_end**3 + Va / (p.w / 2.0) ** 3
-                                  + max(V - Vh - Va - V_near, 0.0) / s_body**3)
+    end_triangles = nh * 4 * div["n_t"] * div["n_w"]  # 2 end faces x n_t x n_w quads x 2
+    tets_body = (_TETS_PER_V_S3 * (Va / (p.w / 2.0) ** 3 + max(V - Vh - Va, 0.0) / s_body**3)
+                 + _TETS_PER_END_TRIANGLE * end_triangles)
     tets = nh * div["tetrahedra"] + tets_body
-    n_dofs = int(3 * nh * div["p2_nodes"] + _DOFS_PER_TET * tets_body)
+    shared = nh * 2 * (2 * div["n_t"] + 1) * (2 * div["n_w"] + 1)  # P2 nodes of the end faces
+    n_dofs = int(3 * (nh * div["p2_nodes"] + _NODES_PER_BODY_TET * tets_body - shared))
     return {"tetrahedra": int(tets), "tetrahedra_in_hinges": int(nh * div["tetrahedra"]), "n_dofs": n_dofs,
             "memory_bytes": float(_LU_A * n_dofs**_LU_P), "across_t": STAGE_ACROSS_T[level],
             "body_size_m": s_body, "hinge_divisions": div}
 
 
-def _structure_hinges(gmsh, occm, geom, level: int) -> dict[str, Any]:
-    """Make every hinge volume a transfinite block (:func:`hinge_divisions`): its 4 notch
-    arcs, 4 depth lines and 4 width lines get their node distributions, its 6 faces and the
-    volume are transfinite (not recombined: 6 tetrahedra per cell).  Raises FESolveError
+def _structure_hinges(gmsh, occm, hinges, div: dict[str, Any]) -> dict[str, Any]:
+    """Make every hinge volume a transfinite block (``div``: :func:`hinge_divisions`): its 4
+    notch arcs, 4 depth lines and 4 width lines get their node distributions, its 6 faces and
+    the volume are transfinite (not recombined: 6 tetrahedra per cell).  Raises FESolveError
     when a hinge volume is not a topological hexahedron (6 faces, 12 curves, 8 corners)."""
-    p = geom.params
-    div = hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level])
-    for hg in geom.hinges:
+    for hg in hinges:
         for vol in occm.hinge_volumes[hg.name]:
             faces = [f for _d, f in gmsh.model.getBoundary([(3, vol)], oriented=False)]
             curves = sorted({abs(c) for f in faces for _d, c in gmsh.model.getBoundary([(2, f)], oriented=False)})
@@ -1121,18 +1147,28 @@ def _gmsh_solid(gmsh, occm, geom) -> Solid:
     """Read the current gmsh mesh (order 2) into a :class:`Solid`: regions ``platform``,
     ``hinge``, ``body`` (links and blocks), ``ground`` (the fixing blocks); faces
     ``hole:<name>`` and ``pzt:<limb>``."""
-    skfem = require_fe()
-    tags, coords, _ = gmsh.model.mesh.getNodes()
-    coords = coords.reshape(-1, 3).T
-    index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
-    index[tags.astype(np.int64)] = np.arange(tags.size)
-    t_all, reg_all = [], []
     groups = [("platform", occm.platform_volumes),
               ("hinge", [v for tags_ in occm.hinge_volumes.values() for v in tags_]),
               ("body", [v for name, tags_ in occm.body_volumes.items()
                         if name != geom.platform and geom.body(name).kind != "ground" for v in tags_]),
               ("ground", [v for name, tags_ in occm.body_volumes.items() if geom.body(name).kind == "ground"
                           for v in tags_])]
+    surfaces = {f"hole:{name}": s for name, s in occm.hole_surfaces.items()}
+    surfaces.update({f"pzt:{limb}": s for limb, s in occm.pzt_contact.items()})
+    p = geom.params
+    return _read_gmsh(gmsh, groups, surfaces, np.full(4, p.E), np.full(4, p.nu), np.full(4, p.rho))
+
+
+def _read_gmsh(gmsh, groups, surfaces, E, nu, rho) -> Solid:
+    """The current gmsh mesh (10-node tetrahedra) as a :class:`Solid`: ``groups`` (region
+    name, volume tags), ``surfaces`` face name -> surface tags; checks the node order and
+    that the mesh is conforming."""
+    skfem = require_fe()
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    coords = coords.reshape(-1, 3).T
+    index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+    index[tags.astype(np.int64)] = np.arange(tags.size)
+    t_all, reg_all = [], []
     for k, (_name, vols) in enumerate(groups):
         for vol in vols:
             types, _etags, enodes = gmsh.model.mesh.getElements(3, vol)
@@ -1206,11 +1242,125 @@ def _gmsh_solid(gmsh, occm, geom) -> Solid:
                 out.append(order[pos])
         return np.unique(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
 
-    faces = {f"hole:{name}": facets_of(s) for name, s in occm.hole_surfaces.items()}
-    faces.update({f"pzt:{limb}": facets_of(s) for limb, s in occm.pzt_contact.items()})
-    p = geom.params
-    return Solid(mesh, region, ("platform", "hinge", "body", "ground"), faces,
-                 np.full(4, p.E), np.full(4, p.nu), np.full(4, p.rho))
+    faces = {name: facets_of(s) for name, s in surfaces.items()}
+    return Solid(mesh, region, tuple(g[0] for g in groups), faces, np.asarray(E, float), np.asarray(nu, float),
+                 np.asarray(rho, float))
+
+
+def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float = 1.0,
+                solver: str = "direct") -> HingeResult:
+    """One notch hinge meshed exactly as in :func:`stage` (the structured transfinite block of
+    :func:`hinge_divisions` at ``STAGE_ACROSS_T[level]`` elements across t, curved P2), with
+    two end blocks r/2 long, ``block_stiffness_factor`` x E (default 1: the stage's bodies
+    have modulus E; with 1000 E the unstructured blocks leave the direct solve a relative
+    residual of 4e-6 on Table 1's hinge, which the solver refuses), meshed unstructured with
+    the stage's graded size: the check of the stage's hinge mesh against :func:`hinge` with
+    the same ``block_stiffness_factor`` (same frame, loads and boundary conditions).
+    Returns a :class:`HingeResult` (``ny`` = n_t)."""
+    from .geometry import Hinge
+    from .hinges import check_hinge
+    from ._occ import gmsh_session
+
+    require_fe(gmsh=True)
+    E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
+    level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    factor = float(v.positive("block_stiffness_factor", block_stiffness_factor, ""))
+    bl = 0.5 * r
+    hg = Hinge("hinge", 0, np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]), t, r, w,
+               ("a", "b"), 1.0)
+    div = hinge_divisions(t, r, w, STAGE_ACROSS_T[level])
+    depth = t + 2.0 * r
+    t0 = time.perf_counter()
+    with gmsh_session("cpm3prc-fe3d-hinge") as gmsh:
+        try:
+            occ = gmsh.model.occ
+            from ._occ import _add_cylinder, _seam_outward
+
+            blank = occ.addBox(-w / 2, -depth / 2, -r, w, depth, 2 * r)
+            tools = []
+            for c in hg.notch_centres:
+                cyl = _add_cylinder(occ, c, hg.axis, w, r, 1.0)
+                _seam_outward(gmsh, cyl, c, hg.axis, c - hg.centre)
+                tools.append((3, cyl))
+            out, _ = occ.cut([(3, blank)], tools)
+            h = out[0][1]
+            b1 = occ.addBox(-w / 2, -depth / 2, -r - bl, w, depth, bl)
+            b2 = occ.addBox(-w / 2, -depth / 2, r, w, depth, bl)
+            _, m = occ.fragment([(3, h)], [(3, b1), (3, b2)])
+            h, b1, b2 = (mm[0][1] for mm in m)
+            occ.synchronize()
+
+            class _Occ:  # the two attributes _structure_hinges reads
+                hinge_volumes = {"hinge": [h]}
+
+            _structure_hinges(gmsh, _Occ, [hg], div)
+            fb = gmsh.model.mesh.field.add("Box")
+            for name, val in zip(("XMin", "YMin", "ZMin", "XMax", "YMax", "ZMax"),
+                                 (-w / 2, -depth / 2, -r, w / 2, depth / 2, r)):
+                gmsh.model.mesh.field.setNumber(fb, name, float(val))
+            gmsh.model.mesh.field.setNumber(fb, "VIn", float(div["end_size"]))
+            gmsh.model.mesh.field.setNumber(fb, "VOut", float(w))
+            gmsh.model.mesh.field.setNumber(fb, "Thickness", float(w))
+            gmsh.model.mesh.field.setAsBackgroundMesh(fb)
+            _mesh_options(gmsh, True)
+            curved = _generate(gmsh, True)
+            clamp = _faces_at(gmsh, [b1], 2, -r - bl)
+            tip = _faces_at(gmsh, [b2], 2, r + bl)
+            solid = _read_gmsh(gmsh, [("hinge", [h]), ("block", [b1, b2])], {"clamp": clamp, "tip": tip},
+                               [E, factor * E], [nu, nu], [1.0, 1.0])
+        except FESolveError:
+            raise
+        except Exception as exc:  # gmsh raises plain Exceptions
+            raise FESolveError(f"meshing the hinge block at level {level} failed: {exc}") from exc
+    solid.info.update({"curved": curved, "divisions": div})
+    model = Model(solid, ["clamp"], [("tip", np.zeros(3), np.zeros(6), np.eye(3))])
+    F = np.column_stack([model.master_load("tip", e) for e in np.eye(6)])
+    C = model.solve(F, solver=solver).master["tip"]
+    C = 0.5 * (C + C.T)
+    return HingeResult(E=E, nu=nu, t=t, r=r, w=w, level=level, ny=div["n_t"], n_elements=solid.n_elements,
+                       n_dofs=model.n_dofs, compliance=C, seconds=time.perf_counter() - t0)
+
+
+def _faces_at(gmsh, volumes, axis: int, value: float) -> list[int]:
+    """Planar boundary surfaces of ``volumes`` lying on the plane x[axis] = value [m]."""
+    out = []
+    for vol in volumes:
+        for _d, f in gmsh.model.getBoundary([(3, vol)], oriented=False):
+            b = np.array(gmsh.model.getBoundingBox(2, f))
+            if abs(b[axis] - value) < 1e-6 and abs(b[3 + axis] - value) < 1e-6:
+                out.append(f)
+    return out
+
+
+def _mesh_options(gmsh, curved: bool) -> None:
+    for opt, val in (("Mesh.MeshSizeExtendFromBoundary", 0), ("Mesh.MeshSizeFromPoints", 0),
+                     ("Mesh.MeshSizeFromCurvature", 0), ("Mesh.Algorithm", 6),
+                     ("Mesh.Algorithm3D", 1), ("General.NumThreads", 1),
+                     ("Mesh.SecondOrderLinear", 0 if curved else 1)):
+        gmsh.option.setNumber(opt, val)
+
+
+def _generate(gmsh, curved: bool) -> bool:
+    """Generate the 3D mesh and make it second order; with ``curved``, mid-side nodes on the
+    curved surfaces, untangled by gmsh's high-order optimisers where they fold an element,
+    else straight edges.  Returns whether the mesh is curved."""
+    gmsh.model.mesh.generate(3)
+    gmsh.model.mesh.setOrder(2)
+    if curved:
+        _types, etags, _n = gmsh.model.mesh.getElements(3)
+        etags = np.concatenate(etags)
+        for method in ("", "HighOrderElastic", "HighOrder"):
+            if method:
+                gmsh.model.mesh.optimize(method)
+            q = gmsh.model.mesh.getElementQualities(etags, "minSJ")
+            if np.min(q) > 0.0:
+                break
+        else:
+            gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
+            gmsh.model.mesh.setOrder(1)
+            gmsh.model.mesh.setOrder(2)
+            curved = False
+    return curved
 
 
 def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True) -> Solid:
@@ -1231,7 +1381,8 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     with gmsh_session("cpm3prc-fe3d") as gmsh:
         try:
             occm = build_occ(geom, hexahedral_hinges=True)
-            div = _structure_hinges(gmsh, occm, geom, level)
+            p = geom.params
+            div = _structure_hinges(gmsh, occm, geom.hinges, hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level]))
             fields = []
             for lo, hi, size, grading in boxes:
                 fb = gmsh.model.mesh.field.add("Box")
@@ -1246,29 +1397,8 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
             fmin = gmsh.model.mesh.field.add("Min")
             gmsh.model.mesh.field.setNumbers(fmin, "FieldsList", fields)
             gmsh.model.mesh.field.setAsBackgroundMesh(fmin)
-            for opt, val in (("Mesh.MeshSizeExtendFromBoundary", 0), ("Mesh.MeshSizeFromPoints", 0),
-                             ("Mesh.MeshSizeFromCurvature", 0), ("Mesh.Algorithm", 6),
-                             ("Mesh.Algorithm3D", 1), ("General.NumThreads", 1),
-                             ("Mesh.SecondOrderLinear", 0 if curved else 1)):
-                gmsh.option.setNumber(opt, val)
-            gmsh.model.mesh.generate(3)
-            gmsh.model.mesh.setOrder(2)
-            if curved:
-                # mid-side nodes on the curved surfaces can fold an element; untangle them with
-                # gmsh's high-order optimisers, else fall back to straight edges
-                _types, etags, _n = gmsh.model.mesh.getElements(3)
-                etags = np.concatenate(etags)
-                for method in ("", "HighOrderElastic", "HighOrder"):
-                    if method:
-                        gmsh.model.mesh.optimize(method)
-                    q = gmsh.model.mesh.getElementQualities(etags, "minSJ")
-                    if np.min(q) > 0.0:
-                        break
-                else:
-                    gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
-                    gmsh.model.mesh.setOrder(1)
-                    gmsh.model.mesh.setOrder(2)
-                    curved = False
+            _mesh_options(gmsh, curved)
+            curved = _generate(gmsh, curved)
             solid = _gmsh_solid(gmsh, occm, geom)
         except FESolveError:
             raise
