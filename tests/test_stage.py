@@ -131,15 +131,10 @@ FEA_STIFFNESS = {"TABLE1": 136.0e3, "TABLE2": 128.6e3}  # N/m
 FEA_PARASITIC_UX, FEA_PARASITIC_UZ, FEA_WORKSPACE = 10.9e-6, 0.6e-6, 141e-6  # m, Table 2
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured on the parametric geometry with the default plane-strain hinges: actuation stiffness "
-    "128.6 N/mm vs FEA 136.0 (-5.5 %) for Table 1 and 159.0 vs 128.6 (+23.6 %) for Table 2 (l2 = l1/A_p); "
-    "plane stress gives -16.5 % / +11.6 %: no one setting of the default links='lever_beams' is within 10 % for "
-    "both; links='frames' is (-6.2 % / -1.5 %, test_frames_stiffness_within_10_percent_of_fea) but misses the 3D "
-    "FE of spread_0 by +21.7 %, so it is not the default (docs/theory/stage.md)",
-)
 def test_compliance_model_stiffness_within_10_percent_of_fea():
+    """The default network (every body a frame of beams, plane-strain hinges): -6.2 % for
+    Table 1 and -1.5 % for Table 2 (l2 = l1/A_p) against the paper's FEA.  With only the
+    lever arms as beams (links='lever_beams') it was -5.5 % and +23.6 % (docs/theory/stage.md)."""
     for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):
         k = analyse(design).actuation_stiffness[1]
         assert abs(k / FEA_STIFFNESS[name] - 1) <= 0.10, (name, k)
@@ -147,8 +142,9 @@ def test_compliance_model_stiffness_within_10_percent_of_fea():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on the parametric geometry: parasitic u_x at full stroke 0.42 um vs FEA 10.9 um (26x "
-    "low): the symmetric, linear model has little coupling into x (docs/theory/stage.md)",
+    reason="measured on the parametric geometry (default frames network): parasitic u_x at full stroke 1.60 um "
+    "vs the paper's FEA 10.9 um (6.8x low; 0.42 um with only the lever arms as beams); the 3D FE of the same "
+    "geometry gives 1.35 um, so the gap is the paper's undimensioned solid, not the network (docs/theory/stage.md)",
 )
 def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
     ux = abs(analyse(TABLE2_LEVER).parasitic_at_full_stroke(1)["u_x"])
@@ -157,9 +153,10 @@ def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on the parametric geometry: parasitic u_z at full stroke 0.222 um vs FEA 0.6 um (2.7x "
-    "low; the earlier layout without hinge blanks or lever offsets gave 0.67): the R-R legs and the P joint "
-    "of this serial layout nearly cancel in z (docs/theory/stage.md)",
+    reason="measured on the parametric geometry (default frames network): parasitic u_z at full stroke 6.70 um "
+    "vs the paper's FEA 0.6 um (11x high; 0.22 um with only the lever arms as beams, where the R-R legs and the "
+    "P joint nearly cancel in z); the 3D FE of the same geometry gives 6.5 um, so the gap is the paper's "
+    "undimensioned solid, not the network (docs/theory/stage.md)",
 )
 def test_compliance_model_uz_within_factor_2_of_fea():
     uz = abs(analyse(TABLE2_LEVER).parasitic_at_full_stroke(1)["u_z"])
@@ -306,14 +303,6 @@ def test_beam_stiffness_bad_input():
         beam_stiffness(70e9, 0.33, 0.0, 0.01, 0.01)
     with pytest.raises(ParameterError, match="beam E"):
         beam_stiffness(float("nan"), 0.33, 0.1, 0.01, 0.01)
-
-
-def test_frames_stiffness_within_10_percent_of_fea():
-    """With every body a frame of beams (plane-strain hinges) the goal the default misses is met:
-    -6.2 % for Table 1, -1.5 % for Table 2 (l2 = l1/A_p) against the paper's FEA."""
-    for name, design in (("TABLE1", TABLE1), ("TABLE2", TABLE2_LEVER)):
-        k = analyse(design, links="frames").actuation_stiffness[1]
-        assert abs(k / FEA_STIFFNESS[name] - 1) <= 0.10, (name, k)
 
 
 def test_frame_of_a_disconnected_or_unattached_body_is_a_geometry_error():

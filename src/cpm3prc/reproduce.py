@@ -235,7 +235,7 @@ def _compliance_model() -> list[Row]:
     k2s = stage.analyse(lever2, hinge_state="plane_stress").actuation_stiffness[1]
     par = t2.parasitic_at_full_stroke(1)
     deg = 180.0 / np.pi
-    how = "exact hinges (plane strain, the 3D FE's evidence), lever arms as beams, on the parametric geometry"
+    how = "exact hinges (plane strain, the 3D FE's evidence), every body but the platform a frame of beams, on the parametric geometry"
     m1 = dynamics.mass_matrix(TABLE1)[0, 0]
     m2 = dynamics.mass_matrix(TABLE2)[0, 0]
     return [
@@ -279,7 +279,7 @@ def _geometric() -> list[Row]:
     g1, g2 = geometry.build(TABLE1), geometry.build(lever2)
     f1 = stage.modes(TABLE1, 6, geometry=g1)
     f2 = stage.modes(lever2, 6, geometry=g2)
-    how = "network stiffness (exact hinges in plane strain, lever beams, PZTs free) with the solids' 6-DOF masses"
+    how = "network stiffness (exact hinges in plane strain, every body but the platform a frame of beams, PZTs free) with the solids' 6-DOF masses"
     mob = mobility.analyse(g1)
     stiff = mobility.compliance_check(TABLE1)
     return [

@@ -591,7 +591,7 @@ def analyse(
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     *,
     hinge_state: HingeState | None = None,
-    links: Links = "lever_beams",
+    links: Links = "frames",
     layout=None,
     geometry=None,
 ) -> StageResult:
@@ -614,13 +614,13 @@ def analyse(
         closer to it for both Table 1's and Table 2's hinges, docs/fe3d.md) and plane
         stress for ``"prb"`` (Eq. 27 as printed).
     links : str
-        One of :data:`LINKS`: ``"lever_beams"`` (default: the amplifier's lever arms as
-        Euler-Bernoulli / Timoshenko beams of the geometry's arm section between their
-        hinges; every other link rigid), ``"frames"`` (every body but the platform a frame
-        of such beams along its boxes, the fixing blocks clamped at their holes,
-        :class:`BodyFrame`; against the 3D FE of six designs it is within 10 % for five
-        and 22 % stiffer for the sixth, docs/theory/stage.md) or ``"rigid"`` (the PRB
-        assumption).
+        One of :data:`LINKS`: ``"frames"`` (default: every body but the platform a frame
+        of Euler-Bernoulli / Timoshenko beams along its boxes, the fixing blocks clamped
+        at their holes, :class:`BodyFrame`; against the 3D FE of six designs it is within
+        10 % for five and 22 % stiffer for the sixth, where the rigid-body network was
+        8-70 % stiffer, docs/theory/stage.md), ``"lever_beams"`` (only the amplifier's
+        lever arms as such beams between their hinges; every other link rigid) or
+        ``"rigid"`` (the PRB assumption).
     layout : cpm3prc.geometry.Layout, optional
         The dimensions the paper does not give (default ``Layout()``).
     geometry : cpm3prc.geometry.StageGeometry, optional
@@ -742,7 +742,7 @@ def modes(
     *,
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     hinge_state: HingeState | None = None,
-    links: Links = "lever_beams",
+    links: Links = "frames",
     pzt: str = "free",
     layout=None,
     geometry=None,
