@@ -118,6 +118,13 @@ def consistency_one(name, level):
     warnings.simplefilter("ignore")
     P = _designs()[name] if name in _designs() else _spread(int(name.split("_")[1]))
     saved = OUT / f"stage_{name}_level{level}.json"
+    try:  # the network with 3D hinges first: run after the stage in the same process, Table 2's
+        # 1000 E hinge blocks once left the direct solve a residual of 4e-6 (limit 1e-6)
+        red = fe3d.reduced(P, 1)
+        reduced_row = {"stiffness_N_per_m": float(np.mean(red.actuation_stiffness)),
+                       "amplification": float(np.mean(red.amplification))}
+    except fe3d.FESolveError as exc:  # the 1000 E hinge blocks sit near the solver's residual limit
+        reduced_row = {"error": str(exc)}
     try:
         if name == "table1" and saved.exists():  # the same run as `stage --design table1` (5 min): reuse it
             res = fe3d.FE3DResult.load(saved)
@@ -130,9 +137,7 @@ def consistency_one(name, level):
         row = {"name": name, **{f"{hs}": fe3d.compare_network(P, level, hinge_state=hs, fe=res)
                                for hs in ("plane_stress", "plane_strain")},
                "n_dofs": res.n_dofs, "wall_seconds": res.wall_seconds, "frequencies_Hz": res.frequencies.tolist()}
-        red = fe3d.reduced(P, 1)
-        row["reduced_fe3d_hinges"] = {"stiffness_N_per_m": float(np.mean(red.actuation_stiffness)),
-                                      "amplification": float(np.mean(red.amplification))}
+        row["reduced_fe3d_hinges"] = reduced_row
         print(name, {k: (v["stiffness_gap"], v["amplification_gap"]) for k, v in row.items()
                      if k.startswith("plane")}, flush=True)
         if name == "table2":
@@ -189,7 +194,8 @@ def docs():
         print(f"| {d['name']} | {g['a'] * 1e3:.0f} | {g['t'] * 1e3:.2f} | {g['r'] * 1e3:.2f} | {g['w'] * 1e3:.0f} | "
               f"{ps['stiffness_fe3d_N_per_m'] / 1e3:.1f} | {ps['stiffness_network_N_per_m'] / 1e3:.1f} "
               f"({ps['stiffness_gap']:+.1%}) | {pe['stiffness_network_N_per_m'] / 1e3:.1f} ({pe['stiffness_gap']:+.1%}) | "
-              f"{red['stiffness_N_per_m'] / 1e3:.1f} ({red['stiffness_N_per_m'] / ps['stiffness_fe3d_N_per_m'] - 1:+.1%}) | "
+              + (f"{red['stiffness_N_per_m'] / 1e3:.1f} ({red['stiffness_N_per_m'] / ps['stiffness_fe3d_N_per_m'] - 1:+.1%}) | "
+                 if "stiffness_N_per_m" in red else "refused | ") +
               f"{ps['amplification_fe3d']:.3f} | {ps['amplification_network']:.3f} ({ps['amplification_gap']:+.1%}) |")
 
 

@@ -475,7 +475,7 @@ class Model:
             Kq = Kq + sparse.csr_matrix((np.array([s[1] for s in springs]), (idx, idx)), shape=Kq.shape)
         self.Kq = Kq.tocsc()
         self.Mq = (self.P.T @ self.M @ self.P).tocsc() if mass else None
-        self._lu = None
+        self._lu: Any = None  # the direct factorisation, made on first use
         self._amg = None
         self.setup_seconds = time.perf_counter() - t0
 
@@ -546,25 +546,8 @@ class Model:
         t0 = time.perf_counter()
         iters: list[int] = []
         if solver in _DIRECT:
-            lu = self._direct(solver)
-            Q = lu.solve(F2)
-            # a singular K (a rigid-body motion left free) is not always caught by the
-            # factorisation (rounding leaves tiny pivots): check the residual of every case,
-            # after up to two steps of iterative refinement (which restore the accuracy an
-            # ill-conditioned but regular K loses to rounding, and leave a singular one's
-            # residual large)
-            for _step in range(3):
-                R = F2 - self.Kq @ Q
-                res = np.linalg.norm(R, axis=0)
-                if np.all(np.isfinite(res)) and np.all(res <= 1e-6 * np.linalg.norm(F2, axis=0) + 1e-300):
-                    break
-                if _step < 2:
-                    Q = Q + lu.solve(R)
-            if np.any(~np.isfinite(res)) or np.any(res > 1e-6 * np.linalg.norm(F2, axis=0) + 1e-300):
-                raise FESolveError("the direct solve left a residual of "
-                                   f"{float(np.nanmax(res / (np.linalg.norm(F2, axis=0) + 1e-300))):.3g} "
-                                   "(relative; allowed <= 1e-6): the model is not held against a "
-                                   "rigid-body motion, or the stiffness is singular to rounding")
+            self._check_held()
+            Q = self._direct(solver).solve(F2)
         else:
             from scipy.sparse.linalg import cg
 
@@ -597,6 +580,30 @@ class Model:
         return StaticSolution(u=u, master=masters, solver=used, seconds=time.perf_counter() - t0,
                               iterations=iters)
 
+    def _check_held(self) -> None:
+        """Refuse a model free to move rigidly: a rigid-body motion b of the reduced unknowns
+        with ||K b|| <= sqrt(eps) ||K||_1 ||b|| is in K's null space to half the working
+        precision (a held model is far from it: clamps, held master DOFs and springs make
+        K b of order 1e-6 .. 1e-4 of ||K|| ||b|| even for the thinnest hinges of the tests,
+        a free one leaves 1e-17).  Checked directly, not through the residual: tiny pivots can
+        hide a free motion from the factorisation, and the residual of a regular but
+        ill-conditioned model (a 0.04 mm neck between 1000 E blocks: relative residual 0.3
+        with SuperLU and PARDISO alike, both solvers agreeing to 4e-5) says nothing about
+        it."""
+        if getattr(self, "_held", False):
+            return
+        from scipy.sparse.linalg import norm as spnorm
+
+        B = self.near_null_space()
+        KB = self.Kq @ B
+        ratio = np.linalg.norm(KB, axis=0) / (spnorm(self.Kq, 1) * np.linalg.norm(B, axis=0) + 1e-300)
+        if np.any(ratio <= np.sqrt(np.finfo(float).eps)):
+            names = ("u_x", "u_y", "u_z", "theta_x", "theta_y", "theta_z")
+            free = ", ".join(n for n, r in zip(names, ratio) if r <= np.sqrt(np.finfo(float).eps))
+            raise FESolveError(f"the model is not held against a rigid-body motion ({free} free: "
+                               f"|K b| / (|K| |b|) = {float(ratio.min()):.3g}, allowed > sqrt(eps))")
+        self._held = True
+
     def _direct(self, solver: str = "direct"):
         """The factorisation of Kq (made once, kept for the later solves and the modes)."""
         if self._lu is None or (solver != "direct" and self._lu.name != solver):
@@ -622,6 +629,7 @@ class Model:
         t0 = time.perf_counter()
         n = int(n)
         if solver in _DIRECT:
+            self._check_held()
             lu = self._direct(solver)
             op = LinearOperator(self.Kq.shape, matvec=lu.solve, dtype=float)
             lam, phi = eigsh(self.Kq, k=n, M=self.Mq, sigma=0.0, which="LM", OPinv=op, tol=tol)
@@ -1039,7 +1047,7 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
     return s_body, boxes
 
 
-def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[str, float]:
+def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[str, Any]:
     """Estimate the mesh of :func:`stage` at ``level`` without meshing: tetrahedra,
     displacement unknowns, peak memory [B] of the direct solver.  ``level`` 0 ..
     :data:`STAGE_MAX_LEVEL`.
@@ -1365,11 +1373,14 @@ def _generate(gmsh, curved: bool) -> bool:
 
 def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True) -> Solid:
     """Mesh the stage's solid (:func:`cpm3prc._occ.build_occ`) with gmsh in 10-node
-    tetrahedra, refined at every neck to ``STAGE_ACROSS_T[level]`` elements across t.
+    tetrahedra: every notch hinge a structured transfinite block with
+    ``STAGE_ACROSS_T[level]`` elements across t (:func:`hinge_divisions`, 6 tetrahedra per
+    cell), the bodies unstructured, graded from the hinges' end faces (:func:`_stage_sizes`).
 
     ``curved``: mid-side nodes on the curved notch and hole surfaces (isoparametric);
     when gmsh leaves an element with a non-positive Jacobian the mesh is remade with
-    straight edges.  Raises :class:`FESolveError` when gmsh fails."""
+    straight edges.  Raises :class:`FESolveError` when gmsh fails, when a hinge volume is
+    not a topological hexahedron, or when the mesh is not conforming."""
     require_fe(gmsh=True)
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     from . import stage as _stage
@@ -1405,7 +1416,7 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
         except Exception as exc:  # gmsh raises plain Exceptions
             raise FESolveError(f"meshing the stage at level {level} failed: {exc}") from exc
     solid.info.update({"level": level, "across_t": STAGE_ACROSS_T[level], "body_size_m": s_body,
-                       "curved": curved, "mesh_seconds": time.perf_counter() - t0})
+                       "curved": curved, "mesh_seconds": time.perf_counter() - t0, "hinge_divisions": div})
     return solid
 
 
