@@ -945,7 +945,7 @@ STAGE_ACROSS_T = (2, 3, 4, 6)
 #: Default level of :func:`stage`: the coarsest within 2 % of the finest that runs on this
 #: machine on stiffness and first frequency -- level 1 (docs/fe3d.md, "mesh convergence":
 #: Table 2, level 1 is 0.98 % stiffer than level 2 with a 0.51 % higher f1; level 0 is 3.7 %
-#: stiffer; level 3, about 2.5 M unknowns and ~36 GiB, does not fit 24 GB).
+#: stiffer; level 3, about 2.5 M unknowns and ~32 GiB estimated, does not fit 24 GB).
 STAGE_DEFAULT_LEVEL = 1
 #: The steps of :func:`stage`, in order, as reported to its ``progress`` callback.
 STAGE_STEPS = ("mesh", "assembly", "static", "modes")
