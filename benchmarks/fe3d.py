@@ -79,6 +79,30 @@ def hingecheck(levels, ref_levels):
     (OUT / "hingecheck.json").write_text(json.dumps(rows, indent=1))
 
 
+def bodies(level):
+    """Diagnostic: Table 2 at ``level`` with every body size halved (w/2 in the bodies, w/4 in
+    the arms, d/4 at the holes; the hinge blocks and their end-face boxes unchanged), to
+    measure the bodies' own discretisation error, which the levels do not refine."""
+    from cpm3prc import fe3d
+
+    warnings.simplefilter("ignore")
+    orig = fe3d._stage_sizes
+
+    def halved(geom, lev):
+        s_body, boxes = orig(geom, lev)
+        nh = len(geom.hinges)  # the first nh boxes are the hinges' (kept, capped at the new body size)
+        return s_body / 2.0, ([(lo, hi, min(size, s_body / 2.0), s_body / 2.0) for lo, hi, size, _g in boxes[:nh]]
+                              + [(lo, hi, size / 2.0, grading / 2.0) for lo, hi, size, grading in boxes[nh:]])
+
+    fe3d._stage_sizes = halved
+    res = fe3d.stage(_designs()["table2"], level)
+    OUT.mkdir(exist_ok=True)
+    res.save(OUT / f"stage_table2_level{level}_bodies_halved.json")
+    print(f"table2 level {level}, bodies halved: {res.n_dofs} DOFs, {res.mesh['tetrahedra']} tets, wall "
+          f"{res.wall_seconds:.1f} s, peak {res.peak_memory_bytes / 2**30:.2f} GiB; K = {res.actuation_stiffness / 1e3} "
+          f"N/mm, A = {res.amplification}, f = {res.frequencies[:3]} Hz", flush=True)
+
+
 def stage_one(design, level, solver):
     from cpm3prc import fe3d
 
@@ -246,6 +270,8 @@ def main(argv=None):
     s.add_argument("--solver", default="direct")
     s.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     sub.add_parser("solvers")
+    bo = sub.add_parser("bodies")
+    bo.add_argument("--level", type=int, default=0)
     hc = sub.add_parser("hingecheck")
     hc.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
     hc.add_argument("--ref-levels", type=int, nargs="+", default=[2, 3, 4])
@@ -259,6 +285,8 @@ def main(argv=None):
         hinge(a.levels)
     elif a.cmd == "hingecheck":
         hingecheck(a.levels, a.ref_levels)
+    elif a.cmd == "bodies":
+        bodies(a.level)
     elif a.cmd == "solvers":
         solvers()
     elif a.cmd == "docs":
