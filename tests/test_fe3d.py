@@ -257,10 +257,9 @@ def test_network_and_3d_fe_on_the_same_geometry(small_stage):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured at level 0 on Table 2 (l2 = l1/2): network 159.0 N/mm (plane strain; 143.5 in plane "
-    "stress) against the 3D FE's 119.6 N/mm, +33 % (+20 %); over six designs the gap is +8 % to +55 %. With the "
-    "bodies made 100x stiffer in the FE the two agree to 2-8 %: the network's rigid links and blocks (output "
-    "block, body D, legs, input block) miss that compliance (docs/fe3d.md)",
+    reason="measured at level 0 on Table 2 (l2 = l1/2) with the structured-hinge mesh: network (links='frames', "
+    "plane strain) 126.7 N/mm against the 3D FE's 114.85 N/mm, +10.3 % (plane stress +0.7 %); over seven designs "
+    "the plane-strain gap is +4.5 % to +22.3 %, within 10 % for three (docs/fe3d.md)",
 )
 def test_network_actuation_stiffness_within_10_percent_of_the_3d_fe(small_stage):
     cmp = fe3d.compare_network(_table2(), fe=small_stage)
