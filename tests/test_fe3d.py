@@ -255,6 +255,19 @@ def test_network_and_3d_fe_on_the_same_geometry(small_stage):
     assert np.isfinite(cmp["stiffness_gap"])
 
 
+def test_reduced_model_matches_the_full_3d_model_at_the_coarsest_level(small_stage):
+    """The reduction at the hinges (network frames + each hinge's 6x6 from the 3D solid of one
+    hinge) against the full 3D model of Table 2 at level 0: measured +4.4 % in stiffness,
+    -0.6 % in amplification (docs/fe3d.md); the issue asks for a match at a coarse level."""
+    red = fe3d.reduced(_table2())
+    assert red.links == "frames" and red.hinge_model == "fe3d_level1"
+    k_gap = np.mean(red.actuation_stiffness) / np.mean(small_stage.actuation_stiffness) - 1.0
+    a_gap = np.mean(red.amplification) / np.mean(small_stage.amplification) - 1.0
+    assert abs(k_gap) < 0.10 and abs(a_gap) < 0.03, (k_gap, a_gap)
+    with pytest.raises(ParameterError, match="links"):
+        fe3d.reduced(_table2(), links="beams")
+
+
 @pytest.mark.xfail(
     strict=True,
     reason="measured at level 0 on Table 2 (l2 = l1/2) with the structured-hinge mesh: network (links='frames', "

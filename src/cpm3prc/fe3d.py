@@ -1851,36 +1851,27 @@ def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
     return rows
 
 
-def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str = "lever_beams"):
+def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str = "frames"):
     """Reduced model: the compliance network of :mod:`cpm3prc.stage` with every notch hinge's
     6x6 stiffness taken from the 3D solid (:func:`hinge`) instead of beam theory.
 
     All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39; the
-    bodies are rigid and the lever arms beams as in :func:`cpm3prc.stage.analyse`.  This is
-    the superelement reduction of the 3D model at the hinges (each hinge condensed to its
-    two faces, the links to rigid bodies); docs/fe3d.md compares it with the full 3D model
-    of Table 2.  Returns a :class:`cpm3prc.stage.StageResult` (hinge_model "fe3d").
+    bodies are the network's (``links``, one of :data:`cpm3prc.stage.LINKS`; default
+    ``"frames"``, as :func:`cpm3prc.stage.analyse`).  This is the superelement reduction of
+    the 3D model at the hinges (each hinge condensed to its two faces, the bodies to beam
+    frames); docs/fe3d.md compares it with the full 3D model.  ``hinge_level`` as
+    :func:`hinge`.  Returns a :class:`cpm3prc.stage.StageResult` (hinge_model "fe3d_level<k>").
     """
     from . import stage as _stage
-    from .network import Network
 
+    _stage._check_choice("links", links, _stage.LINKS)
     geom = _stage._geometry(params, layout, geometry, stacklevel=3)
     p = geom.params
     h = hinge(p.E, p.nu, p.t, p.r, p.w, level=hinge_level)
     order = [3, 4, 5, 0, 1, 2]  # hinges' [u; theta] -> the network's [theta; u]
     Kh = np.linalg.inv(h.compliance)[np.ix_(order, order)]
     Kh = 0.5 * (Kh + Kh.T)
-    stiffness = np.empty(3)
-    transmission = np.empty((6, 3))
-    for limb in range(3):
-        asm = _stage._assemble(geom, Kh, links, free_pzt=limb)
-        axis = asm.axes[limb]
-        q = asm.network.solve({asm.inputs[limb]: Network.force_at(asm.contacts[limb], axis)})
-        delta = float(Network.motion_at(q[asm.inputs[limb]], asm.contacts[limb]) @ axis)
-        stiffness[limb] = 1.0 / delta
-        transmission[:, limb] = q[1] / delta
-    asm = _stage._assemble(geom, Kh, links, free_pzt=None)
-    compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
+    stiffness, transmission, compliance = _stage._solve_stage(geom, Kh, links)
     return _stage.StageResult(hinge_model=f"fe3d_level{hinge_level}", hinge_state="3d", links=links,
                               actuation_stiffness=stiffness, transmission=transmission,
                               platform_compliance=compliance, stroke=p.stroke)
