@@ -142,12 +142,11 @@ def consistency_one(name, level):
     warnings.simplefilter("ignore")
     P = _designs()[name] if name in _designs() else _spread(int(name.split("_")[1]))
     saved = OUT / f"stage_{name}_level{level}.json"
-    try:  # the network with 3D hinges first: run after the stage in the same process, Table 2's
-        # 1000 E hinge blocks once left the direct solve a residual of 4e-6 (limit 1e-6)
+    try:  # the network (its default bodies, frames) with the 3D hinges of fe3d.hinge, level 1
         red = fe3d.reduced(P, 1)
         reduced_row = {"stiffness_N_per_m": float(np.mean(red.actuation_stiffness)),
                        "amplification": float(np.mean(red.amplification))}
-    except fe3d.FESolveError as exc:  # the 1000 E hinge blocks sit near the solver's residual limit
+    except fe3d.FESolveError as exc:  # recorded, not raised: the stage run below still counts
         reduced_row = {"error": str(exc)}
     try:
         if name == "table1" and saved.exists():  # the same run as `stage --design table1` (5 min): reuse it

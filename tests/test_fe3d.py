@@ -50,7 +50,11 @@ def test_block_assembly_equals_scikit_fem_forms():
 def test_the_direct_solvers_agree_and_refuse_an_unheld_model():
     """PARDISO (Cholesky, the default when pypardiso is installed) and SuperLU give the same
     cantilever; a model free to move rigidly is refused by both with FESolveError."""
-    import pypardiso  # noqa: F401  (in the [fe] extra, so in [test]: a missing install must fail)
+    import platform
+
+    if platform.machine() not in ("x86_64", "AMD64"):  # [fe] installs MKL PARDISO on x86-64 only
+        pytest.importorskip("pypardiso")
+    import pypardiso  # noqa: F401  (in [test] on x86-64: a missing install must fail there)
 
     L, b, h = 0.02, 0.002, 0.003
     _mesh, solid = _beam(L, b, h, (10, 2, 2))
@@ -64,6 +68,12 @@ def test_the_direct_solvers_agree_and_refuse_an_unheld_model():
     for s in ("pardiso", "superlu"):
         with pytest.raises(fe3d.FESolveError, match="not held"):
             free.solve(np.ones(free.n_q), solver=s)
+    # pinned off the origin: translations held, free to turn about the pin -- a rotation plus
+    # a translation, in no single one of the six basis motions
+    pin = np.array([0.0, b / 2, h / 2])
+    pinned = fe3d.Model(solid, [], [("root", pin, np.array([np.inf] * 3 + [0.0] * 3), np.eye(3))])
+    with pytest.raises(fe3d.FESolveError, match="not held"):
+        pinned.solve(pinned.master_load("root", np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])))
     with pytest.raises(ParameterError, match="pardiso"):
         model.solve(F, solver="cholmod")
 

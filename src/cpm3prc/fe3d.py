@@ -355,6 +355,9 @@ class _PardisoFactor:
         except pypardiso.pardiso_wrapper.PyPardisoError as exc:  # -4: zero pivot (not positive definite)
             raise FESolveError(f"the stiffness matrix could not be factorised (PARDISO: {exc}): the model "
                                "is not held against a rigid-body motion") from None
+        # pypardiso keeps a copy of the matrix to recognise it in solve(); phase 33 below
+        # does not need it
+        self._s.remove_stored_factorization()
         # iparm(15..17), 1-based: peak memory of the analysis, permanent and factor memory [KB]
         ip = self._s.iparm
         self.factor_bytes = int(max(ip[14], ip[15] + ip[16])) * 1024
@@ -366,9 +369,9 @@ class _PardisoFactor:
         self._s.set_phase(33)
         return self._s._call_pardiso(self._A, b)
 
-    def __del__(self) -> None:  # release MKL's memory with the factors
+    def __del__(self) -> None:  # release MKL's memory: the factors and the analysis (phase -1)
         try:
-            self._s.free_memory(everything=False)
+            self._s.free_memory(everything=True)
         except Exception:
             pass
 
@@ -378,7 +381,8 @@ def _factorise(A, solver: str):
     if solver == "superlu" or (solver == "direct" and not _have_pardiso()):
         return _SuperLUFactor(A)
     if not _have_pardiso():
-        raise ImportError("solver='pardiso' needs pypardiso (in the [fe] extra): pip install 'cpm3prc[fe]'")
+        raise ImportError("solver='pardiso' needs pypardiso, which the [fe] extra installs on x86-64 only "
+                          "(Intel MKL): pip install 'cpm3prc[fe]'; elsewhere use solver='superlu'")
     return _PardisoFactor(A)
 
 
@@ -574,6 +578,19 @@ class Model:
         if not np.all(np.isfinite(Q)):
             raise FESolveError("the solve produced non-finite displacements: the model is not held "
                                "(a rigid-body motion is free) or the mesh is degenerate")
+        if solver in _DIRECT:
+            # normwise backward error |K q - F| / (|K| |q| + |F|) (Rigal & Gaches 1967): a
+            # stable factorisation leaves ~1e-15 even for an ill-conditioned K, whose plain
+            # relative residual can be large; 1e-8 flags a factorisation gone wrong
+            from scipy.sparse.linalg import norm as spnorm
+
+            kn = spnorm(self.Kq, 1)
+            berr = np.linalg.norm(self.Kq @ Q - F2, 1, axis=0) / (
+                kn * np.linalg.norm(Q, 1, axis=0) + np.linalg.norm(F2, 1, axis=0) + 1e-300)
+            if np.any(berr > 1e-8):
+                raise FESolveError(f"the direct solve's backward error is {float(berr.max()):.3g} "
+                                   "(allowed <= 1e-8): the stiffness is singular to rounding or the "
+                                   "factorisation failed")
         u = self.P @ Q
         masters = {cp.name: self.master_motion(cp.name, Q) for cp in self.couplings}
         used = self._lu.name if solver in _DIRECT else solver
@@ -594,14 +611,22 @@ class Model:
             return
         from scipy.sparse.linalg import norm as spnorm
 
+        import scipy.linalg
+
         B = self.near_null_space()
         KB = self.Kq @ B
-        ratio = np.linalg.norm(KB, axis=0) / (spnorm(self.Kq, 1) * np.linalg.norm(B, axis=0) + 1e-300)
-        if np.any(ratio <= np.sqrt(np.finfo(float).eps)):
+        # over every combination b = B c of the six motions (a rotation about any point, not
+        # only the basis's translations and rotations about the origin): the smallest
+        # |K B c| / |B c| is the square root of the smallest eigenvalue of
+        # (KB)^T KB c = lam B^T B c
+        lam, vec = scipy.linalg.eigh(KB.T @ KB, B.T @ B)
+        ratio = float(np.sqrt(max(lam[0], 0.0))) / (spnorm(self.Kq, 1) + 1e-300)
+        if ratio <= np.sqrt(np.finfo(float).eps):
             names = ("u_x", "u_y", "u_z", "theta_x", "theta_y", "theta_z")
-            free = ", ".join(n for n, r in zip(names, ratio) if r <= np.sqrt(np.finfo(float).eps))
-            raise FESolveError(f"the model is not held against a rigid-body motion ({free} free: "
-                               f"|K b| / (|K| |b|) = {float(ratio.min()):.3g}, allowed > sqrt(eps))")
+            c = vec[:, 0] / np.abs(vec[:, 0]).max()
+            free = " + ".join(f"{v:+.2g} {n}" for n, v in zip(names, c) if abs(v) > 1e-3)
+            raise FESolveError(f"the model is not held against a rigid-body motion (free: {free}, about "
+                               f"the origin: |K b| / (|K| |b|) = {ratio:.3g}, allowed > sqrt(eps))")
         self._held = True
 
     def _direct(self, solver: str = "direct"):
@@ -985,7 +1010,9 @@ def _bump_count(length: float, s_mid: float, s_end: float) -> tuple[int, float]:
 
 
 def hinge_divisions(t: float, r: float, w: float, n_t: int) -> dict[str, Any]:
-    """Divisions of the structured mesh of one notch hinge of :func:`stage` (SI).
+    """Divisions of the structured mesh of one notch hinge of :func:`stage`: neck thickness
+    ``t`` [m], notch radius ``r`` [m], width ``w`` [m] (each finite and > 0), ``n_t``
+    elements across t (1 .. 64).
 
     Each hinge blank (``2r`` long, ``t + 2r`` deep, ``w`` wide, two half-cylinder notches)
     is a topological hexahedron meshed as a transfinite block of ``n_arc x n_t x n_w`` cells,
@@ -1006,7 +1033,7 @@ def hinge_divisions(t: float, r: float, w: float, n_t: int) -> dict[str, Any]:
     ``end_size`` [m], the size of an end face's cells (the bodies' mesh grows from it).
     """
     n_t = _check_int("n_t (elements across t)", n_t, 1, 64)
-    t, r, w = float(t), float(r), float(w)
+    t, r, w = (float(v.positive(name, val, "m")) for name, val in (("t", t), ("r", r), ("w", w)))
     depth = t + 2.0 * r
     s0 = t / n_t
     n_arc, arc_coef = _bump_count(math.pi * r, s0, max(s0, min(depth / n_t, math.pi * r / 8.0)))
@@ -1259,11 +1286,14 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
                 solver: str = "direct") -> HingeResult:
     """One notch hinge meshed exactly as in :func:`stage` (the structured transfinite block of
     :func:`hinge_divisions` at ``STAGE_ACROSS_T[level]`` elements across t, curved P2), with
-    two end blocks r/2 long, ``block_stiffness_factor`` x E (default 1: the stage's bodies
-    have modulus E; with 1000 E the unstructured blocks leave the direct solve a relative
-    residual of 4e-6 on Table 1's hinge, which the solver refuses), meshed unstructured with
+    two end blocks r/2 long of modulus ``block_stiffness_factor`` x E, meshed unstructured with
     the stage's graded size: the check of the stage's hinge mesh against :func:`hinge` with
     the same ``block_stiffness_factor`` (same frame, loads and boundary conditions).
+
+    Parameters: ``E`` [Pa], ``nu`` [-], neck thickness ``t`` [m], notch radius ``r`` [m],
+    width ``w`` [m] (checked as :func:`cpm3prc.hinges.check_hinge`); ``level`` 0 ..
+    :data:`STAGE_MAX_LEVEL`; ``block_stiffness_factor`` [-] > 0 (default 1: the stage's
+    bodies have modulus E); ``solver`` one of :data:`SOLVERS`.
     Returns a :class:`HingeResult` (``ny`` = n_t)."""
     from .geometry import Hinge
     from .hinges import check_hinge
@@ -1851,19 +1881,20 @@ def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
     return rows
 
 
-def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str = "frames"):
+def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str | None = None):
     """Reduced model: the compliance network of :mod:`cpm3prc.stage` with every notch hinge's
     6x6 stiffness taken from the 3D solid (:func:`hinge`) instead of beam theory.
 
     All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39; the
     bodies are the network's (``links``, one of :data:`cpm3prc.stage.LINKS`; default
-    ``"frames"``, as :func:`cpm3prc.stage.analyse`).  This is the superelement reduction of
+    :data:`cpm3prc.stage.DEFAULT_LINKS`, as :func:`cpm3prc.stage.analyse`).  This is the superelement reduction of
     the 3D model at the hinges (each hinge condensed to its two faces, the bodies to beam
     frames); docs/fe3d.md compares it with the full 3D model.  ``hinge_level`` as
     :func:`hinge`.  Returns a :class:`cpm3prc.stage.StageResult` (hinge_model "fe3d_level<k>").
     """
     from . import stage as _stage
 
+    links = _stage.DEFAULT_LINKS if links is None else links
     _stage._check_choice("links", links, _stage.LINKS)
     geom = _stage._geometry(params, layout, geometry, stacklevel=3)
     p = geom.params
