@@ -60,3 +60,15 @@ def test_stage_links_unknown_lists_the_choices(capsys):
     assert code == 2
     message = json.loads(out)["error"]["message"]
     assert "invalid choice" in message and all(c in message for c in ("lever_beams", "frames", "rigid"))
+
+
+def test_stage_links_choices_are_the_models():
+    import argparse
+
+    from cpm3prc.cli import stage as cli_stage
+
+    p = argparse.ArgumentParser()
+    cli_stage.configure_parser(p.add_subparsers(dest="command"))
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction)).choices["stage"]
+    links = next(a for a in sub._actions if a.dest == "links")
+    assert set(links.choices) == set(stage.LINKS) and links.default == "frames"

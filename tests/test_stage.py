@@ -144,7 +144,7 @@ def test_compliance_model_stiffness_within_10_percent_of_fea():
     strict=True,
     reason="measured on the parametric geometry (default frames network): parasitic u_x at full stroke 1.60 um "
     "vs the paper's FEA 10.9 um (6.8x low; 0.42 um with only the lever arms as beams); the 3D FE of the same "
-    "geometry gives 1.35 um, so the gap is the paper's undimensioned solid, not the network (docs/theory/stage.md)",
+    "geometry gives 1.32 um, so the gap is the paper's undimensioned solid, not the network (docs/theory/stage.md)",
 )
 def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
     ux = abs(analyse(TABLE2_LEVER).parasitic_at_full_stroke(1)["u_x"])
@@ -155,7 +155,7 @@ def test_compliance_model_parasitic_ux_within_factor_2_of_fea():
     strict=True,
     reason="measured on the parametric geometry (default frames network): parasitic u_z at full stroke 6.70 um "
     "vs the paper's FEA 0.6 um (11x high; 0.22 um with only the lever arms as beams, where the R-R legs and the "
-    "P joint nearly cancel in z); the 3D FE of the same geometry gives 6.5 um, so the gap is the paper's "
+    "P joint nearly cancel in z); the 3D FE of the same geometry gives 6.47 um, so the gap is the paper's "
     "undimensioned solid, not the network (docs/theory/stage.md)",
 )
 def test_compliance_model_uz_within_factor_2_of_fea():
@@ -284,7 +284,7 @@ def test_frame_masses_sum_to_the_solids():
     assert np.allclose(total, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
     assert total[3, 3] == pytest.approx(g.mass, rel=1e-12)
     m = stage_modes(TABLE2_LEVER, 3, links="frames")
-    assert m.total_mass == pytest.approx(stage_modes(TABLE2_LEVER, 3).total_mass, rel=1e-12)
+    assert m.total_mass == pytest.approx(stage_modes(TABLE2_LEVER, 3, links="lever_beams").total_mass, rel=1e-12)
     assert m.total_mass == pytest.approx(g.moving_mass, rel=1e-12)
     assert set(m.kinds) == {"u_x", "u_y", "u_z"}
     assert np.ptp(m.frequencies) < 0.05 * m.frequencies[0]

@@ -48,7 +48,7 @@ from .network import Joint, Network
 from .params import CPMParameters
 
 __all__ = ["StageResult", "ModalResult", "Assembly", "BodyFrame", "analyse", "modes", "build_network", "ASSUMPTIONS",
-           "HINGE_MODELS", "LINKS"]
+           "HINGE_MODELS", "LINKS", "DEFAULT_LINKS"]
 
 HingeModelName = Literal["exact_euler_bernoulli", "prb"]
 HINGE_MODELS = ("exact_euler_bernoulli", "prb")
@@ -61,6 +61,9 @@ DEFAULT_HINGE_STATE = "plane_strain"
 Links = Literal["rigid", "lever_beams", "frames"]
 #: The link models: every body rigid; the lever arms as beams; every body but the platform a frame of beams.
 LINKS = ("rigid", "lever_beams", "frames")
+#: The default body model of :func:`analyse`, :func:`modes` and :func:`build_network`: the
+#: closest to the 3D FE of the same solid (docs/theory/stage.md, "Bodies as frames").
+DEFAULT_LINKS: Links = "frames"
 
 #: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
 ASSUMPTIONS = {
@@ -286,6 +289,8 @@ class BodyFrame:
         are the caller's (they sit on nodes)."""
         from .geometry import Box, _rigid_mass_matrix
 
+        if not (np.isfinite(rho) and rho > 0):
+            raise ParameterError(f"rho = {rho!r} kg/m^3 is invalid: allowed range is finite and > 0 kg/m^3")
         out = []
         for i, (bx, k) in enumerate(zip(self.boxes, self.axes)):
             st, ns = self.stations[i], self.nodes[i]
@@ -533,12 +538,13 @@ def build_network(
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     *,
     hinge_state: HingeState | None = None,
-    links: Links = "rigid",
+    links: Links = DEFAULT_LINKS,
     free_pzt: int | None = None,
     layout=None,
 ) -> tuple[Network, list[int], list[np.ndarray]]:
-    """Assemble the stage from its geometry (:func:`cpm3prc.geometry.build`; body 0:
-    the fixing blocks, body 1: the platform).
+    """Assemble the stage from its geometry (:func:`cpm3prc.geometry.build`; body 0: the
+    ground -- the fixing blocks themselves with ``links="rigid"`` or ``"lever_beams"``, what
+    their frames are clamped to at the fixing holes with ``"frames"``; body 1: the platform).
 
     PZT ``free_pzt`` (0, 1, 2) gets no axial stiffness (it is the one loaded); the
     others are springs of stiffness ``params.k_pzt`` [N/m].  ``links`` is one of
@@ -591,7 +597,7 @@ def analyse(
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     *,
     hinge_state: HingeState | None = None,
-    links: Links = "frames",
+    links: Links = DEFAULT_LINKS,
     layout=None,
     geometry=None,
 ) -> StageResult:
@@ -616,9 +622,10 @@ def analyse(
     links : str
         One of :data:`LINKS`: ``"frames"`` (default: every body but the platform a frame
         of Euler-Bernoulli / Timoshenko beams along its boxes, the fixing blocks clamped
-        at their holes, :class:`BodyFrame`; against the 3D FE of six designs it is within
-        10 % for five and 22 % stiffer for the sixth, where the rigid-body network was
-        8-70 % stiffer, docs/theory/stage.md), ``"lever_beams"`` (only the amplifier's
+        at their holes, :class:`BodyFrame`; against the 3D FE of seven designs it is
+        +4.5 .. +22.3 % in stiffness (within 10 % for three) and within 2.6 % in
+        amplification, where only the lever arms as beams was +5 .. +71 %,
+        docs/theory/stage.md), ``"lever_beams"`` (only the amplifier's
         lever arms as such beams between their hinges; every other link rigid) or
         ``"rigid"`` (the PRB assumption).
     layout : cpm3prc.geometry.Layout, optional
@@ -742,7 +749,7 @@ def modes(
     *,
     hinge_model: HingeModelName = "exact_euler_bernoulli",
     hinge_state: HingeState | None = None,
-    links: Links = "frames",
+    links: Links = DEFAULT_LINKS,
     pzt: str = "free",
     layout=None,
     geometry=None,

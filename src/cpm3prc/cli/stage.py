@@ -45,10 +45,10 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--hinge-state", choices=("plane_strain", "plane_stress"), default=None,
                    help="E/(1 - nu^2) or E in the hinges (default: plane strain for the exact hinges, the 3D "
                    "FE's evidence; plane stress for prb, Eq. 27 as printed)")
-    p.add_argument("--links", choices=("frames", "lever_beams", "rigid"), default="frames",
+    p.add_argument("--links", choices=("frames", "lever_beams", "rigid"), default="frames",  # stage.LINKS (a test)
                    help="every body but the platform a frame of beams, the fixing blocks clamped at their "
-                   "holes (default; within 10 %% of the 3D FE for five of six designs); only the lever arms "
-                   "as beams; or every link rigid")
+                   "holes (default; against the 3D FE of seven designs +4.5 .. +22.3 %% in stiffness, within "
+                   "2.6 %% in amplification); only the lever arms as beams; or every link rigid")
     return p
 
 
