@@ -232,16 +232,10 @@ def solvers():
     P = _designs()["table2"]
     solid = fe3d.stage_mesh(P, 0)
     geom = __import__("cpm3prc.geometry", fromlist=["build"]).build(P)
-    clamps = [f"hole:{h.name}" for h in geom.holes]
-    couplings = []
-    for seat in geom.pzt:
-        R = np.linalg.matrix_power(np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), seat.limb)
-        couplings.append((f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]), R))
-    model = fe3d.Model(solid, clamps, couplings)
+    model = fe3d._stage_model(geom, solid, mass=False)
     B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
     rows = []
     for s in ("pardiso", "superlu"):
-        model._lu = None
         t0 = time.perf_counter()
         sol = model.solve(B, solver=s)
         rows.append({"problem": "table2 stage level 0", "n_q": model.n_q, "solver": s,

@@ -1587,6 +1587,19 @@ def _design_dict(p) -> dict[str, float]:
                                                "k_pzt", "stroke", "amplification")}
 
 
+def _stage_model(geom, solid: Solid, *, mass: bool = True) -> Model:
+    """The stage's boundary conditions on its mesh (:func:`stage`, Notes): the six fixing holes'
+    walls clamped; each PZT's contact face tied to a master at the contact point, its axes x
+    along the PZT (free: the spring k_pzt is added by the caller), y out of the lever's plane
+    and the rotations held, z across the axis in the plane free."""
+    from .geometry import CYCLE
+
+    clamps = [f"hole:{h.name}" for h in geom.holes]
+    couplings = [(f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]),
+                  np.linalg.matrix_power(CYCLE, seat.limb)) for seat in geom.pzt]
+    return Model(solid, clamps, couplings, mass=mass)
+
+
 def stage(params, level: int | None = None, layout=None, *, geometry=None, solver: str = "direct", n_modes: int = 6,
           pzt_modes: str = "free", n_a: float = N_A, memory_fraction: float = 0.8,
           keep_fields: bool = False, body_stiffness_factor: float | dict[str, float] = 1.0,
@@ -1674,14 +1687,8 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     timings["mesh"] = time.perf_counter() - t0
     if progress is not None:
         progress("mesh")
-    clamps = [f"hole:{h.name}" for h in geom.holes]
-    couplings = []
-    for seat in geom.pzt:
-        R = np.linalg.matrix_power(np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), seat.limb)
-        # master axes: x along the PZT, y out of the lever's plane, z across in the plane
-        couplings.append((f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]), R))
     t0 = time.perf_counter()
-    model = Model(solid, clamps, couplings, mass=True)
+    model = _stage_model(geom, solid, mass=True)
     timings["assembly"] = time.perf_counter() - t0
     if progress is not None:
         progress("assembly")
