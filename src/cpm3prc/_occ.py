@@ -166,6 +166,23 @@ def _seam_outward(gmsh: Any, cyl: int, centre: np.ndarray, axis: np.ndarray, out
         gmsh.model.occ.rotate([(3, cyl)], *np.asarray(centre, float), *ax, angle)
 
 
+def add_hinge(gmsh: Any, hg: Any, scale: float = 1.0) -> int:
+    """Add one notch hinge of the geometry (:class:`cpm3prc.geometry.Hinge`) to the current
+    gmsh model: its blank less the two notch cylinders, their seams turned away from the neck
+    (:func:`_seam_outward`), in model units of ``scale`` per metre.  Returns the volume tag."""
+    occ = gmsh.model.occ
+    v = _add_box(occ, hg.blank, scale)
+    tools = []
+    for c in hg.notch_centres:
+        cyl = _add_cylinder(occ, c, hg.axis, hg.w, hg.r, scale)
+        _seam_outward(gmsh, cyl, scale * np.asarray(c, float), hg.axis, np.asarray(c, float) - hg.centre)
+        tools.append((3, cyl))
+    out, _ = occ.cut([(3, v)], tools)
+    if len(out) != 1:
+        raise CPMValueError(f"cutting the notches of {hg.name} gave {len(out)} solids, not 1")
+    return out[0][1]
+
+
 def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
               hexahedral_hinges: bool = False) -> OccModel:
     """Build the stage's solid in the current gmsh model with ``gmsh.model.occ``.
@@ -229,16 +246,7 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
             tags = tags[:n_keep] + vols
             owners = owners[:n_keep] + [("body", body.name)] * len(vols)
     for hg in geom.hinges:
-        v = _add_box(occ, hg.blank, scale)
-        tools = []
-        for c in hg.notch_centres:
-            cyl = _add_cylinder(occ, c, hg.axis, hg.w, hg.r, scale)
-            _seam_outward(gmsh, cyl, scale * np.asarray(c, float), hg.axis, np.asarray(c, float) - hg.centre)
-            tools.append((3, cyl))
-        out, _ = occ.cut([(3, v)], tools)
-        if len(out) != 1:
-            raise CPMValueError(f"cutting the notches of {hg.name} gave {len(out)} solids, not 1")
-        tags.append(out[0][1])
+        tags.append(add_hinge(gmsh, hg, scale))
         owners.append(("hinge", hg.name))
     if fragment and len(tags) > 1:
         dimtags = [(3, t) for t in tags]

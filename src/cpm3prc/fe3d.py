@@ -1297,7 +1297,7 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
     Returns a :class:`HingeResult` (``ny`` = n_t)."""
     from .geometry import Hinge
     from .hinges import check_hinge
-    from ._occ import gmsh_session
+    from ._occ import add_hinge, gmsh_session
 
     require_fe(gmsh=True)
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
@@ -1312,16 +1312,7 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
     with gmsh_session("cpm3prc-fe3d-hinge") as gmsh:
         try:
             occ = gmsh.model.occ
-            from ._occ import _add_cylinder, _seam_outward
-
-            blank = occ.addBox(-w / 2, -depth / 2, -r, w, depth, 2 * r)
-            tools = []
-            for c in hg.notch_centres:
-                cyl = _add_cylinder(occ, c, hg.axis, w, r, 1.0)
-                _seam_outward(gmsh, cyl, c, hg.axis, c - hg.centre)
-                tools.append((3, cyl))
-            out, _ = occ.cut([(3, blank)], tools)
-            h = out[0][1]
+            h = add_hinge(gmsh, hg)  # blank x in +-w/2, y in +-depth/2, z in +-r
             b1 = occ.addBox(-w / 2, -depth / 2, -r - bl, w, depth, bl)
             b2 = occ.addBox(-w / 2, -depth / 2, r, w, depth, bl)
             _, m = occ.fragment([(3, h)], [(3, b1), (3, b2)])
@@ -1332,13 +1323,7 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
                 hinge_volumes = {"hinge": [h]}
 
             _structure_hinges(gmsh, _Occ, [hg], div)
-            fb = gmsh.model.mesh.field.add("Box")
-            for name, val in zip(("XMin", "YMin", "ZMin", "XMax", "YMax", "ZMax"),
-                                 (-w / 2, -depth / 2, -r, w / 2, depth / 2, r)):
-                gmsh.model.mesh.field.setNumber(fb, name, float(val))
-            gmsh.model.mesh.field.setNumber(fb, "VIn", float(div["end_size"]))
-            gmsh.model.mesh.field.setNumber(fb, "VOut", float(w))
-            gmsh.model.mesh.field.setNumber(fb, "Thickness", float(w))
+            fb = _box_field(gmsh, hg.blank.lo, hg.blank.hi, div["end_size"], w, w)
             gmsh.model.mesh.field.setAsBackgroundMesh(fb)
             _mesh_options(gmsh, True)
             curved = _generate(gmsh, True)
@@ -1357,6 +1342,17 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
     C = 0.5 * (C + C.T)
     return HingeResult(E=E, nu=nu, t=t, r=r, w=w, level=level, ny=div["n_t"], n_elements=solid.n_elements,
                        n_dofs=model.n_dofs, compliance=C, seconds=time.perf_counter() - t0)
+
+
+def _box_field(gmsh, lo, hi, size: float, outside: float, grading: float) -> int:
+    """A gmsh "Box" size field: ``size`` [m] inside the box ``lo`` .. ``hi`` [m], ``outside`` [m]
+    beyond, changing linearly over ``grading`` [m] around it.  Returns the field's tag."""
+    fb = gmsh.model.mesh.field.add("Box")
+    for name, val in zip(("XMin", "YMin", "ZMin", "XMax", "YMax", "ZMax"), (*lo, *hi)):
+        gmsh.model.mesh.field.setNumber(fb, name, float(val))
+    for name, val in (("VIn", size), ("VOut", outside), ("Thickness", grading)):
+        gmsh.model.mesh.field.setNumber(fb, name, float(val))
+    return fb
 
 
 def _faces_at(gmsh, volumes, axis: int, value: float) -> list[int]:
@@ -1424,17 +1420,7 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
             occm = build_occ(geom, hexahedral_hinges=True)
             p = geom.params
             div = _structure_hinges(gmsh, occm, geom.hinges, hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level]))
-            fields = []
-            for lo, hi, size, grading in boxes:
-                fb = gmsh.model.mesh.field.add("Box")
-                for name, val in zip(("XMin", "YMin", "ZMin"), lo):
-                    gmsh.model.mesh.field.setNumber(fb, name, float(val))
-                for name, val in zip(("XMax", "YMax", "ZMax"), hi):
-                    gmsh.model.mesh.field.setNumber(fb, name, float(val))
-                gmsh.model.mesh.field.setNumber(fb, "VIn", float(size))
-                gmsh.model.mesh.field.setNumber(fb, "VOut", float(s_body))
-                gmsh.model.mesh.field.setNumber(fb, "Thickness", float(grading))
-                fields.append(fb)
+            fields = [_box_field(gmsh, lo, hi, size, s_body, grading) for lo, hi, size, grading in boxes]
             fmin = gmsh.model.mesh.field.add("Min")
             gmsh.model.mesh.field.setNumbers(fmin, "FieldsList", fields)
             gmsh.model.mesh.field.setAsBackgroundMesh(fmin)
