@@ -599,7 +599,7 @@ class Model:
 
     def _check_held(self) -> None:
         """Refuse a model free to move rigidly: a rigid-body motion b of the reduced unknowns
-        with ||K b|| <= sqrt(eps) ||K||_1 ||b|| is in K's null space to half the working
+        (any combination of the six) with ||K b|| <= sqrt(eps) ||K||_1 ||b|| is in K's null space to half the working
         precision (a held model is far from it: clamps, held master DOFs and springs make
         K b of order 1e-6 .. 1e-4 of ||K|| ||b|| even for the thinnest hinges of the tests,
         a free one leaves 1e-17).  Checked directly, not through the residual: tiny pivots can
@@ -609,9 +609,8 @@ class Model:
         it."""
         if getattr(self, "_held", False):
             return
-        from scipy.sparse.linalg import norm as spnorm
-
         import scipy.linalg
+        from scipy.sparse.linalg import norm as spnorm
 
         B = self.near_null_space()
         KB = self.Kq @ B
@@ -1055,6 +1054,8 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
     its end faces' cells (:func:`hinge_divisions`), grading linearly to the body size over
     that distance; the lever arms at w/2 (they bend, :mod:`stage` models them as beams);
     a box of the hole diameter around each fixing hole at d/2; every other body at w."""
+    from .stage import _is_arm
+
     p = geom.params
     s_body = p.w
     s_arm = p.w / 2.0
@@ -1064,7 +1065,7 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
         bl = hg.blank
         boxes.append((bl.lo, bl.hi, min(div["end_size"], s_arm), s_body))
     for b in geom.bodies:
-        if b.kind == "link" and ("arm_" in b.name):
+        if _is_arm(b.name):
             for bx in b.boxes:
                 boxes.append((bx.lo, bx.hi, s_arm, 2.0 * s_arm))
     for hole in geom.holes:  # the clamped walls: a few elements around each hole
@@ -1095,7 +1096,7 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
     nh = len(geom.hinges)
     V = geom.volume
     Vh = sum(h.volume for h in geom.hinges)
-    arms = [b for b in geom.bodies if b.kind == "link" and "arm_" in b.name]
+    arms = [b for b in geom.bodies if _stage._is_arm(b.name)]
     Va = sum(b.volume for b in arms)
     end_triangles = nh * 4 * div["n_t"] * div["n_w"]  # 2 end faces x n_t x n_w quads x 2
     tets_body = (_TETS_PER_V_S3 * (Va / (p.w / 2.0) ** 3 + max(V - Vh - Va, 0.0) / s_body**3)
