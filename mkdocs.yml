@@ -39,9 +39,11 @@ nav:
   - API reference:
       - Overview: api/index.md
       - Parameters, catalogues and errors: api/parameters.md
-      - Models: api/models.md
-      - Design problem and PSO: api/optimisation.md
-      - Sweeps and tolerances: api/studies.md
+      - The paper's models: api/models.md
+      - Solid: api/solid.md
+      - Compliance: api/compliance.md
+      - FEM: api/fem.md
+      - Design: api/design.md
       - Reproduce, plots, reports and CLI: api/reproduce.md
   - Changelog: changelog.md
 

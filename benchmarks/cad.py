@@ -15,7 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from cpm3prc import TABLE1, TABLE2, geometry
+from cpm3prc import TABLE1, TABLE2
+from cpm3prc.solid import geometry
 
 TARGET_BUILD = 0.050  # [s] per design, build + mass properties
 TARGET_STEP = 10.0  # [s]
@@ -40,7 +41,7 @@ def main() -> int:
         build_and_mass(p)  # warm-up (imports, caches)
         best = min(_timed(lambda: build_and_mass(p)) for _ in range(20))
         report(f"geometry.build + mass properties, {name}", best, TARGET_BUILD)
-    from cpm3prc import cad
+    from cpm3prc.solid import cad
 
     with tempfile.TemporaryDirectory() as d:
         for name, p in designs.items():

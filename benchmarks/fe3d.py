@@ -1,4 +1,4 @@
-"""Cost and convergence of the 3D FE model (cpm3prc.fe3d): measured numbers and their ratios
+"""Cost and convergence of the 3D FE model (cpm3prc.fem.fe3d): measured numbers and their ratios
 to the targets of issue 10 (Table 2 stage at the default level <= 5 min wall and <= 8 GB peak
 on 2 cores; one hinge <= 30 s), plus the mesh-convergence runs behind docs/fe3d.md.
 
@@ -34,7 +34,8 @@ def _designs():
 
 
 def hinge(levels):
-    from cpm3prc import fe, fe3d, hinges
+    from cpm3prc.fem import hinge2d as fe, fe3d
+    from cpm3prc.compliance import hinges
 
     rows = []
     for name, P in _designs().items():
@@ -60,7 +61,7 @@ def hingecheck(levels, ref_levels):
     """One hinge meshed as in the stage (fe3d.hinge_block, structured transfinite block) against
     the structured single-hinge solver fe3d.hinge, for the Table 1 and Table 2 hinges; both with
     end blocks of modulus E (block_stiffness_factor 1, as the stage's bodies)."""
-    from cpm3prc import fe3d
+    from cpm3prc.fem import fe3d
 
     rows = []
     for name, P in _designs().items():
@@ -83,7 +84,7 @@ def bodies(level):
     """Diagnostic: Table 2 at ``level`` with every body size halved (w/2 in the bodies, w/4 in
     the arms, d/4 at the holes; the hinge blocks and their end-face boxes unchanged), to
     measure the bodies' own discretisation error, which the levels do not refine."""
-    from cpm3prc import fe3d
+    from cpm3prc.fem import fe3d
 
     warnings.simplefilter("ignore")
     orig = fe3d._stage_sizes
@@ -104,7 +105,7 @@ def bodies(level):
 
 
 def stage_one(design, level, solver):
-    from cpm3prc import fe3d
+    from cpm3prc.fem import fe3d
 
     warnings.simplefilter("ignore")
     P = _designs()[design]
@@ -137,7 +138,7 @@ def _spread(k):
 
 
 def consistency_one(name, level):
-    from cpm3prc import fe3d
+    from cpm3prc.fem import fe3d
 
     warnings.simplefilter("ignore")
     P = _designs()[name] if name in _designs() else _spread(int(name.split("_")[1]))
@@ -226,12 +227,13 @@ def solvers():
     """PARDISO (Cholesky) vs SuperLU on the same matrices: the reduced stiffness of Table 2's
     stage at level 0 (three PZT loads) and of Table 2's hinge (fe3d.hinge, level 1, six loads);
     factorisation + solves wall time and factor memory."""
-    from cpm3prc import TABLE2, fe3d
+    from cpm3prc import TABLE2
+    from cpm3prc.fem import fe3d
 
     warnings.simplefilter("ignore")
     P = _designs()["table2"]
     solid = fe3d.stage_mesh(P, 0)
-    geom = __import__("cpm3prc.geometry", fromlist=["build"]).build(P)
+    geom = __import__("cpm3prc.solid.geometry", fromlist=["build"]).build(P)
     model = fe3d._stage_model(geom, solid, mass=False)
     B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
     rows = []

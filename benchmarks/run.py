@@ -18,9 +18,9 @@ import tracemalloc
 import numpy as np
 
 from cpm3prc import TABLE2
-from cpm3prc import tolerance as T
-from cpm3prc.optimize import PSOSettings, _pso_loop, optimize, optimize_many  # noqa: I001
-from cpm3prc.problem import Problem
+from cpm3prc.design import tolerance as T
+from cpm3prc.design.optimize import PSOSettings, _pso_loop, optimize, optimize_many  # noqa: I001
+from cpm3prc.design.problem import Problem
 
 
 def best_of(fn, repeat):
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
     iters = 300 if q else 1000
     fixed = PSOSettings(max_iter=iters, window=iters)  # window = max_iter: the stop rule never fires
     sphere = lambda u: np.sum((u - 0.5) ** 2, axis=1)  # noqa: E731
-    from cpm3prc.optimize import _quiet_pyswarms
+    from cpm3prc.design.optimize import _quiet_pyswarms
 
     with _quiet_pyswarms():
         from pyswarms.single import GlobalBestPSO
@@ -104,7 +104,7 @@ def main(argv=None) -> int:
     for _ in range(3 if q else 7):
         t_gb, t_pso = min(t_gb, gbest_run()), min(t_pso, ours_run())
     t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 3)
-    from cpm3prc.optimize import _lean_loop
+    from cpm3prc.design.optimize import _lean_loop
 
     t_lean, _ = best_of(lambda: _lean_loop(sphere, 5, fixed, 0), 3)
     row(f"one PSO iteration, Section 7 problem (numpy, {iters} it.)", f"{t_pso / iters * 1e6:.0f} us", "",
@@ -116,7 +116,7 @@ def main(argv=None) -> int:
     row("cpm3prc's lean loop on the sphere", f"{t_lean / iters * 1e6:.0f} us", "",
         "_lean_loop: the same operators written out (bit-identical); what optimize() runs")
     try:
-        from cpm3prc import _fast
+        from cpm3prc.design import _fast
 
         t0 = time.perf_counter()
         _fast.evaluator(problem)(np.array([[120.0, 120.0, 1.19, 2.975, 10.0]]))  # compile once
@@ -189,9 +189,9 @@ def main(argv=None) -> int:
     except ImportError:
         pass
 
-    # 6. one Pareto run (NSGA-II, the defaults of cpm3prc.pareto.front) ------------------------
+    # 6. one Pareto run (NSGA-II, the defaults of cpm3prc.design.pareto.front) ------------------------
     try:
-        from cpm3prc import pareto
+        from cpm3prc.design import pareto
 
         for model in ("paper", "geometric"):
             t0 = time.perf_counter()

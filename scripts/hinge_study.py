@@ -11,7 +11,8 @@ import warnings
 import numpy as np
 from scipy.integrate import quad
 
-from cpm3prc import fe, hinges
+from cpm3prc.fem import hinge2d as fe
+from cpm3prc.compliance import hinges
 from cpm3prc.errors import FormulaValidityWarning
 
 HINGES = {

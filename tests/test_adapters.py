@@ -7,8 +7,9 @@ paper's problem); pymoo, SciPy and pyswarms see nothing but what the adapter giv
 import numpy as np
 import pytest
 
-from cpm3prc.optimize import FEASIBILITY_TOL, _quiet_pyswarms, solve_slsqp
-from cpm3prc.problem import Problem
+from cpm3prc.design import adapters
+from cpm3prc.design.optimize import FEASIBILITY_TOL, _quiet_pyswarms, solve_slsqp
+from cpm3prc.design.problem import Problem
 
 # pymoo is in the [moo] and [test] extras: a missing install must fail, not skip
 from pymoo.algorithms.moo.nsga2 import NSGA2  # noqa: E402
@@ -39,24 +40,24 @@ def _check(problem, x, optimum):
 
 @pytest.mark.parametrize("algorithm", ["GA", "NSGA2"])
 def test_pymoo_with_repair(problem, optimum, algorithm):
-    alg = {"GA": GA, "NSGA2": NSGA2}[algorithm](pop_size=100, repair=problem.pymoo_repair())
-    res = pymoo_minimize(problem.to_pymoo(), alg, ("n_gen", 200), seed=1)
+    alg = {"GA": GA, "NSGA2": NSGA2}[algorithm](pop_size=100, repair=adapters.pymoo_repair(problem))
+    res = pymoo_minimize(adapters.to_pymoo(problem), alg, ("n_gen", 200), seed=1)
     x = np.atleast_2d(res.X)[0]
     assert np.atleast_2d(res.H).max() == 0.0  # the equality holds exactly
     _check(problem, x, optimum)
 
 
 def test_pymoo_reduced_variables(problem, optimum):
-    from cpm3prc.adapters import expand
+    from cpm3prc.design.adapters import expand
 
-    pp = problem.to_pymoo(reduce=True)
+    pp = adapters.to_pymoo(problem, reduce=True)
     assert pp.n_var == 4 and pp.n_eq_constr == 0 and pp.n_ieq_constr == 5
     res = pymoo_minimize(pp, GA(pop_size=100), ("n_gen", 200), seed=1)
     _check(problem, expand(res.X), optimum)
 
 
 def test_pymoo_problem_is_the_contract(problem):
-    pp = problem.to_pymoo()
+    pp = adapters.to_pymoo(problem)
     assert (pp.n_var, pp.n_obj, pp.n_ieq_constr, pp.n_eq_constr) == (5, 1, 5, 1)
     np.testing.assert_array_equal(pp.xl, problem.xl)
     np.testing.assert_array_equal(pp.xu, [160, 160, 2, 6, 16])
@@ -67,7 +68,7 @@ def test_pymoo_problem_is_the_contract(problem):
 def test_scipy_slsqp(problem, optimum):
     from scipy.optimize import minimize
 
-    sp = problem.to_scipy()
+    sp = adapters.to_scipy(problem)
     res = minimize(sp.fun, sp.x0, method="SLSQP", bounds=sp.bounds, constraints=sp.constraints,
                    options={"maxiter": 500, "ftol": 1e-12})
     x = sp.x(res.x)
@@ -78,7 +79,7 @@ def test_scipy_slsqp(problem, optimum):
 def test_scipy_differential_evolution_vectorised(problem, optimum):
     from scipy.optimize import differential_evolution
 
-    sp = problem.to_scipy()
+    sp = adapters.to_scipy(problem)
     calls = []
 
     def objective(x):
@@ -92,7 +93,7 @@ def test_scipy_differential_evolution_vectorised(problem, optimum):
 
 
 def test_pyswarms_global_best(problem, optimum):
-    obj = problem.pyswarms_objective()
+    obj = adapters.pyswarms_objective(problem)
     state = np.random.get_state()
     np.random.seed(0)  # pyswarms draws from numpy's global RNG, also when it makes the swarm
     try:
@@ -110,7 +111,7 @@ def test_pyswarms_global_best(problem, optimum):
 
 def test_nan_constraint_is_infeasible_in_every_ranking(problem):
     """w = 1e306 mm overflows Eq. 19 (w^2 = inf) and the stiffness to NaN: never feasible."""
-    from cpm3prc.optimize import INFEASIBLE_OFFSET, fitness
+    from cpm3prc.design.optimize import INFEASIBLE_OFFSET, fitness
 
     x = np.array([120.0, 120.0, 1.19, 2.975, 1e306])
     with np.errstate(all="ignore"):
@@ -119,6 +120,6 @@ def test_nan_constraint_is_infeasible_in_every_ranking(problem):
         assert not problem.is_feasible(x, 1.0)
         assert fitness(problem, x[None, :])[0] == np.inf > INFEASIBLE_OFFSET
         assert problem.violation(g) == np.inf
-        assert problem.to_scipy().de_objective(np.delete(x, 1)[:, None])[0] == np.inf
-        G = problem.to_pymoo().evaluate(x[None, :], return_as_dictionary=True)["G"]
+        assert adapters.to_scipy(problem).de_objective(np.delete(x, 1)[:, None])[0] == np.inf
+        G = adapters.to_pymoo(problem).evaluate(x[None, :], return_as_dictionary=True)["G"]
         assert np.isinf(G).any() and not np.isnan(G).any()

@@ -8,7 +8,7 @@ import pytest
 from cpm3prc import TABLE1, TABLE2, FormulaDomainError, ParameterError, flexure, kinematics, parasitic, statics
 from cpm3prc import workspace
 from cpm3prc.cli import main
-from cpm3prc.optimize import PSOSettings, optimize, solve_slsqp
+from cpm3prc.design.optimize import PSOSettings, optimize, solve_slsqp
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, "a", True])
@@ -59,7 +59,8 @@ def test_stress_functions_take_lists():
 
 
 def test_tolerance_plot_unknown_output():
-    from cpm3prc import plot, tolerance
+    from cpm3prc import plot
+    from cpm3prc.design import tolerance
 
     res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=100, seed=0)
     with pytest.raises(ParameterError, match="no sensitivity of 'sigma_need'.*available"):
@@ -96,7 +97,10 @@ def test_tolerance_json_is_strict_when_no_sample_is_valid(capsys):
 
 import warnings  # noqa: E402
 
-from cpm3prc import CPMParameters, CPMValueError, dynamics, fe, hinges, sweep, tolerance  # noqa: E402
+from cpm3prc import CPMParameters, CPMValueError, dynamics
+from cpm3prc.fem import hinge2d as fe
+from cpm3prc.compliance import hinges
+from cpm3prc.design import sweep, tolerance  # noqa: E402
 from cpm3prc.errors import UnitsWarning  # noqa: E402
 from cpm3prc.cli import _common as C  # noqa: E402
 from cpm3prc.errors import FormulaDomainError as FDE  # noqa: E402
@@ -210,7 +214,7 @@ def _c2_saved_beside(tmp_path):
 
 
 def _c2_numpy_int_seed(tmp_path):
-    from cpm3prc.optimize import OptimizationResult
+    from cpm3prc.design.optimize import OptimizationResult
 
     r = optimize(seed=np.int64(3), settings=PSOSettings(max_iter=2), progress=False)
     r.save(tmp_path / "r.json")
@@ -289,13 +293,13 @@ CLASS4 = [
      (ParameterError, r"at row 1")),
     ("c4-broadcast-shapes", lambda: statics.actuation_force(TABLE1, np.zeros((2, 3)), np.zeros((3, 3))),
      (ParameterError, "must broadcast")),
-    ("c4-problem-batch-shape", lambda: __import__("cpm3prc.problem").problem.Problem().evaluate(np.zeros((3, 4))),
+    ("c4-problem-batch-shape", lambda: __import__("cpm3prc.design.problem").problem.Problem().evaluate(np.zeros((3, 4))),
      (ParameterError, r"expected \(\.\.\., 5\)")),
     ("c4-fe-level-bool", lambda: fe.estimate_size(1e-3, 3e-3, level=True), (ParameterError, "level")),
     ("c4-flag-not-bool", lambda: kinematics.inverse(TABLE2, [0, 0, -1e-5], within_stroke="no"),
      (ParameterError, "within_stroke = 'no' is invalid: allowed values are True, False")),
     ("c4-problem-dict", lambda: tolerance.study(samples=10, problem={"f_ctrl": 25}),
-     (ParameterError, "problem must be a cpm3prc.problem.Problem, not dict")),
+     (ParameterError, "problem must be a cpm3prc.design.problem.Problem, not dict")),
     ("c4-fe-levels-not-numbers", lambda: fe.convergence_study(70e9, 0.3, 1e-3, 3e-3, 1e-2, levels="ab"),
      (ParameterError, "levels")),
     ("c4-positional-params", lambda: CPMParameters(1), (ParameterError, "keyword arguments only")),

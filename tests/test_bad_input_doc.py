@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from cpm3prc import _chunks
+from cpm3prc.design import _chunks
 from cpm3prc.cli import _common as C
 from conftest import run_cli
 from cpm3prc.params import DOMAIN, CPMParameters

@@ -1,6 +1,6 @@
 """CAD export (optional extra [cad]: gmsh + ezdxf; both belong in [test] too).
 
-The OCC solid (cpm3prc._occ), the STEP and DXF round trips (cpm3prc.cad), the
+The OCC solid (cpm3prc.solid._occ), the STEP and DXF round trips (cpm3prc.solid.cad), the
 drawing (plot.geometry) and the ``cpm3prc cad`` command.
 """
 
@@ -8,8 +8,9 @@ import gmsh  # noqa: F401  (the [cad] extra; a missing extra must fail, not skip
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2, geometry
-from cpm3prc._occ import build_occ, gmsh_session
+from cpm3prc import TABLE1, TABLE2
+from cpm3prc.solid import geometry
+from cpm3prc.solid._occ import build_occ, gmsh_session
 
 DESIGNS = {"table1": TABLE1, "table2_l2_half": TABLE2.replace(l2=TABLE2.l1 / 2)}
 
@@ -83,7 +84,7 @@ import os  # noqa: E402
 
 import ezdxf  # noqa: E402  (the [cad] extra)
 
-from cpm3prc import cad  # noqa: E402
+from cpm3prc.solid import cad  # noqa: E402
 from cpm3prc.errors import CPMValueError, GeometryError  # noqa: E402
 
 
@@ -103,7 +104,7 @@ def test_step_bad_path_is_refused_before_work(tmp_path, monkeypatch, case):
     (tmp_path / "afile").write_text("x")
     path = {"missing_parent": tmp_path / "nope" / "s.step", "parent_is_file": tmp_path / "afile" / "s.step",
             "is_directory": tmp_path, "empty": ""}[case]
-    import cpm3prc._occ as occ_mod
+    import cpm3prc.solid._occ as occ_mod
 
     def no_work(*a, **k):
         raise AssertionError("the path must be checked before the solid is built")
@@ -299,8 +300,8 @@ _cli = run_cli  # conftest: (code, stdout, stderr) of cpm3prc argv
 
 @pytest.fixture(scope="module")
 def design_file(tmp_path_factory):
-    from cpm3prc.optimize import PSOSettings, optimize_many, save_design_file
-    from cpm3prc.problem import Problem
+    from cpm3prc.design.optimize import PSOSettings, optimize_many, save_design_file
+    from cpm3prc.design.problem import Problem
 
     problem = Problem()
     runs = optimize_many(problem, seeds=[0], settings=PSOSettings(max_iter=5))
@@ -360,7 +361,7 @@ def test_cli_cad_interfering_geometry_is_a_geometry_error(design_file, tmp_path,
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
     from cpm3prc.errors import GeometryWarning
-    from cpm3prc.optimize import read_design
+    from cpm3prc.design.optimize import read_design
 
     with pytest.raises(GeometryError) as exc_info, pytest.warns(GeometryWarning, match="l1/l2"):
         geometry.build(read_design(bad, run=0))

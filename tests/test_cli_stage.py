@@ -5,7 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, geometry, stage
+from cpm3prc import TABLE1
+from cpm3prc.solid import geometry
+from cpm3prc.compliance import stage
 from conftest import run_cli
 from cpm3prc.cli import main
 

@@ -6,8 +6,9 @@ import pytest
 import dask.array as da  # in the "test" extra: a missing install must fail, not skip
 import dask  # noqa: E402
 
-from cpm3prc import TABLE2, sweep  # noqa: E402
-from cpm3prc import tolerance as T  # noqa: E402
+from cpm3prc import TABLE2
+from cpm3prc.design import sweep  # noqa: E402
+from cpm3prc.design import tolerance as T  # noqa: E402
 
 
 @pytest.mark.parametrize("scheduler", ["synchronous", "threads"])

@@ -157,8 +157,8 @@ def test_hook_converts_and_leaves_code_alone() -> None:
 
 @pytest.mark.parametrize("page, model", [
     ("api/parameters", "cpm3prc.params:CPMParameters"),
-    ("api/optimisation", "cpm3prc.problem:Problem"),
-    ("api/optimisation", "cpm3prc.optimize:PSOSettings"),
+    ("api/design", "cpm3prc.design.problem:Problem"),
+    ("api/design", "cpm3prc.design.optimize:PSOSettings"),
 ])
 def test_api_reference_lists_every_model_field(site: Path, page: str, model: str) -> None:
     """Each pydantic field has a row with its unit and its description (docs/hooks/rst_docstrings.py)."""

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from cpm3prc import TABLE2, CPMValueError, dynamics, flexure, parasitic, statics, sweep, workspace
+from cpm3prc import TABLE2, CPMValueError, dynamics, flexure, parasitic, statics, workspace
+from cpm3prc.design import sweep
 from cpm3prc.errors import ConvergenceError
 from cpm3prc.params import DOMAIN, CPMParameters
 

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from cpm3prc import TABLE1, TABLE2, ParameterError, dynamics, statics
-from cpm3prc.identify import identify_mass_model, table2_on_active_set
+from cpm3prc.design.identify import identify_mass_model, table2_on_active_set
 from cpm3prc.presets import MASS_MODEL
-from cpm3prc.problem import Problem
+from cpm3prc.design.problem import Problem
 
 
 def test_table1_frequency_eq44():
@@ -137,31 +137,6 @@ def test_eq38_for_any_lever_ratio():
     assert dynamics.natural_frequencies(design)[0] == pytest.approx(np.sqrt(K / M) / (2 * np.pi), rel=1e-12)
 
 
-def test_geometric_mass_model_gives_six_modes_with_translations_first():
-    f = dynamics.natural_frequencies(TABLE1, mass_model="geometric")
-    assert f.shape == (6,) and np.all(np.diff(f) >= 0) and np.all(f > 0)
-    modal = dynamics.modal_analysis(TABLE1, mass_model="geometric")
-    assert set(modal.kinds[:3]) <= {"u_x", "u_y", "u_z"}
-    # three nearly equal translation modes (the stage is symmetric up to the limbs' handedness)
-    assert np.allclose(f[:3], f[0], rtol=0.01)
-    # the identified model is still the default and unchanged
-    assert dynamics.natural_frequencies(TABLE1)[0] == pytest.approx(12.6, rel=0.01)
-
-
-def test_geometric_model_has_no_identified_constant():
-    """The identified leg_depth and platform_ratio do not enter the geometric frequencies."""
-    other = TABLE1.replace(leg_depth=1e-3, platform_ratio=1.0)
-    assert np.allclose(dynamics.natural_frequencies(other, "geometric"),
-                       dynamics.natural_frequencies(TABLE1, "geometric"), rtol=1e-12)
-
-
-def test_unknown_mass_model_lists_the_models():
-    with pytest.raises(ParameterError, match="mass_model = 'fea' is not known: use one of identified, geometric"):
-        dynamics.natural_frequencies(TABLE1, mass_model="fea")
-    with pytest.raises(ParameterError, match="apply only to mass_model='geometric'"):
-        dynamics.natural_frequencies(TABLE1, links="rigid")
-
-
 # --- the control model (issue 13) ---------------------------------------------------------------
 
 
@@ -186,16 +161,12 @@ def test_state_space_with_the_stack_in_series_and_with_coupling():
     K = statics.actuation_stiffness(TABLE1, "eq39")
     gain = TABLE1.amplification * TABLE1.k_pzt / (TABLE1.k_pzt + K)
     assert np.allclose(control.dcgain(sys), gain * np.eye(3), rtol=1e-9)
-    coupled = dynamics.state_space(TABLE2.replace(l2=TABLE2.l1 / 2), coupling=True, inputs="pzt_force")
-    G = control.dcgain(coupled)
-    off = G - np.diag(np.diag(G))
-    assert np.all(np.abs(np.diag(G)) > 0) and 0 < np.abs(off).max() < 0.05 * np.abs(np.diag(G)).min()
 
 
 def test_state_space_bad_input():
     with pytest.raises(ParameterError, match="zeta"):
         dynamics.state_space(TABLE1, zeta=1.5)
-    with pytest.raises(ParameterError, match="inputs = 'volts' is not known"):
+    with pytest.raises(ParameterError, match="inputs = 'volts' is invalid"):
         dynamics.state_space(TABLE1, inputs="volts")
     with pytest.raises(ParameterError, match="params must be a CPMParameters"):
         dynamics.state_space({"a": 1})

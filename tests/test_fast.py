@@ -5,9 +5,10 @@ import pytest
 
 import numba  # noqa: F401  (in the "test" extra: a missing install must fail, not skip)
 
-from cpm3prc import ParameterError, _fast
-from cpm3prc.optimize import PSOSettings, optimize, optimize_many
-from cpm3prc.problem import Problem
+from cpm3prc import ParameterError
+from cpm3prc.design import _fast
+from cpm3prc.design.optimize import PSOSettings, optimize, optimize_many
+from cpm3prc.design.problem import Problem
 
 
 @pytest.mark.parametrize(
@@ -41,7 +42,7 @@ def test_unknown_backend():
 
 def test_compiled_unit_fitness_equals_numpy_fitness(rng):
     """The whole PSO cost (unit cube -> repaired design -> Deb's rule), compiled vs numpy."""
-    from cpm3prc.optimize import INFEASIBLE_OFFSET, _unit_cost
+    from cpm3prc.design.optimize import INFEASIBLE_OFFSET, _unit_cost
 
     problem = Problem()
     U = rng.random((400, 5))

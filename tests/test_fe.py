@@ -1,4 +1,4 @@
-"""Tests of cpm3prc.fe, the 2D scikit-fem model of one notch hinge (kept under ~60 s)."""
+"""Tests of cpm3prc.fem.hinge2d, the 2D scikit-fem model of one notch hinge (kept under ~60 s)."""
 
 import argparse
 import json
@@ -6,11 +6,11 @@ import sys
 
 import pytest
 
-from cpm3prc import hinges
+from cpm3prc.compliance import hinges
 from cpm3prc.errors import ParameterError
 
 import skfem  # noqa: F401  (in the "test" extra: a missing install must fail, not skip)
-from cpm3prc import fe  # noqa: E402
+from cpm3prc.fem import hinge2d as fe  # noqa: E402
 
 TABLE1 = dict(E=113.8e9, nu=0.342, t=0.5e-3, r=5e-3, w=16e-3)
 TABLE2 = dict(E=71.7e9, nu=0.33, t=1.19e-3, r=2.97e-3, w=10e-3)

@@ -1,4 +1,4 @@
-"""3D finite elements (cpm3prc.fe3d, extra [fe]): analytic checks at small sizes, the
+"""3D finite elements (cpm3prc.fem.fe3d, extra [fe]): analytic checks at small sizes, the
 hinge catalogue entry, the stage model at its coarsest level, bad input."""
 
 import json
@@ -10,7 +10,8 @@ import pytest
 import skfem  # in the "test" extra: a missing install must fail, not skip
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-from cpm3prc import fe3d, hinges
+from cpm3prc.fem import fe3d
+from cpm3prc.compliance import hinges
 from cpm3prc.errors import ParameterError
 
 E, NU = 70e9, 0.3
@@ -360,6 +361,6 @@ def test_reproduce_rows_carry_ids_units_and_paper_values(small_stage, monkeypatc
 
 def test_the_safety_factor_has_one_value():
     """fe3d's default n_a is the design problem's (Sec. 7, Eq. 24): one value, two layers."""
-    from cpm3prc.problem import Problem
+    from cpm3prc.design.problem import Problem
 
     assert fe3d.N_A == Problem.model_fields["n_a"].default

@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cpm3prc import TABLE2, ParameterError, sweep, tolerance
+from cpm3prc import TABLE2, ParameterError
+from cpm3prc.design import sweep, tolerance
 
 
 def test_grid_becomes_a_long_frame_with_one_column_per_axis():

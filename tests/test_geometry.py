@@ -1,4 +1,4 @@
-"""The parametric solid model of the stage (cpm3prc.geometry)."""
+"""The parametric solid model of the stage (cpm3prc.solid.geometry)."""
 
 import math
 import warnings
@@ -7,9 +7,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2, GeometryWarning, ParameterError, dynamics, stage, statics
+from cpm3prc import TABLE1, TABLE2, GeometryWarning, ParameterError, dynamics, statics
+from cpm3prc.compliance import stage
 from cpm3prc.errors import GeometryError
-from cpm3prc.geometry import LAYOUT_SOURCES, Box, Layout, build, effective_mass
+from cpm3prc.solid.geometry import LAYOUT_SOURCES, Box, Layout, build, effective_mass
 
 TABLE2_LEVER = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)
 DESIGNS = [TABLE1, TABLE2_LEVER]
@@ -107,7 +108,7 @@ def test_inertia_of_a_body_with_a_hole_against_a_fine_sum():
     dv = np.prod((box.hi - box.lo) / n)
     Pk = P[keep]
     m = base.rho * dv * len(Pk)
-    from cpm3prc.geometry import Body
+    from cpm3prc.solid.geometry import Body
     single = Body("t", "ground", 0, (box,), base.rho, (hole,))
     assert single.mass == pytest.approx(m, rel=2e-3)
     c = Pk.mean(axis=0)
@@ -203,7 +204,7 @@ def test_layout_fields_validate_and_say_where_they_come_from():
         Layout(clearance=-1.0)
     with pytest.raises(ParameterError, match=r"unknown field\(s\) 'depth' for Layout"):
         Layout(depth=1.0)
-    with pytest.raises(ParameterError, match="layout must be a cpm3prc.geometry.Layout"):
+    with pytest.raises(ParameterError, match="layout must be a cpm3prc.solid.geometry.Layout"):
         build(TABLE1, {"clearance": 1e-3})
     with pytest.raises(ParameterError, match="params must be a CPMParameters"):
         build({"a": 0.1})

@@ -1,4 +1,4 @@
-"""Tests of cpm3prc.hinges (closed forms vs quadrature, limits, errors) and cpm3prc.cli.hinge."""
+"""Tests of cpm3prc.compliance.hinges (closed forms vs quadrature, limits, errors) and cpm3prc.cli.hinge."""
 
 import argparse
 import json
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from cpm3prc import flexure, hinges
+from cpm3prc import flexure
+from cpm3prc.compliance import hinges
 from cpm3prc.errors import FormulaDomainError, FormulaValidityWarning, ParameterError
 
 EXACT = "exact_euler_bernoulli"

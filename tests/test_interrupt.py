@@ -16,7 +16,8 @@ import time
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE2, tolerance
+from cpm3prc import TABLE2
+from cpm3prc.design import tolerance
 from cpm3prc.cli import _common as C
 from cpm3prc.cli import main
 
@@ -113,7 +114,7 @@ def test_ctrl_c_while_pyswarms_imports(monkeypatch, capsys):
     """KeyboardInterrupt raised by the import of pyswarms: exit 130 with one line."""
     for name in [m for m in sys.modules if m == "pyswarms" or m.startswith("pyswarms.")]:
         monkeypatch.delitem(sys.modules, name)
-    for name in ("cpm3prc.optimize",):
+    for name in ("cpm3prc.design.optimize",):
         monkeypatch.delitem(sys.modules, name, raising=False)
 
     class Interrupting:
@@ -162,7 +163,7 @@ def test_tolerance_interrupted_before_the_first_block_raises(monkeypatch):
 
 
 def test_fe_interrupted(monkeypatch, capsys):
-    from cpm3prc import fe
+    from cpm3prc.fem import hinge2d as fe
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2, ParameterError, mobility
-from cpm3prc.geometry import build
+from cpm3prc import TABLE1, TABLE2, ParameterError
+from cpm3prc.compliance import mobility
+from cpm3prc.solid.geometry import build
 
 
 def test_reciprocal_product_of_basic_screws():
@@ -100,6 +101,6 @@ def test_bad_limb_and_layout():
         with pytest.raises(ParameterError, match="limb = .* is invalid: allowed values are 0, 1, 2"):
             mobility.limb_twists(g, limb)
     with pytest.raises(ParameterError, match="already has its layout"):
-        from cpm3prc.geometry import Layout
+        from cpm3prc.solid.geometry import Layout
 
         mobility.analyse(g, layout=Layout())

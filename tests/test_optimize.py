@@ -7,15 +7,8 @@ import pytest
 
 from cpm3prc import ParameterError
 from cpm3prc.cli import main
-from cpm3prc.optimize import (
-    INFEASIBLE_OFFSET,
-    OptimizationResult,
-    PSOSettings,
-    fitness,
-    optimize,
-    solve_slsqp,
-)
-from cpm3prc.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from cpm3prc.design.optimize import INFEASIBLE_OFFSET, OptimizationResult, PSOSettings, fitness, optimize, solve_slsqp
+from cpm3prc.design.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 from cpm3prc.reproduce import COST_RTOL, OPTIMUM_RTOL, OPTIMUM_W_ATOL, protocol_runs
 
 TABLE2_X = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
@@ -233,7 +226,7 @@ def test_pso_writes_no_report_log_and_leaves_logging_alone(tmp_path):
 
     code = (
         "import logging\n"
-        "from cpm3prc.optimize import optimize, PSOSettings\n"
+        "from cpm3prc.design.optimize import optimize, PSOSettings\n"
         "optimize(seed=0, settings=PSOSettings(max_iter=5), progress=False)\n"
         "assert logging.getLogger().handlers == [], logging.getLogger().handlers\n"
     )
@@ -243,7 +236,7 @@ def test_pso_writes_no_report_log_and_leaves_logging_alone(tmp_path):
 
 def test_stop_rule_is_psot_consecutive_epochs():
     """PSOt (the paper's ref. [25]): stop once |change of gbest| <= ergrd in ergrdep consecutive epochs."""
-    from cpm3prc.optimize import _StopRule
+    from cpm3prc.design.optimize import _StopRule
 
     rule = _StopRule(PSOSettings(tol=1e-6, window=3))
     # 1.0 (first, no change) -> big change resets -> three small changes -> "tolerance"
@@ -258,7 +251,7 @@ def test_stop_rule_is_psot_consecutive_epochs():
 
 
 def test_lean_loop_is_bit_identical_to_the_pyswarms_loop():
-    from cpm3prc.optimize import _lean_loop, _pso_loop, _unit_cost
+    from cpm3prc.design.optimize import _lean_loop, _pso_loop, _unit_cost
 
     cost = _unit_cost(Problem(), "numpy")
     s = PSOSettings(max_iter=300, window=50)
@@ -286,7 +279,7 @@ def test_result_repr_is_short_and_keeps_digits():
 
 
 def test_to_pandas_on_a_result_and_on_runs():
-    from cpm3prc.optimize import optimize_many
+    from cpm3prc.design.optimize import optimize_many
 
     runs = optimize_many(seeds=[0, 1], settings=PSOSettings(max_iter=30))
     df = runs.to_pandas()
@@ -297,7 +290,7 @@ def test_to_pandas_on_a_result_and_on_runs():
 
 
 def test_design_file_round_trip_and_missing_run(tmp_path):
-    from cpm3prc.optimize import DESIGN_FILE_VERSION, load_design_file, optimize_many, save_design_file
+    from cpm3prc.design.optimize import DESIGN_FILE_VERSION, load_design_file, optimize_many, save_design_file
 
     problem = Problem(f_ctrl=25.0)
     runs = optimize_many(problem, seeds=[2, 3], settings=PSOSettings(max_iter=40))
@@ -348,7 +341,7 @@ def test_evaluate_contract_single_design_and_h():
 
 
 def test_cli_optimize_model_and_infeasible_exit_3(capsys, tmp_path):
-    from cpm3prc.optimize import load_design_file
+    from cpm3prc.design.optimize import load_design_file
 
     out = tmp_path / "d.json"
     assert main(["optimize", "--model", "geometric", "--json", "--out", str(out)]) == 0

@@ -1,10 +1,11 @@
-"""cpm3prc.pareto: NSGA-II on Eq. 45's error against the first natural frequency (issue 11)."""
+"""cpm3prc.design.pareto: NSGA-II on Eq. 45's error against the first natural frequency (issue 11)."""
 
 import numpy as np
 import pytest
 
-from cpm3prc import ParameterError, pareto
-from cpm3prc.problem import Problem
+from cpm3prc import ParameterError
+from cpm3prc.design import pareto
+from cpm3prc.design.problem import Problem
 
 
 @pytest.fixture(scope="module")
@@ -80,8 +81,8 @@ def test_cli_pareto(capsys, tmp_path):
 
 
 def test_progress_callback_counts_the_generations():
-    from cpm3prc.pareto import front
-    from cpm3prc.problem import Problem
+    from cpm3prc.design.pareto import front
+    from cpm3prc.design.problem import Problem
 
     seen = []
     front(Problem(), pop_size=20, n_gen=5, seed=0, progress=seen.append)

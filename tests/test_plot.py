@@ -12,8 +12,8 @@ import matplotlib  # noqa: F401  (in the "test" extra: a missing install must fa
 from matplotlib.figure import Figure  # noqa: E402
 
 from cpm3prc import TABLE1, TABLE2, parasitic, plot, reproduce  # noqa: E402
-from cpm3prc.optimize import PSOSettings, optimize  # noqa: E402
-from cpm3prc.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, Problem  # noqa: E402
+from cpm3prc.design.optimize import PSOSettings, optimize  # noqa: E402
+from cpm3prc.design.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, Problem  # noqa: E402
 
 UNIT = re.compile(r"\[[^\]]+\]|\([^)]+\)")
 
@@ -191,7 +191,8 @@ def test_missing_matplotlib_message(monkeypatch):
 
 
 def test_tolerance_study_figure():
-    from cpm3prc import TABLE2, tolerance
+    from cpm3prc import TABLE2
+    from cpm3prc.design import tolerance
 
     res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=5000, seed=1)
     fig = plot.tolerance_study(res)

@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
-from cpm3prc import ParameterError, TABLE2, dynamics, geometry, hinges
-from cpm3prc.problem import MODELS, Problem
+from cpm3prc import ParameterError, TABLE2, dynamics
+from cpm3prc.solid import geometry
+from cpm3prc.compliance import hinges
+from cpm3prc.design.problem import MODELS, Problem
 
 X = np.array([[120.0, 120.0, 1.19, 2.975, 10.0], [90.0, 90.0, 0.8, 2.5, 12.0], [140.0, 140.0, 1.5, 4.0, 14.0]])
 
@@ -44,7 +46,7 @@ def test_geometric_model_has_no_identified_constants():
 
 
 def test_geometric_optimum_by_slsqp_and_its_active_set():
-    from cpm3prc.optimize import solve_slsqp
+    from cpm3prc.design.optimize import solve_slsqp
 
     r = solve_slsqp(Problem(model="geometric"), 6)
     assert r.feasible and {"freq_low", "validity", "l1_equals_a", "w_min"} <= set(r.active)
@@ -54,7 +56,7 @@ def test_geometric_optimum_by_slsqp_and_its_active_set():
 def test_model_errors_and_backend():
     with pytest.raises(ParameterError, match="models are 'paper', 'geometric'"):
         Problem(model="network")
-    from cpm3prc import _fast
+    from cpm3prc.design import _fast
 
     with pytest.raises(ParameterError, match="backend='numba' compiles model='paper' only"):
         _fast.evaluator(Problem(model="geometric"))

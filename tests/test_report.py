@@ -11,7 +11,7 @@ import pytest
 
 from cpm3prc import TABLE1, TABLE2, ParameterError, dynamics, flexure, statics, workspace
 from cpm3prc.params import CPMParameters
-from cpm3prc.problem import INEQUALITIES, Problem
+from cpm3prc.design.problem import INEQUALITIES, Problem
 from cpm3prc.report import QUANTITIES, constraint_margins, html_report, performance
 
 DESIGNS = {"Table 1": TABLE1, "Table 2": TABLE2, "Table 2, Ti-6Al-4V": TABLE2.with_material("ti6al4v")}
@@ -117,7 +117,8 @@ def test_constraint_margins_are_minus_g(page):
 
 
 def test_every_constraint_has_one_label_from_the_problem():
-    from cpm3prc import problem, report
+    from cpm3prc.design import problem
+    from cpm3prc import report
 
     assert report._CONSTRAINT_TEXT is problem.CONSTRAINT_LABELS
     assert set(problem.CONSTRAINT_LABELS) == set(INEQUALITIES) | {"l1_equals_a", "bounds"}
@@ -160,7 +161,7 @@ def test_cli_report_presets_side_by_side(tmp_path, capsys):
 
 def test_cli_report_catalogue_and_design_file(tmp_path, capsys):
     from cpm3prc.cli import main
-    from cpm3prc.optimize import PSOSettings, load_design_file, optimize, save_design_file
+    from cpm3prc.design.optimize import PSOSettings, load_design_file, optimize, save_design_file
 
     runs = [optimize(Problem(), seed=s, settings=PSOSettings(max_iter=40), progress=False) for s in (0, 1)]
     f = tmp_path / "runs.json"
@@ -200,7 +201,7 @@ def test_a_design_file_is_judged_by_its_own_problem(tmp_path, capsys):
     import json
 
     from cpm3prc.cli import main
-    from cpm3prc.optimize import load_design_file
+    from cpm3prc.design.optimize import load_design_file
 
     runs = tmp_path / "geo.json"
     assert main(["optimize", "--model", "geometric", "--runs", "1", "--seed", "2", "--out", str(runs),
@@ -217,5 +218,5 @@ def test_a_design_file_is_judged_by_its_own_problem(tmp_path, capsys):
     assert got["performance"]["f1"] == pytest.approx(float(np.ravel(file.problem.frequency(x))[0]), rel=1e-9)
     assert got["constraint_margins"]["freq_low"] == pytest.approx(0.0, abs=1e-3)  # the active bound
     assert "model: geometric" in page.read_text()
-    with pytest.raises(ParameterError, match="problem must be a cpm3prc.problem.Problem"):
+    with pytest.raises(ParameterError, match="problem must be a cpm3prc.design.problem.Problem"):
         performance(TABLE2, problem="paper")

@@ -58,7 +58,7 @@ FEA_IDS = {
     "fea_table1_actuation_stiffness", "fea_table2_actuation_stiffness", "fea_eq35_actuation_force",
     "fea_table1_natural_frequency", "fea_table2_natural_frequency", "fea_table2_workspace_edge",
     "fea_table2_resolution", "fea_table2_parasitic_ux",
-    # compliance-matrix model (cpm3prc.stage) against the same FEA numbers
+    # compliance-matrix model (cpm3prc.compliance.stage) against the same FEA numbers
     "cm_table1_actuation_stiffness", "cm_table2_actuation_stiffness", "cm_table2_parasitic_ux",
     "cm_table2_parasitic_uz", "cm_table1_statics_force", "cm_table2_workspace_edge",
     # the parametric geometry: frequencies with the solids' masses; masses (no paper value)
@@ -130,7 +130,7 @@ def test_fe3d_rows_are_wired_into_the_table(monkeypatch, capsys):
     """reproduce --fe3d: fe3d.reproduce_rows' dicts become rows of kind fe3d against the paper's FEA
     (the FE itself is tested in tests/test_fe3d.py; here its output is stubbed to test the wiring,
     including a design the FE refused, whose row has no value)."""
-    import cpm3prc.fe3d as fe3d
+    import cpm3prc.fem.fe3d as fe3d
 
     fake = [
         {"id": "fe3d_table1_actuation_stiffness", "quantity": "Actuation stiffness, Table 1 (3D FE)",

@@ -5,10 +5,11 @@ import pytest
 
 import warnings
 
-from cpm3prc import TABLE1, TABLE2, GeometryWarning, ParameterError, statics
-from cpm3prc.network import Joint, Network
-from cpm3prc.stage import analyse, beam_stiffness, build_network
-from cpm3prc.stage import modes as stage_modes
+from cpm3prc import TABLE1, TABLE2, TABLE2_LEVER, GeometryWarning, ParameterError, dynamics, statics
+from cpm3prc.compliance import stage
+from cpm3prc.compliance.network import Joint, Network
+from cpm3prc.compliance.stage import analyse, beam_stiffness, build_network
+from cpm3prc.compliance.stage import modes as stage_modes
 
 KW = np.diag([10.0, 1e9, 1e9, 1e12, 1e12, 1e12])  # a hinge: compliant about its local x only
 
@@ -85,13 +86,13 @@ def test_lever_follows_amplification_and_warns_when_params_l2_disagrees():
 
 
 def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
-    from cpm3prc.geometry import Layout
+    from cpm3prc.solid.geometry import Layout
 
     with pytest.warns(GeometryWarning, match=r"amplifies by l1/l2 = 5, not by A_p = 2"):
         res = analyse(TABLE2, "prb", links="rigid", layout=Layout(lever="params"))
     # PRB "rigid" directions are stage._RIGID times stiffer than the working axis: the limit holds to
     # about 1 / _RIGID (3e-6 measured at 1e4 for this long lever)
-    from cpm3prc.stage import _RIGID
+    from cpm3prc.compliance.stage import _RIGID
 
     assert np.allclose(res.amplification, 5.0, rtol=0.1 / _RIGID)
     with pytest.warns(GeometryWarning):
@@ -171,9 +172,9 @@ def test_compliance_model_workspace_near_fea():
 
 # --- bodies as frames of beams (links="frames") ------------------------------------------------
 
-from cpm3prc import geometry as _geometry_mod  # noqa: E402
-from cpm3prc.geometry import Body, Box  # noqa: E402
-from cpm3prc.stage import LINKS, _assemble, _body_frame, _hinge_stiffness, _solve_stage  # noqa: E402
+from cpm3prc.solid import geometry as _geometry_mod  # noqa: E402
+from cpm3prc.solid.geometry import Body, Box  # noqa: E402
+from cpm3prc.compliance.stage import LINKS, _assemble, _body_frame, _hinge_stiffness, _solve_stage  # noqa: E402
 
 
 def _bar(lo, hi):
@@ -271,7 +272,7 @@ def test_frame_masses_sum_to_the_solids():
     """On a rigid motion of the whole stage the frames' node masses sum to the solids': every
     body's exact mass matrix (holes included) and every hinge's (the fixing blocks' frames carry
     theirs); and modes() keeps the moving mass of links='lever_beams'."""
-    from cpm3prc.geometry import _rigid_mass_matrix
+    from cpm3prc._rigid import rigid_mass_matrix
 
     g = _geometry_mod.build(TABLE2_LEVER)
     asm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
@@ -280,7 +281,7 @@ def test_frame_masses_sum_to_the_solids():
     S = np.vstack([np.eye(6)] * n)[6:]  # every node (not the ground, node 0) moving alike
     total = S.T @ M[6:, 6:] @ S
     expected = sum(b.mass_matrix() for b in g.bodies) + sum(
-        _rigid_mass_matrix(h.mass, h.centre, np.zeros((3, 3))) for h in g.hinges)
+        rigid_mass_matrix(h.mass, h.centre, np.zeros((3, 3))) for h in g.hinges)
     assert np.allclose(total, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
     assert total[3, 3] == pytest.approx(g.mass, rel=1e-12)
     m = stage_modes(TABLE2_LEVER, 3, links="frames")
@@ -314,3 +315,34 @@ def test_frame_of_a_disconnected_or_unattached_body_is_a_geometry_error():
         _body_frame(two, [("p", 0, np.zeros(3)), ("q", 1, np.array([0.3, 0, 0]))], 1)
     with pytest.raises(GeometryError, match="two: box 1 carries no hinge and touches no other box"):
         _body_frame(two, [("p", 0, np.zeros(3))], 1)
+
+
+def test_stage_modes_give_six_modes_with_translations_first():
+    f = stage.modes(TABLE1, 6).frequencies
+    assert f.shape == (6,) and np.all(np.diff(f) >= 0) and np.all(f > 0)
+    modal = stage.modes(TABLE1, 6)
+    assert set(modal.kinds[:3]) <= {"u_x", "u_y", "u_z"}
+    # three nearly equal translation modes (the stage is symmetric up to the limbs' handedness)
+    assert np.allclose(f[:3], f[0], rtol=0.01)
+    # the identified model is still the default and unchanged
+    assert dynamics.natural_frequencies(TABLE1)[0] == pytest.approx(12.6, rel=0.01)
+
+
+def test_stage_modes_have_no_identified_constant():
+    """The identified leg_depth and platform_ratio do not enter the geometric frequencies."""
+    other = TABLE1.replace(leg_depth=1e-3, platform_ratio=1.0)
+    assert np.allclose(stage.modes(other, 6).frequencies,
+                       stage.modes(TABLE1, 6).frequencies, rtol=1e-12)
+
+
+def test_state_space_of_the_network_has_coupling():
+    import control
+
+    coupled = stage.state_space(TABLE2_LEVER, coupling=True, inputs="pzt_force")
+    G = control.dcgain(coupled)
+    off = G - np.diag(np.diag(G))
+    assert np.all(np.abs(np.diag(G)) > 0) and 0 < np.abs(off).max() < 0.05 * np.abs(np.diag(G)).min()
+    # without coupling the output is diagonal: the network's amplification on each axis
+    res = stage.analyse(TABLE2_LEVER)
+    G = control.dcgain(stage.state_space(TABLE2_LEVER, inputs="pzt_force"))
+    assert np.allclose(G, np.diag(res.amplification / res.actuation_stiffness), rtol=1e-9)

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from cpm3prc import ParameterError, TABLE2, dynamics, flexure, parasitic, statics, sweep
-from cpm3prc.optimize import PSOSettings, optimize, optimize_many
-from cpm3prc.problem import CONSTRAINTS, Problem
+from cpm3prc import ParameterError, TABLE2, dynamics, flexure, parasitic, statics
+from cpm3prc.design import sweep
+from cpm3prc.design.optimize import PSOSettings, optimize, optimize_many
+from cpm3prc.design.problem import CONSTRAINTS, Problem
 
 
 def _random_designs(rng, n):
@@ -126,7 +127,7 @@ def test_optimize_many_leaves_the_global_rng_alone():
 
 
 def test_sweep_result_save_load_round_trip(tmp_path):
-    from cpm3prc import sweep
+    from cpm3prc.design import sweep
 
     res = sweep.grid({"t": np.linspace(0.5e-3, 1.5e-3, 4), "w": [10e-3, 12e-3]}, outputs=("f_mech", "objective"))
     path = tmp_path / "grid.npz"

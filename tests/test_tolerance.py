@@ -5,8 +5,9 @@ import argparse
 import numpy as np
 import pytest
 
-from cpm3prc import ParameterError, TABLE2, sweep
-from cpm3prc import tolerance as T
+from cpm3prc import ParameterError, TABLE2
+from cpm3prc.design import sweep
+from cpm3prc.design import tolerance as T
 from cpm3prc.cli.tolerance import configure_parser as register
 
 WIRE_EDM = {"t": T.plus_minus(0.01e-3)}  # Section 7: t +- 0.01 mm
@@ -175,7 +176,8 @@ def test_cli_bad_input_exits_2(argv, message, capsys):
 
 
 def test_tolerance_save_load_with_no_valid_sample(tmp_path):
-    from cpm3prc import TABLE2, tolerance
+    from cpm3prc import TABLE2
+    from cpm3prc.design import tolerance
 
     res = tolerance.study(TABLE2, {"nu": tolerance.Uniform(100.0)}, samples=20, seed=0)
     assert res.n_valid == 0 and np.isnan(res.stats["f_mech"].min) and np.isnan(res.stats["f_mech"].max)
@@ -187,7 +189,8 @@ def test_tolerance_save_load_with_no_valid_sample(tmp_path):
 
 
 def test_tolerance_result_save_load_round_trip(tmp_path):
-    from cpm3prc import TABLE2, tolerance
+    from cpm3prc import TABLE2
+    from cpm3prc.design import tolerance
 
     res = tolerance.study(TABLE2, {"t": tolerance.plus_minus(0.01e-3)}, samples=2000, seed=3)
     path = tmp_path / "tol.json"

@@ -1,16 +1,16 @@
-r"""Fused, unchecked kernels behind :meth:`Problem.evaluate`, :mod:`cpm3prc.sweep`,
-:mod:`cpm3prc.tolerance` and the compiled path :mod:`cpm3prc._fast`.
+r"""Fused, unchecked kernels behind :meth:`Problem.evaluate`, :mod:`cpm3prc.design.sweep`,
+:mod:`cpm3prc.design.tolerance` and the compiled path :mod:`cpm3prc.design._fast`.
 
 Each formula of the paper is written **once**, here, without checks.  The public
 formula functions (:mod:`cpm3prc.flexure`, :mod:`cpm3prc.statics`,
 :mod:`cpm3prc.dynamics`) validate their arguments and then call these kernels;
-:meth:`Problem.evaluate`, :mod:`cpm3prc.sweep` and :mod:`cpm3prc.tolerance`
+:meth:`Problem.evaluate`, :mod:`cpm3prc.design.sweep` and :mod:`cpm3prc.design.tolerance`
 validate their inputs once and call the kernels directly (per-call checks would
 cost ~80 % of the time at a swarm of 40 designs).
 
 Everything is SI and broadcasts over leading axes; nothing here loops over designs.
 The functions are plain arithmetic on scalars or arrays, so that numba can compile
-the very same code (:mod:`cpm3prc._fast`): numpy calls them with columns of designs,
+the very same code (:mod:`cpm3prc.design._fast`): numpy calls them with columns of designs,
 the compiled path with one design's scalars.  This module imports nothing of the
 package (tests/test_imports.py checks it).  Not public: import the public functions instead.
 """
@@ -286,7 +286,7 @@ OUTPUT_UNITS: dict[str, str] = {
 def outputs(problem, c, names) -> dict:
     """The outputs ``names`` of designs with field columns ``c`` [SI] under ``problem``.
 
-    ``problem`` is a :class:`~cpm3prc.problem.Problem` (duck-typed: this module imports
+    ``problem`` is a :class:`~cpm3prc.design.problem.Problem` (duck-typed: this module imports
     nothing above it); the assembly is :meth:`Problem.outputs`, which calls :func:`assemble`.
     Constraint columns are named ``"g_<constraint>"``; ``"g"`` gives them stacked on the last axis.
     """

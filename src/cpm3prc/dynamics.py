@@ -14,17 +14,11 @@ A_p^2 times its mass, a bar of mass m pivoting at one end whose tip moves with d
 counts A_p^2 m / 3, a part moving with the PZT counts m.  The paper prints them
 for A_p = 2; :func:`mass_coefficients` gives them for any lever ratio.
 
-Two mass models (``mass_model=``):
-
-* ``"identified"`` (default; reproduces the paper): each mass is density x volume
-  of a part whose dimensions follow Fig. 6 (see :func:`part_masses`); two
-  dimensions are identified constants (``leg_depth`` and ``platform_ratio``),
-  fitted by :mod:`cpm3prc.identify` to the paper's published results.
-* ``"geometric"``: no identified constant.  The bodies' 6-DOF rigid-body mass
-  matrices come from the parametric solid (:mod:`cpm3prc.geometry`) and the
-  stiffness from the compliance network built on it (:mod:`cpm3prc.stage`); the
-  lowest six modes of the stage come from :func:`scipy.linalg.eigh` on that pair
-  (:func:`cpm3prc.stage.modes`).
+The masses are the identified model: each mass is density x volume of a part whose
+dimensions follow Fig. 6 (see :func:`part_masses`); two dimensions are identified
+constants (``leg_depth`` and ``platform_ratio``), fitted by :mod:`cpm3prc.design.identify`
+to the paper's published results.  The stage's modes with the solid's own masses and no
+identified constant are the design tool's: :func:`cpm3prc.compliance.stage.modes`.
 """
 
 from __future__ import annotations
@@ -52,7 +46,6 @@ __all__ = [
     "natural_frequencies",
     "frequency",
     "MASS_COEFFICIENTS",
-    "MASS_MODELS",
     "state_space",
     "DEFAULT_DAMPING_RATIO",
     "mass_coefficients",
@@ -62,8 +55,6 @@ __all__ = [
 
 #: Factors of m0..m4 in the effective mass of Eq. 38 as printed (A_p = 2).
 MASS_COEFFICIENTS = _kernels.MASS_COEFFICIENTS
-#: The mass models of :func:`natural_frequencies` and :func:`modal_analysis`.
-MASS_MODELS = ("identified", "geometric")
 #: Factors of m0..m4 inside G = 2 (m0 + 3 m1 + 6 m2 + 3 m3 + 6 m4) g, Eq. 40.
 GRAVITY_COEFFICIENTS = (2.0, 6.0, 12.0, 6.0, 12.0)
 #: Standard gravity [m/s^2].
@@ -184,75 +175,37 @@ def gravity_vector(params: CPMParameters, g: float = STANDARD_GRAVITY) -> np.nda
 
 
 class ModalResult(NamedTuple):
-    """Natural frequencies [Hz] (ascending) and mass-normalised mode shapes (columns).
-
-    ``mass_model="identified"``: 3 modes on the PZT coordinates q [m] (Eq. 37);
-    ``"geometric"``: the lowest 6 modes of the stage, shapes as the platform's
-    [theta_x, theta_y, theta_z (rad); u_x, u_y, u_z (m)] per mode, and ``kinds``
-    naming each mode by the platform's dominant motion.
-    """
+    """Natural frequencies [Hz] (ascending), mass-normalised mode shapes (columns, on the PZT
+    coordinates q [m], Eq. 37) and the platform's dominant motion of each mode."""
 
     frequencies: np.ndarray
     shapes: np.ndarray
     kinds: tuple[str, ...] = ()
 
 
-def _check_mass_model(mass_model: str) -> None:
-    if mass_model not in MASS_MODELS:
-        from .errors import ParameterError
+def modal_analysis(params: CPMParameters) -> ModalResult:
+    """Modal analysis of the design, Eqs. 41-43.
 
-        raise ParameterError(f"mass_model = {mass_model!r} is not known: use one of {', '.join(MASS_MODELS)}")
-
-
-def modal_analysis(params: CPMParameters, mass_model: str = "identified", **stage_options) -> ModalResult:
-    """Modal analysis of the design.
-
-    ``mass_model="identified"`` (default): solve (K - lambda M) phi = 0, Eqs. 41-43,
-    with :func:`scipy.linalg.eigh` on (K, M) of Eqs. 38-39; frequencies
-    f_i = sqrt(lambda_i) / (2 pi) [Hz] (Eq. 44), shapes with phi^T M phi = I.
-
-    ``mass_model="geometric"``: the lowest six modes of the compliance network with the
-    geometry's rigid-body mass matrices (:func:`cpm3prc.stage.modes`); ``stage_options``
-    ``hinge_model``, ``hinge_state``, ``links``, ``pzt``, ``layout`` or ``geometry`` are
-    passed on (see there; anything else is refused).
+    Solves (K - lambda M) phi = 0 with :func:`scipy.linalg.eigh` on (K, M) of Eqs. 38-39;
+    frequencies f_i = sqrt(lambda_i) / (2 pi) [Hz] (Eq. 44), shapes with phi^T M phi = I.
+    The stage's six modes with the solid's masses: :func:`cpm3prc.compliance.stage.modes`.
 
     Parameters
     ----------
     params : CPMParameters
         The design (SI).
-    mass_model : str
-        ``"identified"`` (default) or ``"geometric"``.
-    **stage_options
-        Only with ``"geometric"``.
     """
-    _check_mass_model(mass_model)
-    if mass_model == "geometric":
-        from . import stage
-
-        allowed = ("hinge_model", "hinge_state", "links", "pzt", "layout", "geometry")
-        unknown = sorted(set(stage_options) - set(allowed))
-        if unknown:
-            from .errors import ParameterError
-
-            raise ParameterError(f"unknown option(s) {', '.join(map(repr, unknown))} for mass_model='geometric'; "
-                                 f"allowed: {', '.join(allowed)} (six modes are always computed)")
-        res = stage.modes(params, 6, **stage_options)
-        return ModalResult(frequencies=res.frequencies, shapes=res.shapes, kinds=res.kinds)
-    if stage_options:
+    if not isinstance(params, CPMParameters):
         from .errors import ParameterError
 
-        raise ParameterError(f"options {sorted(stage_options)} apply only to mass_model='geometric'")
+        raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
     lam, phi = scipy.linalg.eigh(stiffness_matrix(params), mass_matrix(params))
     return ModalResult(frequencies=np.sqrt(lam) / (2.0 * np.pi), shapes=phi,
                        kinds=("u_x", "u_y", "u_z"))
 
 
-def natural_frequencies(params: CPMParameters, mass_model: str = "identified", **stage_options) -> np.ndarray:
-    """The natural frequencies of the design [Hz], ascending.
-
-    ``mass_model="identified"`` (default): the three of Eq. 44, shape (3,).
-    ``"geometric"``: the lowest six of the whole stage, shape (6,) (see
-    :func:`modal_analysis`).
+def natural_frequencies(params: CPMParameters) -> np.ndarray:
+    """The three natural frequencies of Eq. 44 [Hz], ascending, shape (3,).
 
     Examples
     --------
@@ -262,7 +215,7 @@ def natural_frequencies(params: CPMParameters, mass_model: str = "identified", *
     >>> natural_frequencies(TABLE1).round(2)
     array([12.6, 12.6, 12.6])
     """
-    return modal_analysis(params, mass_model, **stage_options).frequencies
+    return modal_analysis(params).frequencies
 
 
 #: Default damping ratio of each translation mode [-] (see :func:`state_space`).
@@ -276,14 +229,19 @@ def state_space(
     zeta: float = DEFAULT_DAMPING_RATIO,
     inputs: str = "pzt_displacement",
     *,
-    coupling: bool = False,
-    mass_model: str = "identified",
+    stiffness=None,
+    mass=None,
+    output=None,
 ):
     r"""The stage as a linear control model: a python-control ``StateSpace`` (extra ``[control]``).
 
     Per axis, Eq. 37 with modal damping, :math:`M\ddot q + C\dot q + Kq = F`,
     :math:`C = 2\zeta\sqrt{KM}`; states ``[q1, q2, q3, dq1, dq2, dq3]`` [m, m/s]; three
     outputs, the platform position ``[x, y, z]`` [m].
+
+    By default K is Eq. 39, M Eq. 38 and the platform moves by A_p q along each axis (Eq. 8
+    with Sec. 4.2, signs as magnitudes).  :func:`cpm3prc.compliance.stage.state_space` passes
+    the compliance network's matrices instead (``stiffness``, ``mass``, ``output``).
 
     Parameters
     ----------
@@ -300,15 +258,12 @@ def state_space(
         ``"pzt_displacement"`` (default): the PZTs' commanded free strokes u [m], each stack a
         spring of ``params.k_pzt`` [N/m] in series, F = k_pzt (u - q); or ``"pzt_force"``:
         the PZT forces F [N].
-    coupling : bool
-        False (default): the platform moves by A_p q along each axis (Eq. 8 with Sec. 4.2,
-        signs as magnitudes).  True: the platform translation per unit input of each PZT from
-        the compliance network (:func:`cpm3prc.stage.analyse`'s transmission), with its
-        cross-coupling, and the network's actuation stiffness in place of Eq. 39.
-    mass_model : str
-        ``"identified"`` (default, Eq. 38 with Eq. 39's stiffness) or ``"geometric"``
-        (:func:`cpm3prc.geometry.effective_mass` with the compliance network's actuation
-        stiffness on the same geometry, so that mass and stiffness describe one stage).
+    stiffness : array_like, optional
+        Stiffness matrix on q [N/m], shape (3, 3), symmetric positive definite (default Eq. 39).
+    mass : float, optional
+        Effective mass of each axis [kg] (default Eq. 38).
+    output : array_like, optional
+        Platform translation per unit q [m/m], shape (3, 3) (default A_p I).
 
     Returns
     -------
@@ -329,32 +284,12 @@ def state_space(
     if zeta_arr.ndim:
         raise ParameterError(f"zeta (damping ratio) = {zeta!r} must be one number (the same for each mode)")
     zeta = float(zeta_arr)
-    if not isinstance(coupling, (bool, np.bool_)):
-        raise ParameterError(f"coupling = {coupling!r} must be True or False")
     if not 0.0 <= zeta < 1.0:
         raise ParameterError(f"zeta (damping ratio) = {zeta!r} is invalid: allowed range is 0 <= zeta < 1")
-    if inputs not in STATE_SPACE_INPUTS:
-        raise ParameterError(f"inputs = {inputs!r} is not known: use one of {', '.join(STATE_SPACE_INPUTS)}")
-    _check_mass_model(mass_model)
-    if mass_model == "geometric":
-        from . import geometry
-
-        M = float(geometry.effective_mass(params))
-    else:
-        M = float(mass_matrix(params)[0, 0])
-    if coupling or mass_model == "geometric":
-        from . import stage
-
-        res = stage.analyse(params)  # the geometry's warnings (e.g. l2 not used) reach the caller
-        K = np.diag(res.actuation_stiffness)
-    else:
-        K = stiffness_matrix(params)
-    if coupling:
-        Cout = res.transmission[3:6, :] * np.sign(np.diag(res.transmission[3:6, :]))[None, :]
-    elif mass_model == "geometric":
-        Cout = np.diag(res.amplification)
-    else:
-        Cout = params.amplification * np.eye(3)
+    v.choice("inputs", inputs, STATE_SPACE_INPUTS)
+    K = stiffness_matrix(params) if stiffness is None else _square3("stiffness", stiffness, "N/m")
+    M = float(mass_matrix(params)[0, 0]) if mass is None else float(v.positive("mass", mass, "kg"))
+    Cout = params.amplification * np.eye(3) if output is None else _square3("output", output, "m/m")
     Mm = M * np.eye(3)
     Kin = np.eye(3)
     if inputs == "pzt_displacement":
@@ -369,3 +304,13 @@ def state_space(
     names_in = ["u1", "u2", "u3"] if inputs == "pzt_displacement" else ["F1", "F2", "F3"]
     return control.ss(A, B, C, D, inputs=names_in, outputs=["x", "y", "z"],
                       states=["q1", "q2", "q3", "dq1", "dq2", "dq3"], name="cpm3prc")
+
+
+def _square3(name: str, value, unit: str) -> np.ndarray:
+    """A finite (3, 3) matrix, or the library's error."""
+    arr = v.finite(name, value, unit)
+    if arr.shape != (3, 3):
+        from .errors import ParameterError
+
+        raise ParameterError(f"{name} has shape {arr.shape}; expected (3, 3) [{unit}]")
+    return arr

@@ -14,7 +14,7 @@ Warning policy (see ``docs/errors.md``):
 * :class:`FormulaDomainError` -- a formula is used where it has no meaning at
   all (Eq. 22: ``beta = t/(2r)`` must satisfy ``0 < beta < 2.3``).  Computation stops.
 * :class:`GeometryWarning` -- a model that builds the geometry finds dimensions
-  that contradict each other (:mod:`cpm3prc.stage`: the lever ratio l1/l2 differs
+  that contradict each other (:mod:`cpm3prc.compliance.stage`: the lever ratio l1/l2 differs
   from the amplification A_p).  Computation goes on with the dimensions given.
 """
 
@@ -51,7 +51,7 @@ class UnreachablePositionError(CPMValueError):
 
 class GeometryError(CPMValueError):
     """A stage geometry is physically wrong: parts overlap, a notch does not fit its body,
-    a wall is too thin or an arm is shorter than its stroke (:mod:`cpm3prc.geometry`)."""
+    a wall is too thin or an arm is shorter than its stroke (:mod:`cpm3prc.solid.geometry`)."""
 
 
 class ConvergenceError(RuntimeError):

@@ -188,7 +188,7 @@ def check_validity(t, r, *, stacklevel: int = 2) -> bool:
     The paper states Eq. 20 for Eqs. 18-19: within 10 % of the true
     compliances only for 0 < t/(2r) <= 0.2.  Returns True when every value is
     inside that range.  (Eq. 27 rests on the same thin-hinge simplification but
-    the paper gives it no range; :mod:`cpm3prc.hinges` compares it with the exact
+    the paper gives it no range; :mod:`cpm3prc.compliance.hinges` compares it with the exact
     compliance.)
     """
     ratio = validity_ratio(t, r)

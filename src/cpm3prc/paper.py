@@ -2,7 +2,7 @@
 
 Nothing here is computed: each entry is a number printed in the paper, with where it
 is printed and its unit.  Models compare against these; no constant of the library
-is tuned to them (the identified mass constants of :mod:`cpm3prc.identify` say which
+is tuned to them (the identified mass constants of :mod:`cpm3prc.design.identify` say which
 published number fixes which constant).
 
 >>> TABLE2_OPTIMUM["t"], FIG15_COST

@@ -55,7 +55,7 @@ DOMAIN: dict[str, tuple[float, float, str]] = {
     "pzt_resolution": (1e-15, 1e-3, "1 fm .. 1 mm"),
     "k_pzt": (1e-3, 1e12, "1e-3 .. 1e12 N/m: from a soft voice coil to a stack of steel"),
     "platform_ratio": (1e-12, 1e3, "platform side over w, 1e-12 (a massless platform, as "
-                       "cpm3prc.identify uses) .. 1e3"),
+                       "cpm3prc.design.identify uses) .. 1e3"),
 }
 
 
@@ -128,7 +128,7 @@ class CPMParameters(BaseModel):
     stroke: float = _field("PZT stroke Q", "m", display="m_stroke", key="stroke")
     pzt_resolution: float = _field("PZT resolution", "m", display="m_resolution", key="pzt_resolution")
     k_pzt: float = _field("PZT stiffness K_PZT", "N/m", key="k_pzt")
-    # --- mass model (identified constants, see cpm3prc.identify and docs/mass_model.md) ---
+    # --- mass model (identified constants, see cpm3prc.design.identify and docs/mass_model.md) ---
     leg_depth: float = _field(
         "in-plane depth of an R-R leg, a plate a x w x leg_depth (identified)", "m", key="leg_depth"
     )
@@ -155,7 +155,7 @@ class CPMParameters(BaseModel):
         arr = _validate.as_float(name, value, "" if unit == "1" else unit)
         if arr.ndim:
             raise ValueError(f"{name} = {value!r} is an array of shape {arr.shape}: a field is one number"
-                             " (use cpm3prc.sweep for many designs)")
+                             " (use cpm3prc.design.sweep for many designs)")
         return float(arr)
 
     @model_validator(mode="after")

@@ -14,7 +14,7 @@ notebook, ``display(fig)`` or end a cell with ``fig``.
 * :func:`swarm_spread` -- the final designs of several PSO runs against Table 2;
 * :func:`paper_vs_model` -- relative errors of the ``cpm3prc reproduce`` rows;
 * :func:`tolerance_study` -- constraint-violation probabilities and local sensitivities of
-  a Monte-Carlo tolerance study (:func:`cpm3prc.tolerance.study`).
+  a Monte-Carlo tolerance study (:func:`cpm3prc.design.tolerance.study`).
 
 :func:`write_figures` writes them all as PNG files.
 
@@ -34,12 +34,12 @@ import numpy as np
 from . import parasitic
 from .errors import ParameterError
 from .params import CPMParameters
-from .problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from .design.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from .optimize import OptimizationResult
+    from .design.optimize import OptimizationResult
     from .reproduce import Row
 
 __all__ = [
@@ -193,15 +193,15 @@ def design_space(
     holds everywhere), w = ``problem.w_min`` and, by default, r = 2.5 t: the
     validity limit t/(2r) = 0.2 of Eq. 20 held active, as it is at the optimum.
     Table 2 lies on this slice.  The feasible region (every g <= 0 of
-    :meth:`cpm3prc.problem.Problem.evaluate`, within
-    :data:`cpm3prc.optimize.FEASIBILITY_TOL`) is shaded, each constraint's
+    :meth:`cpm3prc.design.problem.Problem.evaluate`, within
+    :data:`cpm3prc.design.optimize.FEASIBILITY_TOL`) is shaded, each constraint's
     boundary g = 0 is drawn and labelled, and the slice's grid optimum and
     Table 2 are marked.
 
     Parameters
     ----------
     problem : Problem | None
-        the design problem (default :class:`~cpm3prc.problem.Problem` ()).
+        the design problem (default :class:`~cpm3prc.design.problem.Problem` ()).
     r : float | None
         notch radius [mm] held fixed instead of r = 2.5 t (then the validity
         constraint appears as a boundary line).
@@ -214,7 +214,7 @@ def design_space(
     -------
     matplotlib.figure.Figure
     """
-    from .optimize import FEASIBILITY_TOL
+    from .design.optimize import FEASIBILITY_TOL
 
     problem = Problem() if problem is None else problem
     lo, hi = problem.bounds_mm
@@ -297,7 +297,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     """Global-best cost vs epoch of PSO runs, overlaid (Fig. 15).
 
     Iterations at which a run had not yet found a feasible design (fitness at
-    or above :data:`cpm3prc.optimize.INFEASIBLE_OFFSET`) are not drawn.  The epoch
+    or above :data:`cpm3prc.design.optimize.INFEASIBLE_OFFSET`) are not drawn.  The epoch
     axis is logarithmic by default: the runs settle within about 200 epochs and then
     stay flat until the stop rule fires (500 epochs without change), which a linear
     axis spends most of its width on.  The legend sits to the right of the axes.
@@ -305,7 +305,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     Parameters
     ----------
     results : Sequence[OptimizationResult]
-        :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+        :class:`~cpm3prc.design.optimize.OptimizationResult` of one or more runs.
     logx : bool
         logarithmic epoch axis.
     logy : bool
@@ -315,7 +315,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     -------
     matplotlib.figure.Figure
     """
-    from .optimize import INFEASIBLE_OFFSET
+    from .design.optimize import INFEASIBLE_OFFSET
 
     results = _check_results(results)
     fig = _figure(figsize=(9.6, 4.8))
@@ -349,7 +349,7 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
     Parameters
     ----------
     results : Sequence[OptimizationResult]
-        :class:`~cpm3prc.optimize.OptimizationResult` of one or more runs.
+        :class:`~cpm3prc.design.optimize.OptimizationResult` of one or more runs.
 
     Returns
     -------
@@ -392,7 +392,7 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
 def _check_results(results) -> list:
     results = list(results)
     if not results:
-        raise ValueError("results is empty: pass at least one OptimizationResult (cpm3prc.optimize.optimize)")
+        raise ValueError("results is empty: pass at least one OptimizationResult (cpm3prc.design.optimize.optimize)")
     return results
 
 
@@ -461,10 +461,10 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
     Parameters
     ----------
     result : ToleranceResult
-        A :class:`cpm3prc.tolerance.ToleranceResult`.
+        A :class:`cpm3prc.design.tolerance.ToleranceResult`.
     outputs : Sequence[str]
         outputs whose sensitivities are drawn: names that ``result.sensitivities``
-        has (:data:`cpm3prc.tolerance.SENSITIVITY_OUTPUTS`).
+        has (:data:`cpm3prc.design.tolerance.SENSITIVITY_OUTPUTS`).
 
     Raises
     ------
@@ -603,7 +603,7 @@ _PZT_COLOUR = "#ff9f1c"
 
 def _pzt_box(geom, seat):
     """The piezo stack drawn as a square bar 0.8 w across, from its seat to m3 [m]."""
-    from .geometry import Box
+    from .solid.geometry import Box
 
     half = 0.4 * geom.params.w * (1.0 - np.abs(seat.axis))
     return Box(np.minimum(seat.seat, seat.contact) - half, np.maximum(seat.seat, seat.contact) + half)
@@ -631,7 +631,7 @@ def geometry(geom, ax=None, view: str = "three") -> "Figure":
 
     Parameters
     ----------
-    geom : cpm3prc.geometry.StageGeometry
+    geom : cpm3prc.solid.geometry.StageGeometry
         The solid model (SI, [m]); drawn in mm.
     ax : matplotlib Axes or sequence of Axes, optional
         ``view="iso"``: one Axes to draw in.  ``view="three"``: a sequence of three
@@ -649,7 +649,7 @@ def geometry(geom, ax=None, view: str = "three") -> "Figure":
     if view not in ("three", "iso"):
         raise ParameterError(f"view = {view!r} is invalid: allowed values are 'three', 'iso'")
     if not hasattr(geom, "bodies") or not hasattr(geom, "hinges"):
-        raise ParameterError(f"geom must be a cpm3prc.geometry.StageGeometry, got {type(geom).__name__}")
+        raise ParameterError(f"geom must be a cpm3prc.solid.geometry.StageGeometry, got {type(geom).__name__}")
     if view == "iso":
         if ax is None:
             fig = _figure(figsize=(8.0, 7.0))

@@ -15,7 +15,7 @@ Values the paper does not give for a design are stated here with their source:
   l2 = l1/A_p, is the one that reproduces the paper's optimum).  The kinematic
   amplification stays A_p = 2 as stated in Section 4.2.
 * The mass model's ``leg_depth`` and ``platform_ratio`` are identified from the
-  paper's published results (:mod:`cpm3prc.identify`, docs/mass_model.md).
+  paper's published results (:mod:`cpm3prc.design.identify`, docs/mass_model.md).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ __all__ = ["TABLE1", "TABLE2", "TABLE2_LEVER", "P178_50"]
 #: Physik Instrumente P-178.50 piezo stack (Section 7), display units.
 P178_50 = {"stroke": 80.0, "pzt_resolution": 1.6, "k_pzt": 17.6}
 
-#: Mass-model constants identified by :func:`cpm3prc.identify.identify_mass_model`
+#: Mass-model constants identified by :func:`cpm3prc.design.identify.identify_mass_model`
 #: (tests/test_dynamics.py::test_identification_reruns_to_the_presets reruns it).
 MASS_MODEL = {
     "leg_depth_mm": 123.18770407684998,

@@ -21,12 +21,12 @@ elastic-stroke margin       :func:`cpm3prc.workspace.elastic_stroke_limit` / A_p
 buckling load and margin    :func:`cpm3prc.flexure.buckling_load`; stroke at        Eq. 1,
                             buckling P_cr / K over the PZT stroke Q                Sec. 3.2
 parasitic translations      :func:`cpm3prc.parasitic.translations` at A_p Q         Eqs. 9-15
-constraint margins          :meth:`cpm3prc.problem.Problem.evaluate` (-g)           Sec. 7
+constraint margins          :meth:`cpm3prc.design.problem.Problem.evaluate` (-g)           Sec. 7
 ==========================  =====================================================  ==========
 
 The peak stress is at the full output displacement A_p Q on the shortest of the arms
 l, l1 and a, whose hinge turns most (alpha = A_p Q / min(l, l1, a)).  A constraint's
-margin is -g of the normalised constraint (:data:`cpm3prc.problem.INEQUALITIES`):
+margin is -g of the normalised constraint (:data:`cpm3prc.design.problem.INEQUALITIES`):
 positive = satisfied, with that fraction of its limit to spare; negative = violated.
 
 Example::
@@ -52,7 +52,7 @@ import numpy as np
 from . import __version__, dynamics, flexure, parasitic, statics, workspace
 from .errors import ParameterError
 from .params import CPMParameters
-from .problem import CONSTRAINT_LABELS, INEQUALITIES, VARIABLES, Problem
+from .design.problem import CONSTRAINT_LABELS, INEQUALITIES, VARIABLES, Problem
 
 __all__ = ["QUANTITIES", "performance", "constraint_margins", "html_report", "html_page"]
 
@@ -126,7 +126,7 @@ def _check_problem(problem, params: CPMParameters) -> Problem:
     if problem is None:
         return Problem(base=params)
     if not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, got {type(problem).__name__}")
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, got {type(problem).__name__}")
     return problem
 
 
@@ -148,7 +148,7 @@ def constraint_margins(params: CPMParameters, problem: Problem | None = None) ->
     Returns
     -------
     dict of str to float
-        The inequalities of :data:`cpm3prc.problem.INEQUALITIES`, then ``l1_equals_a``
+        The inequalities of :data:`cpm3prc.design.problem.INEQUALITIES`, then ``l1_equals_a``
         (-|l1 - a| / a) and ``bounds`` (-largest normalised distance outside the bounds).
     """
     problem = _check_problem(problem, params)

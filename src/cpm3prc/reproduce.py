@@ -8,7 +8,7 @@ library computes from the paper's inputs.  ``kind`` says what the paper's number
 * ``"fea"`` -- the paper's ANSYS result; the library's analytic value is shown
   beside it as a comparison, and the gap is the model's error, not a bug;
 * ``"fe3d"`` -- the paper's ANSYS result against the library's own 3D solid FE
-  (:mod:`cpm3prc.fe3d`; only with ``rows(with_fe3d=True)`` / ``reproduce --fe3d``).
+  (:mod:`cpm3prc.fem.fe3d`; only with ``rows(with_fe3d=True)`` / ``reproduce --fe3d``).
   A row the FE could not run (a model larger than the memory) has no model value
   (NaN; ``null`` in JSON) and says why in its note.
 
@@ -30,7 +30,7 @@ from . import dynamics, flexure, parasitic, statics, workspace
 from . import paper as _paper
 from ._text import text_table
 from .presets import TABLE1, TABLE2, TABLE2_LEVER
-from .problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from .design.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 __all__ = ["Row", "rows", "to_json", "format_table"]
 
@@ -192,12 +192,12 @@ COST_RTOL = 0.03
 def protocol_runs(runs: int = PROTOCOL_RUNS, *, polish: bool = False) -> tuple:
     """The paper's protocol: ``runs`` independent PSO runs, seeds 0 .. runs-1, on :class:`Problem` ().
 
-    Run together by :func:`~cpm3prc.optimize.optimize_many` (each seed's result is
-    bit-identical to its own :func:`~cpm3prc.optimize.optimize` run).  Deterministic,
+    Run together by :func:`~cpm3prc.design.optimize.optimize_many` (each seed's result is
+    bit-identical to its own :func:`~cpm3prc.design.optimize.optimize` run).  Deterministic,
     so cached: the table and the figures share one set of runs.  Returns a tuple of
-    :class:`~cpm3prc.optimize.OptimizationResult`.
+    :class:`~cpm3prc.design.optimize.OptimizationResult`.
     """
-    from .optimize import optimize_many
+    from .design.optimize import optimize_many
 
     return tuple(optimize_many(Problem(), range(runs), polish=polish))
 
@@ -226,8 +226,8 @@ def _optimisation() -> list[Row]:
 
 
 def _compliance_model() -> list[Row]:
-    """The paper's FEA numbers against the compliance-matrix model (cpm3prc.stage)."""
-    from . import stage
+    """The paper's FEA numbers against the compliance-matrix model (cpm3prc.compliance.stage)."""
+    from .compliance import stage
 
     lever2 = TABLE2_LEVER  # the lever ratio the FEA model had
     t1, t2 = stage.analyse(TABLE1), stage.analyse(lever2)
@@ -271,9 +271,10 @@ def _compliance_model() -> list[Row]:
 
 
 def _geometric() -> list[Row]:
-    """The parametric geometry (cpm3prc.geometry): masses with no identified constant, the
+    """The parametric geometry (cpm3prc.solid.geometry): masses with no identified constant, the
     modes of the network with them, and the screw-theory mobility of Sec. 4.1."""
-    from . import geometry, mobility, stage
+    from .solid import geometry
+    from .compliance import mobility, stage
 
     lever2 = TABLE2_LEVER
     g1, g2 = geometry.build(TABLE1), geometry.build(lever2)
@@ -308,7 +309,7 @@ def _geometric() -> list[Row]:
 @functools.lru_cache(maxsize=2)
 def geometric_runs(runs: int = PROTOCOL_RUNS) -> tuple:
     """The paper's protocol on ``Problem(model="geometric")``: ``runs`` PSO runs, seeds 0 .. runs-1."""
-    from .optimize import optimize_many
+    from .design.optimize import optimize_many
 
     return tuple(optimize_many(Problem(model="geometric"), range(runs)))
 
@@ -316,7 +317,7 @@ def geometric_runs(runs: int = PROTOCOL_RUNS) -> tuple:
 def _geometric_optimum() -> list[Row]:
     """What Section 7's optimisation finds once its model is consistent (l2 = l1/A_p, masses from
     the solids, no identified constant); the paper has no value for it."""
-    from . import stage
+    from .compliance import stage
 
     results = geometric_runs()
     best = min((r for r in results if r.feasible), key=lambda r: r.cost, default=None)
@@ -361,8 +362,8 @@ BUILDERS: tuple[Callable[[], list[Row]], ...] = (
 def fe3d_rows(level: int | None = None) -> list[Row]:
     """The paper's FEA numbers against the library's 3D solid FE (kind ``"fe3d"``; minutes of
     work and several GB at the default level: see docs/fe3d.md), from
-    :func:`cpm3prc.fe3d.reproduce_rows` (``level``: its mesh level, default its own)."""
-    from . import fe3d
+    :func:`cpm3prc.fem.fe3d.reproduce_rows` (``level``: its mesh level, default its own)."""
+    from .fem import fe3d
 
     out = []
     for r in fe3d.reproduce_rows(level):

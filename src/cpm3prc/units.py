@@ -2,7 +2,7 @@
 
 One convention everywhere: ``value_SI = value_display * FACTOR[unit]``.  Inside the
 library everything is SI; millimetres, micrometres, GPa, N/mm ... appear only at the
-edges (CLI, reports, presets, the design variables of :class:`~cpm3prc.problem.Problem`).
+edges (CLI, reports, presets, the design variables of :class:`~cpm3prc.design.problem.Problem`).
 
 >>> to_si(120.0, "mm")
 0.12

@@ -346,7 +346,7 @@ def load_design(args: argparse.Namespace):
     if not Path(path).is_file():
         raise UsageError(f"--design-file {path!r}: no such file", "design_file")
     try:
-        from .. import optimize as _opt
+        from ..design import optimize as _opt
 
         reader = getattr(_opt, "read_design", None) or getattr(_opt, "load_design", None)
     except ImportError:  # pragma: no cover

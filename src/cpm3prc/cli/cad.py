@@ -1,9 +1,9 @@
 """``cpm3prc cad``: CAD files of a design for machining (STEP solid, DXF plates for wire EDM).
 
-The design's parametric solid (:func:`cpm3prc.geometry.build`) is written as a STEP
+The design's parametric solid (:func:`cpm3prc.solid.geometry.build`) is written as a STEP
 file (mm, one fused solid; ``--solids fragmented`` for one solid per part) and as
 one DXF drawing per planar plate of each limb (mm; notches as true arcs, fixing
-holes as circles), see :mod:`cpm3prc.cad` and docs/cad.md.  Both outputs are
+holes as circles), see :mod:`cpm3prc.solid.cad` and docs/cad.md.  Both outputs are
 checked before any work and written atomically.  Unless ``--no-verify``, the files
 are read back (gmsh, ezdxf) and their volume / areas compared with the geometry's;
 a mismatch beyond 1e-6 relative exits 3.
@@ -75,14 +75,14 @@ def run(args: argparse.Namespace) -> int:
     step = C.check_output_path(args.step, "--step")
     dxf = C.check_output_path(args.dxf, "--dxf", directory=True)
     try:
-        from .. import cad
-        from .._occ import require_gmsh
+        from ..solid import cad
+        from ..solid._occ import require_gmsh
 
         require_gmsh()
         import ezdxf  # noqa: F401
     except ImportError as exc:
         raise C.UsageError(f"cpm3prc cad needs the [cad] extra: pip install 'cpm3prc[cad]' ({exc})") from None
-    from .. import geometry
+    from ..solid import geometry
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

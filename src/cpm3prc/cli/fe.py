@@ -1,7 +1,7 @@
 """``cpm3prc fe``: the 3D finite-element check of the whole stage (the paper's ANSYS run).
 
 Meshes the design's solid with gmsh (quadratic tetrahedra, refined at every notch) and
-solves it with scikit-fem (:func:`cpm3prc.fe3d.stage`): the six fixing holes clamped,
+solves it with scikit-fem (:func:`cpm3prc.fem.fe3d.stage`): the six fixing holes clamped,
 each PZT a spring of k_pzt.  Reports the actuation stiffness and amplification of each
 PZT, the workspace edge and resolution, the platform's parasitic motion at full stroke
 (least-squares rigid fit), the lowest six natural frequencies, the peak von Mises stress
@@ -35,7 +35,7 @@ EXIT_SOLVE = C.EXIT_INVALID  # a failed mesh or solve is an invalid answer (docs
 
 
 def configure_parser(subparsers) -> argparse.ArgumentParser:
-    from ..fe3d import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL
+    from ..fem.fe3d import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL
 
     p = C.add_command(
         subparsers, "fe", run,
@@ -56,7 +56,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import fe3d
+    from ..fem import fe3d
     from .._io import write_json_atomic
 
     design, label = C.load_design(args)

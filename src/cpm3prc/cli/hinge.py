@@ -38,7 +38,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
         subparsers, "hinge", run,
         help="stiffness of one right-circular notch hinge by every model (SI output)",
         description="Stiffness of one right-circular notch hinge by every model of "
-        "cpm3prc.hinges (and the 2D FE model with --fe). Input in mm and GPa, output in SI.",
+        "cpm3prc.compliance.hinges (and the 2D FE model with --fe). Input in mm and GPa, output in SI.",
         json_help="print JSON instead of a table (errors too)",
     )
     p.add_argument("--t", type=float, required=True, metavar="MM", help="thinnest thickness t [mm], 0 < t < 2r")
@@ -52,7 +52,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
                    help="FE refinement level (ny = 2 * 2**L elements across the neck; default 4); "
                    "levels whose estimated memory exceeds the available memory are refused")
     p.add_argument("--fe3d", action="store_true",
-                   help="add the 3D P2-tetrahedron FE hinge of cpm3prc.fe3d (needs gmsh and scikit-fem; 2..30 s)")
+                   help="add the 3D P2-tetrahedron FE hinge of cpm3prc.fem.fe3d (needs gmsh and scikit-fem; 2..30 s)")
     p.add_argument("--fe3d-level", type=C.whole(0, 4), default=None, metavar="N",
                    help="refinement level of --fe3d, 0 .. 4 (default: fe3d's own default)")
     return p
@@ -80,14 +80,14 @@ def _check_inputs(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``cpm3prc hinge``; 2 on bad input, 3 if no model gives a finite answer."""
-    from .. import hinges
+    from ..compliance import hinges
     from ..errors import CPMValueError, FormulaValidityWarning
 
     _check_inputs(args)
     si = dict(E=args.E * 1e9, nu=args.nu, t=args.t * 1e-3, r=args.r * 1e-3, w=args.w * 1e-3)
     if args.fe:
         try:
-            from .. import fe
+            from ..fem import hinge2d as fe
 
             fe.require_skfem()
         except ImportError as exc:
@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
     if args.fe3d:
         name = "fe3d" if args.fe3d_level is None else f"fe3d_level{args.fe3d_level}"
         try:
-            from .. import fe3d  # the CLI joins the layers: hinges (models) does not import fe3d (studies)
+            from ..fem import fe3d  # the CLI joins the layers: hinges (models) does not import fe3d (studies)
         except ImportError as exc:
             raise C.UsageError(f"--fe3d: {exc}", "fe3d") from None
         Cm = fe3d.hinge_compliance(name, **si, at="centre")  # 6x6 [ux, uy, uz, thx, thy, thz]
@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
             # nominal beam stress at the neck, 6 M/(w t^2) per rad, as the exact model reports it
             "sigma_per_rad": float(6.0 / (si["w"] * si["t"] ** 2 * Cm[3, 3])),
         }
-        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fe3d), compliance at the hinge centre; "
+        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fem.fe3d), compliance at the hinge centre; "
                      "sigma_per_rad is the nominal 6 M/(w t^2), not the FE peak")
     if args.json:
         C.emit_json({"models": models, "notes": notes})

@@ -35,7 +35,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 def _problem(items, model: str = "paper"):
     """``NAME=VALUE`` pairs (display units) -> a Problem of ``model``; UsageError on a bad name or value."""
     from ..errors import CPMValueError
-    from ..problem import Problem
+    from ..design.problem import Problem
 
     from . import _catalogues
 
@@ -67,7 +67,7 @@ def _estimate(problem, backend: str) -> tuple[int, float]:
     """(iteration limit, upper estimate of seconds per run): one timed evaluation of a swarm."""
     import numpy as np
 
-    from ..optimize import PSOSettings, fitness
+    from ..design.optimize import PSOSettings, fitness
 
     s = PSOSettings()
     lo, hi = problem.bounds_mm
@@ -82,8 +82,8 @@ def _estimate(problem, backend: str) -> tuple[int, float]:
 
 
 def _summary(results):
-    from ..optimize import _num
-    from ..problem import VARIABLES
+    from ..design.optimize import _num
+    from ..design.problem import VARIABLES
 
     return {"model": results[0].problem.model,
             "runs": [{"seed": r.seed, **{n: x for n, x in zip(VARIABLES, r.x)}, "cost": _num(r.cost),
@@ -105,7 +105,7 @@ def _print(args, results) -> None:
               f"{str(r.feasible):<8} {r.stop_reason:<11} {', '.join(r.active)}")
         if not r.feasible:
             print(f"      infeasible: smallest violation found {r.max_violation:.4g}")
-    from ..optimize import RunList
+    from ..design.optimize import RunList
 
     best = RunList(results).best()
     if not best.feasible:
@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     results = []
     interrupted = False
     try:
-        from ..optimize import optimize  # imports pyswarms: Ctrl-C here is handled too
+        from ..design.optimize import optimize  # imports pyswarms: Ctrl-C here is handled too
 
         max_iter, per_run = _estimate(problem, args.backend)
         if args.runs > 1 or per_run > 10:
@@ -151,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     _print(args, results)
     code = C.EXIT_OK
     if out is not None:
-        from ..optimize import save_design_file
+        from ..design.optimize import save_design_file
 
         if not C.write_output(out, lambda p: save_design_file(p, results, problem), what="runs"):
             code = C.EXIT_WRITE

@@ -20,14 +20,14 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--pop-size", type=C.whole(4, 10_000), default=100, help="NSGA-II population (default 100)")
     p.add_argument("--generations", type=C.whole(1, 100_000), default=400, help="NSGA-II generations (default 400)")
     C.add_seed_argument(p, help="pymoo's seed, a whole number 0 .. 2**32-1 (default 0)")
-    C.add_output_argument(p, help="write the front as JSON (cpm3prc.pareto.ParetoResult.save)")
+    C.add_output_argument(p, help="write the front as JSON (cpm3prc.design.pareto.ParetoResult.save)")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     out = C.check_output_path(args.out, "--out")
-    from ..pareto import front
-    from ..problem import Problem
+    from ..design.pareto import front
+    from ..design.problem import Problem
     from ..units import from_si
 
     objectives = ("error", "frequency", "workspace") if args.workspace else ("error", "frequency")

@@ -1,7 +1,7 @@
 """``cpm3prc stage``: the compliance network of the whole stage, its modes and its mobility.
 
-Builds the design's parametric solid (:func:`cpm3prc.geometry.build`) and reports what
-:mod:`cpm3prc.stage` and :mod:`cpm3prc.mobility` compute on it: the actuation
+Builds the design's parametric solid (:func:`cpm3prc.solid.geometry.build`) and reports what
+:mod:`cpm3prc.compliance.stage` and :mod:`cpm3prc.compliance.mobility` compute on it: the actuation
 stiffness and amplification of each PZT, the parasitic motion at full stroke, the
 lowest six natural frequencies with the solids' masses, the total and moving mass,
 and the screw-theory DOF.  SI in ``--json`` (keys carry their units); mm, um, N/mm,
@@ -53,7 +53,8 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import geometry, mobility, stage
+    from ..solid import geometry
+    from ..compliance import mobility, stage
 
     design, label = C.load_design(args)
     with warnings.catch_warnings(record=True) as caught:

@@ -49,7 +49,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _parse_tolerances(items, pm):
-    from .. import tolerance as T
+    from ..design import tolerance as T
     from ..errors import CPMValueError
     from ..params import CPMParameters
 
@@ -79,7 +79,7 @@ def _parse_tolerances(items, pm):
 
 def run(args: argparse.Namespace) -> int:
     """0 ok; 2 bad input or a study too large; 3 no sample valid; 130 interrupted."""
-    from .. import tolerance as T
+    from ..design import tolerance as T
 
     tolerances = _parse_tolerances(args.tol, args.pm)
     design, label = C.load_design(args)
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
             f"--samples {args.samples}: the study would take about {C.human_seconds(plan.seconds)} "
             f"({plan.seconds:.3g} s, measured at {plan.rate:.3g} samples/s), more than --max-seconds "
             f"{args.max_seconds:g}; give fewer samples or a larger --max-seconds", "samples")
-    from ..fe import available_memory
+    from ..fem.hinge2d import available_memory
 
     avail = available_memory()
     if avail is not None and plan.memory_bytes > 0.8 * avail:

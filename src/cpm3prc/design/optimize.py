@@ -46,10 +46,10 @@ from typing import Callable, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ._io import write_json_atomic
-from .errors import ParameterError
-from .params import CPMParameters
-from . import _kernels
+from .._io import write_json_atomic
+from ..errors import ParameterError
+from ..params import CPMParameters
+from .. import _kernels
 from .problem import CONSTRAINTS, VARIABLES, Problem
 
 __all__ = [
@@ -135,7 +135,7 @@ class OptimizationResult:
 
     x: tuple[float, ...]  #: best design [a, l1, t, r, w] [mm]
     cost: float  #: Eq. 45 at x
-    g: tuple[float, ...]  #: inequality constraints G at x (columns of :data:`~cpm3prc.problem.INEQUALITIES`)
+    g: tuple[float, ...]  #: inequality constraints G at x (columns of :data:`~cpm3prc.design.problem.INEQUALITIES`)
     feasible: bool
     max_violation: float  #: largest violation at x: max(G, 0), |l1 - a| / a, bounds (<= FEASIBILITY_TOL when feasible)
     active: tuple[str, ...]  #: names of active constraints and variables at a bound
@@ -244,7 +244,7 @@ class OptimizationResult:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "OptimizationResult":
         """Read a result written by :meth:`save` (ParameterError for any other file)."""
-        from ._io import read_json_result
+        from .._io import read_json_result
 
         return read_json_result(path, "an OptimizationResult written by save()", cls.from_dict)
 
@@ -322,7 +322,7 @@ def save_design_file(path: str | os.PathLike, results, problem: Problem | None =
     "units", "problem" (SI), "runs": [{"run": K, "design" (CPMParameters, SI), ...as_dict()}]}``.
     ``problem`` defaults to the first run's.
     """
-    from . import __version__
+    from .. import __version__
 
     results = list(results)
     if not results:
@@ -679,7 +679,7 @@ def optimize(
         a = 116 to 120 mm) that the PSO's stop rule ends runs anywhere in it.
     backend : ``"numpy"`` (default) evaluates the particles with
         :meth:`Problem.evaluate`; ``"numba"`` with the same kernels compiled
-        (:mod:`cpm3prc._fast`, ``pip install cpm3prc[fast]``): ~25x faster per
+        (:mod:`cpm3prc.design._fast`, ``pip install cpm3prc[fast]``): ~25x faster per
         evaluation, equal to round-off, so a seeded run may follow another trajectory.
 
     Returns
@@ -690,7 +690,7 @@ def optimize(
         run and returns the best design so far (``stop_reason="interrupted"``).
     """
     if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, got {type(problem).__name__} "
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, got {type(problem).__name__} "
                              f"{problem!r}; e.g. Problem(model='paper')")
     problem = Problem() if problem is None else problem
     cost = _unit_cost(problem, backend)
@@ -753,7 +753,7 @@ def optimize_many(
     """
     P = _import_pyswarms()[0]
 
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     problem = Problem() if problem is None else problem
     unit_cost = _unit_cost(problem, backend)

@@ -1,4 +1,4 @@
-"""Block-wise evaluation shared by :mod:`cpm3prc.sweep` and :mod:`cpm3prc.tolerance`.
+"""Block-wise evaluation shared by :mod:`cpm3prc.design.sweep` and :mod:`cpm3prc.design.tolerance`.
 
 Memory stays bounded whatever the number of designs: arrays are processed in
 blocks of ``chunk_size`` rows, and every model formula is elementwise in the
@@ -11,10 +11,10 @@ from typing import Iterator
 
 import numpy as np
 
-from . import _kernels, _validate
-from .flexure import EPS_BETA_MAX
-from .errors import ParameterError
-from .params import DOMAIN, CPMParameters
+from .. import _kernels, _validate
+from ..flexure import EPS_BETA_MAX
+from ..errors import ParameterError
+from ..params import DOMAIN, CPMParameters
 
 #: Default rows per block: 65536 rows x ~40 temporaries x 8 B ~ 20 MB of scratch.
 DEFAULT_CHUNK = 65536

@@ -2,7 +2,7 @@ r"""The Pareto front the paper summed away: accuracy against the first natural f
 
 Section 7 calls the optimisation multi-objective but minimises one sum, Eq. 45.  Here
 NSGA-II (pymoo, ``pip install cpm3prc[moo]``) runs on two objectives of the same
-:class:`~cpm3prc.problem.Problem`, under the same constraints:
+:class:`~cpm3prc.design.problem.Problem`, under the same constraints:
 
 * ``error`` -- Eq. 45's error terms, e1^2 + e2^2 + e3^2 + eps1^2 + eps2^2 (the paper's cost),
   minimised;
@@ -19,7 +19,7 @@ ends are the single-objective optima (tests/test_pareto.py: within 1 %): the
 least-error end is the paper's optimum, the stiffest end sits on the frequency's upper
 bound eta f_mech = f_max / 15 (or another active constraint).
 
->>> from cpm3prc.problem import Problem
+>>> from cpm3prc.design.problem import Problem
 >>> res = front(Problem(), pop_size=20, n_gen=5, seed=0)   # the defaults: 100 x 400
 >>> res.objectives, bool(len(res) > 0 and (res.G <= 0).all())
 (('error', 'frequency'), True)
@@ -34,11 +34,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._io import write_json_atomic
-from .errors import ParameterError
-from .params import CPMParameters
+from .._io import write_json_atomic
+from ..errors import ParameterError
+from ..params import CPMParameters
 from .problem import INEQUALITIES, VARIABLES, Problem
-from .units import MM
+from ..units import MM
 
 __all__ = ["ParetoResult", "front", "single_objective_optima", "plot_front", "OBJECTIVES", "SCHEMA_VERSION"]
 
@@ -124,7 +124,7 @@ class ParetoResult:
     def as_dict(self) -> dict:
         """JSON-ready (designs in mm, objectives in the units of :data:`OBJECTIVES`)."""
         return {
-            "schema": "cpm3prc.pareto",
+            "schema": "cpm3prc.design.pareto",
             "schema_version": SCHEMA_VERSION,
             "objectives": list(self.objectives),
             "units": {"X": "mm", **{n: OBJECTIVES[n][0] for n in self.objectives}},
@@ -146,13 +146,13 @@ class ParetoResult:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "ParetoResult":
         """Read a front written by :meth:`save` (ParameterError for any other file)."""
-        from ._io import read_json_result
+        from .._io import read_json_result
 
         return read_json_result(path, "a Pareto front written by save()", cls._from_data)
 
     @classmethod
     def _from_data(cls, data: dict) -> "ParetoResult":
-        if data.get("schema") != "cpm3prc.pareto" or data.get("schema_version", 0) > SCHEMA_VERSION:
+        if data.get("schema") != "cpm3prc.design.pareto" or data.get("schema_version", 0) > SCHEMA_VERSION:
             raise ParameterError("the file is not a cpm3prc Pareto front this version can read "
                                  f"(schema {data.get('schema')!r}, version {data.get('schema_version')!r})")
         problem = Problem(**{**data["problem"], "base": CPMParameters(**data["problem"]["base"])})
@@ -165,7 +165,7 @@ class ParetoResult:
 
 def _objective_values(problem: Problem, X: np.ndarray, objectives) -> tuple[np.ndarray, np.ndarray]:
     """(F (n, k) in natural units, G (n, 5)) of designs X (n, 5) [mm]."""
-    from ._kernels import shortest_arm
+    from .._kernels import shortest_arm
 
     Xm = np.asarray(X, dtype=float) * MM
     out = problem._assembled(Xm[:, 0], Xm[:, 1], Xm[:, 2], Xm[:, 3], Xm[:, 4])
@@ -231,7 +231,7 @@ def front(
         from pymoo.core.problem import Problem as PymooProblem
         from pymoo.optimize import minimize
     except ImportError as exc:  # pragma: no cover - pymoo is in [moo] and [test]
-        raise ImportError('cpm3prc.pareto needs pymoo: pip install "cpm3prc[moo]"') from exc
+        raise ImportError('cpm3prc.design.pareto needs pymoo: pip install "cpm3prc[moo]"') from exc
     from .adapters import _reduced_bounds, expand
 
     xl, xu = _reduced_bounds(problem)
@@ -327,7 +327,7 @@ def plot_front(result: ParetoResult, ax=None, *, optima: dict | None = None, mar
     ax.plot(freq, err, "o", ms=3.5, color="tab:blue", label=f"NSGA-II front ({len(result)} designs)")
     marks = {}
     if mark_table2:
-        from .paper import TABLE2_OPTIMUM
+        from ..paper import TABLE2_OPTIMUM
 
         t2 = np.array([TABLE2_OPTIMUM[n] for n in VARIABLES])
         t2[3] = t2[2] / 0.4  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)

@@ -3,7 +3,7 @@ r"""Catalogue of compliance models of one right-circular notch flexure hinge.
 The paper (Li & Xu 2009) uses the *simplified* Paros--Weisbord formulas (Eqs. 18--19
 and 27, accurate for thin hinges).  This module puts them beside the *exact*
 Euler--Bernoulli integrals over the right-circular profile, in closed form, so that
-the error of the simplified model can be quantified; :mod:`cpm3prc.fe` adds a
+the error of the simplified model can be quantified; :mod:`cpm3prc.fem.hinge2d` adds a
 plane-stress / plane-strain finite-element reference.
 
 Frame (the paper's, Fig. 6 and Eqs. 16--17)
@@ -47,9 +47,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import _validate as v
-from . import flexure
-from .errors import FormulaDomainError, FormulaValidityWarning, ParameterError
+from .. import _validate as v
+from .. import flexure
+from ..errors import FormulaDomainError, FormulaValidityWarning, ParameterError
 
 __all__ = [
     "MODELS",

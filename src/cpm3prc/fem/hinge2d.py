@@ -5,7 +5,7 @@ function of this module runs.
 
 Model
 -----
-The hinge of :mod:`cpm3prc.hinges` (length ``2r`` along ``z``, thickness
+The hinge of :mod:`cpm3prc.compliance.hinges` (length ``2r`` along ``z``, thickness
 :math:`h(z) = t + 2r - 2\sqrt{r^2 - z^2}` along ``y``, width ``w``) is meshed in the
 ``(z, y)`` plane together with two end blocks of full height ``t + 2r`` and length
 ``block_length`` (default ``r/2``).  The blocks stand for the rigid links the hinge
@@ -43,9 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate as v
-from .errors import ParameterError
-from .hinges import check_hinge
+from .. import _validate as v
+from ..errors import ParameterError
+from ..compliance.hinges import check_hinge
 
 __all__ = ["FEResult", "solve_hinge", "convergence_study", "PLANES", "require_skfem", "estimate_size",
            "estimate_seconds",
@@ -73,7 +73,7 @@ def require_skfem():
         from skfem.models.elasticity import linear_elasticity  # noqa: F401
     except ImportError as exc:  # pragma: no cover - exercised only without scikit-fem
         raise ImportError(
-            "cpm3prc.fe needs scikit-fem, an optional dependency: "
+            "cpm3prc.fem.hinge2d needs scikit-fem, an optional dependency: "
             "pip install cpm3prc[fe]  (or: pip install scikit-fem)"
         ) from exc
     return skfem

@@ -1,6 +1,6 @@
 r"""Screw-theory mobility of the 3-PRC CPM (Sec. 4.1; the analysis the paper cites as ref. [16]).
 
-Every notch hinge of the geometry (:mod:`cpm3prc.geometry`) is a revolute joint
+Every notch hinge of the geometry (:mod:`cpm3prc.solid.geometry`) is a revolute joint
 about its working axis through its centre.  A unit twist is written
 :math:`\$ = [\omega;\ v]`, with :math:`v` the velocity of the body point at the
 origin (the platform's reference point P), so a revolute joint of axis
@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
-from .params import CPMParameters
+from ..errors import ParameterError
+from ..params import CPMParameters
 
 __all__ = [
     "revolute",
@@ -130,7 +130,7 @@ def reciprocal_complement(twists) -> np.ndarray:
 
 def _geometry_of(params_or_geometry, layout=None):
     """A StageGeometry from a design (built with ``layout``) or as given (then no layout)."""
-    from . import geometry
+    from ..solid import geometry
 
     if isinstance(params_or_geometry, CPMParameters):
         return geometry.build(params_or_geometry, layout)
@@ -166,7 +166,7 @@ def parallelogram_twists(geom, limb: int, legs: tuple[str, str]) -> np.ndarray:
 
 
 def limb_twists(geom, limb: int, reading: str = "parallelograms", *, actuated_free: bool = True) -> dict:
-    """The twist system of limb ``limb`` (0, 1, 2) of a :class:`~cpm3prc.geometry.StageGeometry`.
+    """The twist system of limb ``limb`` (0, 1, 2) of a :class:`~cpm3prc.solid.geometry.StageGeometry`.
 
     ``reading``: ``"parallelograms"`` or ``"prpr"`` (see the module docstring).
     ``actuated_free``: include the actuated P joint (mobility); False locks it.
@@ -306,10 +306,10 @@ def c_joint_equivalence(params_or_geometry, limb: int = 0, layout=None) -> dict:
 
 def compliance_check(params, *, length: float | None = None, layout=None,
                      hinge_model: str = "exact_euler_bernoulli") -> dict:
-    """Cross-check with the compliance network (:mod:`cpm3prc.stage`), PZTs free.
+    """Cross-check with the compliance network (:mod:`cpm3prc.compliance.stage`), PZTs free.
 
     ``params``: a CPMParameters (built with ``layout``) or a StageGeometry; ``hinge_model``:
-    as :func:`cpm3prc.stage.analyse` (``"exact_euler_bernoulli"`` or ``"prb"``).
+    as :func:`cpm3prc.compliance.stage.analyse` (``"exact_euler_bernoulli"`` or ``"prb"``).
 
     The platform's 6x6 compliance C (per [moment; force] at its centre) is made
     dimensionally uniform with a length ``length`` [m] (default: the platform's half

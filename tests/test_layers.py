@@ -1,9 +1,14 @@
-"""The import graph runs one way (issue 11): formula kernels -> models -> problem -> studies -> CLI.
+"""The import graph runs one way, and the folders show it (issue 17).
 
-Every module of the package is parsed (ast, nothing is imported).  All imports count for the
-layering, also the lazy ones inside functions (and, for the formula and model layers, those
-under ``if TYPE_CHECKING:``); for cycles, every import that can run: at import time (top level)
-and inside functions.
+Layers, each importing only from itself and the layers below it:
+
+    paper (the flat modules at the top of the package) -> solid -> compliance -> fem
+    -> design -> reports, plots, reproduce and the CLI
+
+Every module of the package is parsed (ast, nothing is imported).  Every import counts for
+the layering: at import time, lazy ones inside functions, and those under
+``if TYPE_CHECKING:``; for cycles, every import that can run.  docs/api/index.md draws the
+same layers (a test below reads its table).
 """
 
 import ast
@@ -14,11 +19,20 @@ import pytest
 import cpm3prc
 
 PKG = Path(cpm3prc.__file__).parent
-#: The formula and model layers.
-LOW = ("_kernels", "_validate", "errors", "params", "units", "paper", "flexure", "kinematics", "parasitic",
-       "statics", "workspace", "dynamics", "hinges", "network", "stage", "geometry", "mobility", "fe", "fe3d")
-#: What those layers must never import.
-HIGH = ("problem", "optimize", "pareto", "sweep", "tolerance", "cli", "plot", "report", "adapters", "reproduce")
+#: The layers, bottom first: a package, or the flat modules of the paper's models ("").
+LAYERS = ("", "solid", "compliance", "fem", "design", "top")
+#: Modules of the top layer (reports, plots, reproduce and the CLI; "" is the package face).
+TOP_LAYER = ("reproduce", "report", "plot", "cli", "__main__")
+
+
+def layer(module: str) -> int:
+    """Index in :data:`LAYERS` of a module named below cpm3prc ("" is the package itself)."""
+    head = module.split(".")[0] if module else ""
+    if head in TOP_LAYER:
+        return LAYERS.index("top")
+    if head in LAYERS:
+        return LAYERS.index(head)
+    return 0
 
 
 def _name(path: Path) -> str:
@@ -62,7 +76,7 @@ def _graph():
             if isinstance(node, (ast.Import, ast.ImportFrom)):
                 targets = {t for t in _resolve(name, node, is_pkg) if t in modules and t != name}
                 if id(node) in typing_only:  # never runs; the layering still counts it
-                    every[name] |= targets if name in LOW else set()
+                    every[name] |= targets
                     continue
                 every[name] |= targets
                 if id(node) not in lazy:
@@ -74,14 +88,43 @@ MODULES, EVERY, TOP = _graph()
 
 
 def test_the_graph_sees_the_package():
-    assert {"problem", "_kernels", "optimize", "statics"} <= set(MODULES)
-    assert "_kernels" in EVERY["statics"] and "problem" in EVERY["optimize"]
+    assert {"design.problem", "_kernels", "design.optimize", "statics", "solid.geometry"} <= set(MODULES)
+    assert "_kernels" in EVERY["statics"] and "design.problem" in EVERY["design.optimize"]
+    assert {layer(m) for m in MODULES} == set(range(len(LAYERS)))
 
 
-@pytest.mark.parametrize("module", [m for m in LOW if m in MODULES])
-def test_formula_and_model_layers_import_nothing_above_them(module):
-    bad = sorted(t for t in EVERY[module] if t.split(".")[0] in HIGH)
-    assert not bad, f"{module} imports {bad}"
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_every_import_stays_in_its_layer_or_below(module):
+    """No import runs back up a layer, lazy and type-checking imports included."""
+    bad = sorted(t for t in EVERY[module] if layer(t) > layer(module))
+    assert not bad, f"{module} (layer {LAYERS[layer(module)]!r}) imports {bad} from above"
+
+
+def test_the_paper_layer_imports_nothing_of_the_design_tool():
+    paper = [m for m in MODULES if layer(m) == 0]
+    assert {"flexure", "kinematics", "parasitic", "workspace", "statics", "dynamics"} <= set(paper)
+    for m in paper:
+        assert all(layer(t) == 0 for t in EVERY[m]), (m, EVERY[m])
+
+
+def test_the_api_page_draws_the_same_layers():
+    """docs/api/index.md lists every public module once, in the row of its layer."""
+    import re
+
+    page = (PKG.parents[1] / "docs" / "api" / "index.md").read_text()
+    rows = [line for line in page.splitlines() if line.startswith("| ") and "`cpm3prc" in line]
+    listed = {}
+    for k, row in enumerate(rows):
+        for name in re.findall(r"`cpm3prc(?:\.([\w.]+))?`", row):
+            listed[name] = k
+    public = sorted(m for m in MODULES if m and not any(p.startswith("_") for p in m.split("."))
+                    and not m.startswith("cli.") and m != "__main__")
+    missing = [m for m in public if m not in listed]
+    assert not missing, f"docs/api/index.md does not list {missing}"
+    for a in public:  # rows run bottom layer first, and a row holds one layer
+        for b in public:
+            if layer(a) < layer(b):
+                assert listed[a] < listed[b], f"{a} is listed after {b}, which is a layer above it"
 
 
 def test_kernels_import_nothing_of_the_package():
@@ -93,8 +136,7 @@ _KNOWN_LAZY: set[tuple[str, ...]] = set()
 
 
 def test_no_import_cycles_even_through_lazy_imports():
-    """No cycle through any import that can run, also those inside functions (Problem.to_pymoo
-    imports adapters lazily; adapters imports Problem only for type checking)."""
+    """No cycle through any import that can run, also those inside functions."""
     assert {tuple(c) for c in _cycles(EVERY)} <= _KNOWN_LAZY, _cycles(EVERY)
 
 

@@ -40,13 +40,13 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
 
-from . import _kernels as K
-from . import _validate as v
-from . import dynamics, flexure, statics
-from .errors import ParameterError
-from .paper import FIG15_COST, TABLE2_OPTIMUM
-from .params import CPMParameters
-from .units import FACTOR, MM
+from .. import _kernels as K
+from .. import _validate as v
+from .. import dynamics, flexure, statics
+from ..errors import ParameterError
+from ..paper import FIG15_COST, TABLE2_OPTIMUM
+from ..params import CPMParameters
+from ..units import FACTOR, MM
 
 __all__ = [
     "Problem",
@@ -177,13 +177,13 @@ class Problem(BaseModel):
                 )
             data["l2_rule"] = "lever"
         if "base" not in data:
-            from .presets import TABLE2  # presets sit above this module
+            from ..presets import TABLE2  # presets sit above this module
 
             data["base"] = TABLE2
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            from .params import _format_validation_error  # the one formatter of the package
+            from ..params import _format_validation_error  # the one formatter of the package
 
             raise ParameterError(_format_validation_error(type(self), exc)) from None
         for name in VARIABLES:
@@ -264,7 +264,7 @@ class Problem(BaseModel):
                                  c["leg_depth"], c["platform_ratio"], self.l2_rule == "lever")
         ap = c["amplification"]
         l2 = K.l2_rule(l1, ap, c["l2"], True)
-        from . import hinges
+        from ..compliance import hinges
 
         k = c["E"] * w / (12.0 * hinges.notch_integrals(t, r).I3)  # exact C_thx-Mx (hinges.compliance)
         return l2, k, geometric_effective_mass(c, a, l1, l2, t, r, w)
@@ -357,7 +357,7 @@ class Problem(BaseModel):
         """(f, C) for ranking any designs X [mm]: C = [G, |l1 - a| / a, bound violation], shape (..., 7).
 
         Every constraint of the problem as a column feasible where <= 0, for rankings of
-        designs that were not repaired (Deb's rules in :func:`cpm3prc.optimize.fitness`).
+        designs that were not repaired (Deb's rules in :func:`cpm3prc.design.optimize.fitness`).
         """
         X = self._checked(X)
         f, g = self.evaluate(X)
@@ -472,39 +472,14 @@ class Problem(BaseModel):
                 raise KeyError(name)
         return result
 
-    # --- adapters for third-party optimisers -------------------------------------------------
-    def to_pymoo(self, *, reduce: bool = False):
-        """This problem as a pymoo ``Problem`` (``pip install cpm3prc[moo]``); see :mod:`cpm3prc.adapters`."""
-        from .adapters import to_pymoo
-
-        return to_pymoo(self, reduce=reduce)
-
-    def pymoo_repair(self):
-        """A pymoo ``Repair`` enforcing l1 = a (as the PSO does); see :mod:`cpm3prc.adapters`."""
-        from .adapters import pymoo_repair
-
-        return pymoo_repair(self)
-
-    def to_scipy(self):
-        """SLSQP / differential-evolution inputs (:class:`cpm3prc.adapters.ScipyProblem`)."""
-        from .adapters import to_scipy
-
-        return to_scipy(self)
-
-    def pyswarms_objective(self):
-        """An objective for pyswarms' ``GlobalBestPSO`` with the repair built in; see :mod:`cpm3prc.adapters`."""
-        from .adapters import pyswarms_objective
-
-        return pyswarms_objective(self)
-
 
 def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
     """Effective mass M [kg] of designs (lengths in m) from the parametric geometry:
-    :func:`cpm3prc.geometry.effective_mass` (Eq. 38 completed, for any A_p, no identified
+    :func:`cpm3prc.solid.geometry.effective_mass` (Eq. 38 completed, for any A_p, no identified
     constant; its lever is l2 = l1 / A_p), the other fields from ``c`` (SI)."""
     from types import SimpleNamespace
 
-    from . import geometry
+    from ..solid import geometry
 
     fields = {k: c[k] for k in ("rho", "b", "l", "l3", "amplification")}
     return geometry.effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))

@@ -4,7 +4,7 @@ r"""Monte-Carlo tolerance analysis of a design under manufacturing tolerances.
 each toleranced field from its own distribution, evaluates them block by block
 (memory bounded whatever ``samples``), and reports:
 
-* the spread of each output of :mod:`cpm3prc.sweep` (default: stiffness Eq. 39
+* the spread of each output of :mod:`cpm3prc.design.sweep` (default: stiffness Eq. 39
   and Eq. 33, natural frequency, parasitic e1..e3, stress margin, objective):
   mean, standard deviation, min, max and percentiles;
 * the probability that each constraint of the Section 7 :class:`Problem` is
@@ -57,11 +57,12 @@ from typing import TYPE_CHECKING, Callable, Literal, Mapping, NamedTuple, Sequen
 
 import numpy as np
 
-from . import _chunks, _validate
-from ._io import write_json_atomic
-from ._text import text_table
-from .errors import ParameterError
-from .params import CPMParameters
+from . import _chunks
+from .. import _validate
+from .._io import write_json_atomic
+from .._text import text_table
+from ..errors import ParameterError
+from ..params import CPMParameters
 from .problem import CONSTRAINTS, Problem
 from .sweep import OUTPUTS, _import_dask
 
@@ -171,7 +172,7 @@ class ToleranceResult:
     n_samples: int
     n_valid: int
     n_invalid: int
-    invalid_reasons: dict  #: reason -> count (see cpm3prc._chunks.INVALID_REASONS)
+    invalid_reasons: dict  #: reason -> count (see cpm3prc.design._chunks.INVALID_REASONS)
     stats: dict  #: output -> Stats
     units: dict  #: output -> SI unit
     p_violation: dict  #: constraint -> P(g > 0) over the valid samples
@@ -358,7 +359,7 @@ def study(
         the Section 7 problem whose constraints are checked (default:
         ``Problem(base=design)``); its ``base`` is replaced by ``design``.
     outputs : Sequence[str]
-        outputs of :data:`cpm3prc.sweep.OUTPUTS` whose spread is reported.
+        outputs of :data:`cpm3prc.design.sweep.OUTPUTS` whose spread is reported.
     percentiles : Sequence[float]
         percentiles to report [%], each in [0, 100].
     sensitivity_fields : Sequence[str] | None
@@ -389,7 +390,7 @@ def study(
         Unknown field (the message lists the valid ones), a negative or non-finite
         spread, samples not an int >= 1, a bad chunk size, percentile or output.
     """
-    from .presets import TABLE2
+    from ..presets import TABLE2
 
     design = _validate.params(TABLE2 if design is None else design, "design")
     seed = _validate.seed(seed)
@@ -411,7 +412,7 @@ def study(
     pcts = tuple(float(p) for p in _validate.in_range("percentiles", percentiles, 0.0, 100.0, "%").ravel())
     _validate.backend(backend, ("numpy", "dask"))
     if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
     problem = (Problem() if problem is None else problem).replace(base=design)
     sens_fields = list(sensitivity_fields) if sensitivity_fields is not None else list(
         dict.fromkeys([*tolerances, "a", "l1", "t", "r", "w"]))
@@ -513,7 +514,7 @@ def estimate(
     by timing the first pass on one small block (at most 2000 samples, well under a second)."""
     import time
 
-    from .presets import TABLE2
+    from ..presets import TABLE2
 
     design = _validate.params(TABLE2 if design is None else design, "design")
     tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
@@ -521,7 +522,7 @@ def estimate(
     samples = _chunks.check_count("samples", samples)
     chunk_size = _chunks.check_count("chunk_size", chunk_size)
     if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
     problem = (Problem() if problem is None else problem).replace(base=design)
     n = min(samples, 2000)
     plan = _Plan(design, problem, tolerances, n, 0, STUDY_OUTPUTS)
@@ -547,7 +548,7 @@ def sensitivities(
     _validate.params(design, "design")
     _chunks.check_fields(list(fields), "sensitivity field(s)")
     if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
     problem = (Problem() if problem is None else problem).replace(base=design)
     h = SENSITIVITY_STEP
     base = design.model_dump()

@@ -1,11 +1,11 @@
 r"""Compliance-matrix model of the complete 3-PRC stage.
 
-Every notch hinge of the stage is a 6x6 compliance (:mod:`cpm3prc.hinges`) placed
+Every notch hinge of the stage is a 6x6 compliance (:mod:`cpm3prc.compliance.hinges`) placed
 at its location and orientation; the links between hinges are rigid bodies, or
 (``links``) the lever arms or every body but the platform frames of beams; the
 limbs are assembled in series from the base to the platform and the three
 limbs in parallel at the platform, all by one linear assembly
-(:class:`cpm3prc.network.Network`).  The PZTs are springs of stiffness K_PZT
+(:class:`cpm3prc.compliance.network.Network`).  The PZTs are springs of stiffness K_PZT
 along their axes.
 
 Outputs (:func:`analyse`): actuation stiffness seen by each PZT, the platform's
@@ -15,7 +15,7 @@ stroke -- the counterparts of the paper's ANSYS results (Sec. 3.2, 5.2, 7.3,
 Figs. 10 and 17).
 
 Geometry: every position, axis and link section comes from the parametric solid
-of :mod:`cpm3prc.geometry` (``geometry.build(params, layout)``; its dimensions
+of :mod:`cpm3prc.solid.geometry` (``geometry.build(params, layout)``; its dimensions
 and their sources are in docs/theory/geometry.md).  Each notch hinge of the solid
 is a joint at its centre in its own frame; each rigid body is a network body (the
 three fixing blocks are the ground, the platform is body 1); with ``links="frames"``
@@ -42,19 +42,19 @@ from typing import Literal, Mapping
 import numpy as np
 
 from . import hinges
-from .errors import GeometryWarning, ParameterError
-from .geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
+from ..errors import GeometryWarning, ParameterError
+from ..solid.geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
 from .network import Joint, Network
-from .params import CPMParameters
+from ..params import CPMParameters
 
-__all__ = ["StageResult", "ModalResult", "Assembly", "BodyFrame", "analyse", "modes", "build_network", "ASSUMPTIONS",
+__all__ = ["StageResult", "ModalResult", "Assembly", "BodyFrame", "analyse", "modes", "state_space", "build_network", "ASSUMPTIONS",
            "HINGE_MODELS", "LINKS", "DEFAULT_LINKS"]
 
 HingeModelName = Literal["exact_euler_bernoulli", "prb"]
 HINGE_MODELS = ("exact_euler_bernoulli", "prb")
 HingeState = Literal["plane_stress", "plane_strain"]
 #: Default material state of the exact hinges: plane strain, E / (1 - nu^2).  The evidence is the
-#: 3D solid FE of one notch hinge (cpm3prc.fe3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
+#: 3D solid FE of one notch hinge (cpm3prc.fem.fe3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
 #: gives k_rot ~ 11.09 N m/rad against 11.25 (plane strain) and 9.94 (plane stress); for Table 2's
 #: (w/t = 8.4) ~ 47.0 against 48.37 and 42.98.  The PRB hinge ("prb", Eq. 27) keeps the paper's E.
 DEFAULT_HINGE_STATE = "plane_strain"
@@ -67,8 +67,8 @@ DEFAULT_LINKS: Links = "frames"
 
 #: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
 ASSUMPTIONS = {
-    "geometry": "every hinge position, axis and link section from cpm3prc.geometry.build(params, layout)",
-    "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.hinges), or Eq. 27 alone ('prb')",
+    "geometry": "every hinge position, axis and link section from cpm3prc.solid.geometry.build(params, layout)",
+    "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.compliance.hinges), or Eq. 27 alone ('prb')",
     "links": "rigid bodies (links='rigid'); the lever arms as beams of the arm section ('lever_beams'); or "
     "every body but the platform as a frame of beams along its boxes, nodes at the hinges' projections and "
     "the boxes' junctions, the fixing blocks clamped at their holes ('frames'); Euler-Bernoulli bending, "
@@ -135,7 +135,7 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
     across, L/(E A) along.  Raises :class:`~cpm3prc.errors.ParameterError` unless every
     length, E and 1 + nu are finite and > 0.
     """
-    from . import _validate as v
+    from .. import _validate as v
 
     for name, value, unit in (("E", E, "Pa"), ("length", length, "m"), ("width", width, "m"),
                               ("depth", depth, "m"), ("1 + nu", 1.0 + nu, "")):
@@ -188,7 +188,7 @@ def _point_box(body, point: np.ndarray) -> int:
 
 def _hinge_box(body, hinge) -> int:
     """Index of the box of ``body`` whose face carries ``hinge``'s blank: the largest contact
-    area, as :meth:`cpm3prc.geometry.StageGeometry.check` measures a notch's fit; else the box
+    area, as :meth:`cpm3prc.solid.geometry.StageGeometry.check` measures a notch's fit; else the box
     nearest to the hinge's centre."""
     blank = hinge.blank
     along = np.abs(hinge.along)
@@ -235,7 +235,7 @@ class BodyFrame:
     """
 
     body: str
-    boxes: tuple  #: the body's boxes (cpm3prc.geometry.Box)
+    boxes: tuple  #: the body's boxes (cpm3prc.solid.geometry.Box)
     axes: tuple[int, ...]
     stations: tuple[tuple[float, ...], ...]
     nodes: tuple[tuple[int, ...], ...]
@@ -287,7 +287,8 @@ class BodyFrame:
         stations gives half of its rigid mass matrix to each end node; the overhangs beyond the
         end stations go whole to the nearest node.  Density ``rho`` [kg/m^3]; the body's holes
         are the caller's (they sit on nodes)."""
-        from .geometry import Box, _rigid_mass_matrix
+        from .._rigid import rigid_mass_matrix
+        from ..solid.geometry import Box
 
         if not (np.isfinite(rho) and rho > 0):
             raise ParameterError(f"rho = {rho!r} kg/m^3 is invalid: allowed range is finite and > 0 kg/m^3")
@@ -305,7 +306,7 @@ class BodyFrame:
                 lo[k], hi[k] = s0, s1
                 piece = Box(lo, hi)
                 m = rho * piece.volume
-                Mb = _rigid_mass_matrix(m, piece.centre, piece.inertia(m))
+                Mb = rigid_mass_matrix(m, piece.centre, piece.inertia(m))
                 for n in who:
                     out.append((n, Mb / len(who)))
         return out
@@ -314,7 +315,7 @@ class BodyFrame:
 def _body_frame(body, attachments: list[tuple[str, int, np.ndarray]], first: int) -> BodyFrame:
     """The frame of ``body``: ``attachments`` are (key, box index, point [m]); its nodes are
     numbered from ``first``.  Boxes that share a face meet at one node."""
-    from .errors import GeometryError
+    from ..errors import GeometryError
 
     boxes = body.boxes
     n_box = len(boxes)
@@ -390,7 +391,7 @@ def _components(n: int, junctions) -> int:
 
 
 class Assembly:
-    """The network of a :class:`~cpm3prc.geometry.StageGeometry` and how its nodes map
+    """The network of a :class:`~cpm3prc.solid.geometry.StageGeometry` and how its nodes map
     back to the solids: ``node`` (rigid body name -> network body index; the fixing blocks
     are node 0 unless they are frames, the platform is node 1), ``frames`` (body name ->
     :class:`BodyFrame` for the bodies modelled as beams), ``inputs`` (each limb's input-block
@@ -425,14 +426,15 @@ class Assembly:
         """Global 6n x 6n rigid-body mass matrix on the network's coordinates [kg, kg m, kg m^2].
 
         Each rigid body contributes its exact 6x6 mass matrix (boxes, holes;
-        :meth:`cpm3prc.geometry.Body.mass_matrix`); a body modelled as a frame shares each box
+        :meth:`cpm3prc.solid.geometry.Body.mass_matrix`); a body modelled as a frame shares each box
         among its nodes (:meth:`BodyFrame.masses`: half of each piece between two nodes to
         each, overhangs to the nearest node) and its holes' (negative) mass at their nodes;
         each hinge gives half its mass, as a point mass at its centre, to the node it attaches
         to on each body it joins.  Node 0 (the ground) is fixed and carries no mass.  On a rigid
         motion of a whole frame its nodes' blocks sum to the body's own mass matrix.
         """
-        from .geometry import Body, _rigid_mass_matrix
+        from .._rigid import rigid_mass_matrix
+        from ..solid.geometry import Body
 
         g = self.geometry
         n = self.network.n_bodies
@@ -452,7 +454,7 @@ class Assembly:
             elif b.kind != "ground":
                 add(self.node[b.name], b.mass_matrix())
         for h in g.hinges:
-            Mp = _rigid_mass_matrix(0.5 * h.mass, h.centre, np.zeros((3, 3)))
+            Mp = rigid_mass_matrix(0.5 * h.mass, h.centre, np.zeros((3, 3)))
             for name in h.bodies:
                 add(self.node_of(name, f"hinge:{h.name}"), Mp)
         return M
@@ -468,7 +470,7 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
     the ground at its fixing holes); each notch hinge is a joint of stiffness ``Kh`` (in the
     hinge frame) at its centre; each PZT is a spring of K_PZT along its axis at its contact
     point, rigid across it (the stack's guide), to the ground as in the 3D FE
-    (:func:`cpm3prc.fe3d.stage`).  PZT ``free_pzt`` (an int, or ``"all"``) gets no axial
+    (:func:`cpm3prc.fem.fe3d.stage`).  PZT ``free_pzt`` (an int, or ``"all"``) gets no axial
     stiffness; ``pzt="free"`` frees them all.  ``body_modulus`` [Pa] replaces E in the
     beams (default ``params.E``; a large value gives the rigid-body limit, for tests).
     """
@@ -542,7 +544,7 @@ def build_network(
     free_pzt: int | None = None,
     layout=None,
 ) -> tuple[Network, list[int], list[np.ndarray]]:
-    """Assemble the stage from its geometry (:func:`cpm3prc.geometry.build`; body 0: the
+    """Assemble the stage from its geometry (:func:`cpm3prc.solid.geometry.build`; body 0: the
     ground -- the fixing blocks themselves with ``links="rigid"`` or ``"lever_beams"``, what
     their frames are clamped to at the fixing holes with ``"frames"``; body 1: the platform).
 
@@ -551,7 +553,7 @@ def build_network(
     :data:`LINKS` (see :func:`analyse`).  Returns the network, the input-block node of
     each limb, and each PZT's contact point [m].
     """
-    from . import geometry
+    from ..solid import geometry
 
     _check_choice("links", links, LINKS)
     geom = geometry.build(params, layout)
@@ -608,10 +610,10 @@ def analyse(
     params : CPMParameters
         The design (SI): the hinge t, r, w [m], E [Pa], nu [-], k_pzt [N/m], stroke [m].
         Every position, axis and link section comes from
-        :func:`cpm3prc.geometry.build` ``(params, layout)``.
+        :func:`cpm3prc.solid.geometry.build` ``(params, layout)``.
     hinge_model : str
         ``"exact_euler_bernoulli"`` (default; full 6x6 compliance of
-        :mod:`cpm3prc.hinges`) or ``"prb"`` (only the working-axis compliance of
+        :mod:`cpm3prc.compliance.hinges`) or ``"prb"`` (only the working-axis compliance of
         Eq. 27, every other direction rigid: the PRB model of the paper).
     hinge_state : str
         ``"plane_strain"`` (E / (1 - nu^2): a wide hinge bends as a plate) or
@@ -628,9 +630,9 @@ def analyse(
         docs/theory/stage.md), ``"lever_beams"`` (only the amplifier's
         lever arms as such beams between their hinges; every other link rigid) or
         ``"rigid"`` (the PRB assumption).
-    layout : cpm3prc.geometry.Layout, optional
+    layout : cpm3prc.solid.geometry.Layout, optional
         The dimensions the paper does not give (default ``Layout()``).
-    geometry : cpm3prc.geometry.StageGeometry, optional
+    geometry : cpm3prc.solid.geometry.StageGeometry, optional
         A geometry already built (then ``layout`` must be None).
 
     Examples
@@ -675,7 +677,7 @@ def _solve_stage(geom, Kh: np.ndarray, links: str, *, body_modulus: float | None
 
 
 def _geometry(params, layout, geometry, stacklevel: int = 3):
-    from . import geometry as _g
+    from ..solid import geometry as _g
 
     if geometry is not None:
         if not isinstance(geometry, _g.StageGeometry):
@@ -790,3 +792,44 @@ def modes(
     ground = set(asm.ground_nodes)
     moving = float(sum(M[6 * i + 3, 6 * i + 3] for i in range(M.shape[0] // 6) if i + 1 not in ground))
     return ModalResult(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
+
+
+def state_space(params: CPMParameters, zeta: float | None = None, inputs: str = "pzt_displacement", *,
+                coupling: bool = False, **options):
+    """The stage as a python-control ``StateSpace`` from the network and the solid's masses.
+
+    :func:`cpm3prc.dynamics.state_space` (Eq. 37 with modal damping) with the compliance
+    network's actuation stiffness (:func:`analyse`) and the solid's effective mass
+    (:func:`cpm3prc.solid.geometry.effective_mass`), so that stiffness and mass describe one
+    stage.  The output is the network's amplification along each axis; with ``coupling=True``
+    it is the platform's translation per unit input of each PZT (the transmission), with its
+    cross-coupling.
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    zeta : float, optional
+        Damping ratio of each mode [-] (default :data:`cpm3prc.dynamics.DEFAULT_DAMPING_RATIO`).
+    inputs : str
+        ``"pzt_displacement"`` (PZT free strokes [m]) or ``"pzt_force"`` [N].
+    coupling : bool
+        False (default): a diagonal output, the amplification [m/m]; True: the full
+        transmission block [m/m].
+    **options
+        Passed to :func:`analyse` (``hinge_model``, ``links`` ...).
+    """
+    from .. import dynamics
+    from ..solid import geometry
+
+    if not isinstance(coupling, (bool, np.bool_)):
+        raise ParameterError(f"coupling = {coupling!r} must be True or False")
+    res = analyse(params, **options)  # the geometry's warnings (e.g. l2 not used) reach the caller
+    mass = float(geometry.effective_mass(params))
+    if coupling:
+        T = res.transmission[3:6, :]
+        out = T * np.sign(np.diag(T))[None, :]
+    else:
+        out = np.diag(res.amplification)
+    return dynamics.state_space(params, dynamics.DEFAULT_DAMPING_RATIO if zeta is None else zeta, inputs,
+                                stiffness=np.diag(res.actuation_stiffness), mass=mass, output=out)

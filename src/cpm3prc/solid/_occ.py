@@ -1,6 +1,6 @@
 """The stage's solid in gmsh's OpenCASCADE kernel (optional extra ``[cad]``).
 
-:func:`build_occ` turns a :class:`~cpm3prc.geometry.StageGeometry` into OCC
+:func:`build_occ` turns a :class:`~cpm3prc.solid.geometry.StageGeometry` into OCC
 volumes inside the current gmsh model: every body's boxes (the fixing blocks
 with their fixing holes cut), every notch hinge as its blank
 ``2r x (t + 2r) x w`` minus the two notch cylinders of radius r (Fig. 6).  The
@@ -8,7 +8,7 @@ solids of different bodies and hinges touch only at faces (their interiors are
 disjoint, :meth:`StageGeometry.check`), so they are *fragmented*, not fused:
 each stays a separate volume entity and shared faces are conforming, which is
 what a 3D finite-element mesh of the monolithic stage needs
-(:mod:`cpm3prc.fe3d`).  The union's volume equals ``geom.volume``.
+(:mod:`cpm3prc.fem.fe3d`).  The union's volume equals ``geom.volume``.
 
 Use inside :func:`gmsh_session`::
 
@@ -16,7 +16,7 @@ Use inside :func:`gmsh_session`::
         occ = build_occ(geom)
         gmsh.model.mesh.generate(3)
 
-All lengths are SI [m], as in :mod:`cpm3prc.geometry`.
+All lengths are SI [m], as in :mod:`cpm3prc.solid.geometry`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from .errors import CPMValueError
+from ..errors import CPMValueError
 
 __all__ = ["OccModel", "build_occ", "gmsh_session", "occ_volume", "require_gmsh"]
 
@@ -167,7 +167,7 @@ def _seam_outward(gmsh: Any, cyl: int, centre: np.ndarray, axis: np.ndarray, out
 
 
 def add_hinge(gmsh: Any, hg: Any, scale: float = 1.0) -> int:
-    """Add one notch hinge of the geometry (:class:`cpm3prc.geometry.Hinge`) to the current
+    """Add one notch hinge of the geometry (:class:`cpm3prc.solid.geometry.Hinge`) to the current
     gmsh model: its blank less the two notch cylinders, their seams turned away from the neck
     (:func:`_seam_outward`), in model units of ``scale`` per metre.  Returns the volume tag."""
     occ = gmsh.model.occ
@@ -189,7 +189,7 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
 
     Parameters
     ----------
-    geom : cpm3prc.geometry.StageGeometry
+    geom : cpm3prc.solid.geometry.StageGeometry
         The solid model (SI, [m]).
     fragment : bool
         Fragment all volumes together (default), so that touching solids share
@@ -205,7 +205,7 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
         before fragmenting, so that no seam between two boxes of a body splits a hinge's
         end face: every hinge volume is then a topological hexahedron (2 end faces, 2 notch
         faces, 2 side faces; 12 curves, 8 corners) that a transfinite mesh accepts
-        (:mod:`cpm3prc.fe3d`).  ``body_volumes`` then holds one tag per body.  Default
+        (:mod:`cpm3prc.fem.fe3d`).  ``body_volumes`` then holds one tag per body.  Default
         False: one volume per box, as a STEP file lists them.  The notch cylinders' seams
         always point away from the neck (so a notch surface is one face).
 

@@ -1,7 +1,7 @@
 r"""Three-dimensional finite-element model of notch hinges and of the whole stage.
 
 Optional extra ``[fe]`` (scikit-fem, gmsh, pyamg); every import of those happens
-inside the functions, so ``import cpm3prc.fe3d`` works without them.
+inside the functions, so ``import cpm3prc.fem.fe3d`` works without them.
 
 The counterpart of the paper's ANSYS check (Li & Xu 2009, Secs. 3.2, 5.2, 7.3:
 SOLID186/187 elements, the six fixing holes clamped) built from free libraries:
@@ -42,11 +42,11 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
-from . import _validate as v
-from .errors import ParameterError
+from .. import _validate as v
+from ..errors import ParameterError
 
 if TYPE_CHECKING:
-    from .stage import HingeState
+    from ..compliance.stage import HingeState
 
 __all__ = [
     "require_fe",
@@ -103,7 +103,7 @@ def require_fe(gmsh: bool = False):
             import gmsh as _g  # noqa: F401
     except ImportError as exc:  # pragma: no cover - exercised only without the extra
         raise ImportError(
-            "cpm3prc.fe3d needs scikit-fem, gmsh and pyamg, an optional extra: "
+            "cpm3prc.fem.fe3d needs scikit-fem, gmsh and pyamg, an optional extra: "
             f"pip install 'cpm3prc[fe]' (import failed: {exc})"
         ) from exc
     return skfem
@@ -111,7 +111,7 @@ def require_fe(gmsh: bool = False):
 
 def available_memory() -> int | None:
     """Bytes available to a new allocation (Linux MemAvailable), or None if unknown."""
-    from .fe import available_memory as _avail
+    from .hinge2d import available_memory as _avail
 
     return _avail()
 
@@ -225,17 +225,17 @@ def box_mesh(L: float, b: float, h: float, n: tuple[int, int, int]):
 
 def hinge_mesh(t: float, r: float, w: float, *, ny: int, block_length: float | None = None):
     """Structured P2-ready tetrahedral mesh of one right-circular notch hinge with its two
-    end blocks, in the frame of :mod:`cpm3prc.hinges` (x along the width w, y across the
+    end blocks, in the frame of :mod:`cpm3prc.compliance.hinges` (x along the width w, y across the
     notch, z along the hinge, thinnest section at z = 0) [m].
 
-    The (z, y) section is :func:`cpm3prc.fe._mesh` (``ny`` elements across the thickness at
+    The (z, y) section is :func:`cpm3prc.fem.hinge2d._mesh` (``ny`` elements across the thickness at
     every section, element length along z ~ h(z)/ny); it is extruded along x in layers
     graded from t/ny at the two free faces (where the anticlastic boundary layer of a wide
     hinge sits) to at most 2 t inside, each prism split into three tetrahedra.
 
     Returns ``(MeshTet, is_block)``: ``is_block`` marks the elements of the end blocks.
     """
-    from .hinges import check_hinge
+    from ..compliance.hinges import check_hinge
 
     _, _, t, r, w = (float(x) for x in check_hinge(1.0, 0.3, t, r, w))  # geometry only: E, nu nominal
     if isinstance(ny, bool) or not isinstance(ny, (int, np.integer)) or not 1 <= ny <= 64:
@@ -243,7 +243,7 @@ def hinge_mesh(t: float, r: float, w: float, *, ny: int, block_length: float | N
     if block_length is not None:
         block_length = float(v.positive("block_length", block_length, "m"))
     skfem = require_fe()
-    from .fe import _mesh
+    from .hinge2d import _mesh
 
     block_length = 0.5 * r if block_length is None else float(block_length)
     p2, tri = _mesh(t, r, int(ny), block_length)
@@ -805,7 +805,7 @@ def rigid_fit(x: np.ndarray, u: np.ndarray, centre: np.ndarray) -> np.ndarray:
 # One notch hinge in 3D
 # --------------------------------------------------------------------------------------
 
-#: Catalogue names of the 3D FE hinge model (Sec. "fe3d" of cpm3prc.hinges): the level
+#: Catalogue names of the 3D FE hinge model (Sec. "fe3d" of cpm3prc.compliance.hinges): the level
 #: is the suffix; "fe3d" is the default level.
 HINGE_MODELS = ("fe3d",) + tuple(f"fe3d_level{k}" for k in range(HINGE_MAX_LEVEL + 1))
 #: Default level of :func:`hinge` (docs/fe3d.md: within 0.5 % of level 3 on k_rot).
@@ -822,7 +822,7 @@ class HingeResult:
     ``compliance`` (6, 6): rows [ux, uy, uz, thx, thy, thz] [m, rad], columns
     [Fx, Fy, Fz, Mx, My, Mz] [N, N m] of a rigid master at the hinge centre (z = 0)
     tied to the free end block, the other block clamped -- the frame and the
-    ``at="centre"`` convention of :func:`cpm3prc.hinges.compliance_matrix`.
+    ``at="centre"`` convention of :func:`cpm3prc.compliance.hinges.compliance_matrix`.
     """
 
     E: float
@@ -843,8 +843,8 @@ class HingeResult:
         return float(1.0 / self.compliance[3, 3])
 
     def entries(self) -> dict[str, float]:
-        """Compliance entries by the names of :data:`cpm3prc.hinges.ENTRIES` (SI)."""
-        from .hinges import ENTRIES
+        """Compliance entries by the names of :data:`cpm3prc.compliance.hinges.ENTRIES` (SI)."""
+        from ..compliance.hinges import ENTRIES
 
         return {k: float(self.compliance[i, j]) for k, (i, j, _u) in ENTRIES.items()}
 
@@ -876,7 +876,7 @@ def hinge(E, nu, t, r, w, *, level: int = HINGE_DEFAULT_LEVEL, block_length: flo
         the thickness at every section (default :data:`HINGE_DEFAULT_LEVEL`)
     block_length : float | None
         end blocks' length [m] (default r/2), modulus ``block_stiffness_factor``
-        x E (default 1000: the rigid links of the beam models, as :mod:`cpm3prc.fe`)
+        x E (default 1000: the rigid links of the beam models, as :mod:`cpm3prc.fem.hinge2d`)
     solver : str
         one of :data:`SOLVERS` (``"direct"``: PARDISO if installed, else SuperLU)
 
@@ -894,7 +894,7 @@ def hinge(E, nu, t, r, w, *, level: int = HINGE_DEFAULT_LEVEL, block_length: flo
     cannot: out-of-plane bending (thy-My), the lateral shear ux-Fx and torsion (thz-Mz),
     and the anticlastic plate effect across w.
     """
-    from .hinges import check_hinge
+    from ..compliance.hinges import check_hinge
 
     require_fe()
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
@@ -926,8 +926,8 @@ def hinge(E, nu, t, r, w, *, level: int = HINGE_DEFAULT_LEVEL, block_length: flo
 def hinge_size(t: float, r: float, w: float, *, level: int = HINGE_DEFAULT_LEVEL,
                block_length: float | None = None) -> tuple[int, int]:
     """(displacement unknowns, estimated peak memory [B]) of :func:`hinge`, without meshing."""
-    from .fe import _mesh
-    from .hinges import check_hinge
+    from .hinge2d import _mesh
+    from ..compliance.hinges import check_hinge
 
     _, _, t, r, w = (float(x) for x in check_hinge(1.0, 0.3, t, r, w))  # geometry only: E, nu nominal
     level = _check_int("level (3D hinge mesh level)", level, 0, HINGE_MAX_LEVEL)
@@ -945,7 +945,7 @@ def hinge_size(t: float, r: float, w: float, *, level: int = HINGE_DEFAULT_LEVEL
 
 def hinge_compliance(name: str, E, nu, t, r, w, *, at: str = "centre") -> np.ndarray:
     """6x6 compliance of the catalogue model ``name`` (one of :data:`HINGE_MODELS`) at the
-    hinge centre, for :mod:`cpm3prc.hinges` (SI; scalar inputs only)."""
+    hinge centre, for :mod:`cpm3prc.compliance.hinges` (SI; scalar inputs only)."""
     if name not in HINGE_MODELS:
         raise ParameterError(f"hinge model {name!r} is unknown: allowed values are {', '.join(HINGE_MODELS)}")
     if at != "centre":
@@ -988,8 +988,8 @@ _NODES_PER_BODY_TET = 2.19
 #: on Table 2's structured-hinge meshes at levels 0, 1, 2 (301728 unknowns: 3.01 GiB;
 #: 543468: 5.88 GiB; 945435: 10.94 GiB; the fit is within 0.3 % of each; benchmarks/fe3d.py).
 _LU_A, _LU_P = 2106.0, 1.129
-#: Default safety factor n_a of Eq. 24 (cpm3prc.problem.Problem.n_a).
-N_A = 1.25  # the safety factor of Sec. 7 (Eq. 24); the same default as cpm3prc.problem.Problem.n_a (a test checks)
+#: Default safety factor n_a of Eq. 24 (cpm3prc.design.problem.Problem.n_a).
+N_A = 1.25  # the safety factor of Sec. 7 (Eq. 24); the same default as cpm3prc.design.problem.Problem.n_a (a test checks)
 
 
 def _bump_count(length: float, s_mid: float, s_end: float) -> tuple[int, float]:
@@ -1054,7 +1054,7 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
     its end faces' cells (:func:`hinge_divisions`), grading linearly to the body size over
     that distance; the lever arms at w/2 (they bend, :mod:`stage` models them as beams);
     a box of the hole diameter around each fixing hole at d/2; every other body at w."""
-    from .stage import _is_arm
+    from ..compliance.stage import _is_arm
 
     p = geom.params
     s_body = p.w
@@ -1087,7 +1087,7 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
     (``_LU_A``, ``_LU_P``), both calibrated on measured runs (benchmarks/fe3d.py).
     """
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
-    from . import stage as _stage
+    from ..compliance import stage as _stage
 
     geom = _stage._geometry(params, layout, geometry, stacklevel=3)
     p = geom.params
@@ -1292,13 +1292,13 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
     the same ``block_stiffness_factor`` (same frame, loads and boundary conditions).
 
     Parameters: ``E`` [Pa], ``nu`` [-], neck thickness ``t`` [m], notch radius ``r`` [m],
-    width ``w`` [m] (checked as :func:`cpm3prc.hinges.check_hinge`); ``level`` 0 ..
+    width ``w`` [m] (checked as :func:`cpm3prc.compliance.hinges.check_hinge`); ``level`` 0 ..
     :data:`STAGE_MAX_LEVEL`; ``block_stiffness_factor`` [-] > 0 (default 1: the stage's
     bodies have modulus E); ``solver`` one of :data:`SOLVERS`.
     Returns a :class:`HingeResult` (``ny`` = n_t)."""
-    from .geometry import Hinge
-    from .hinges import check_hinge
-    from ._occ import add_hinge, gmsh_session
+    from ..solid.geometry import Hinge
+    from ..compliance.hinges import check_hinge
+    from ..solid._occ import add_hinge, gmsh_session
 
     require_fe(gmsh=True)
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
@@ -1399,7 +1399,7 @@ def _generate(gmsh, curved: bool) -> bool:
 
 
 def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True) -> Solid:
-    """Mesh the stage's solid (:func:`cpm3prc._occ.build_occ`) with gmsh in 10-node
+    """Mesh the stage's solid (:func:`cpm3prc.solid._occ.build_occ`) with gmsh in 10-node
     tetrahedra: every notch hinge a structured transfinite block with
     ``STAGE_ACROSS_T[level]`` elements across t (:func:`hinge_divisions`, 6 tetrahedra per
     cell), the bodies unstructured, graded from the hinges' end faces (:func:`_stage_sizes`).
@@ -1410,8 +1410,8 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     not a topological hexahedron, or when the mesh is not conforming."""
     require_fe(gmsh=True)
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
-    from . import stage as _stage
-    from ._occ import build_occ, gmsh_session
+    from ..compliance import stage as _stage
+    from ..solid._occ import build_occ, gmsh_session
 
     geom = _stage._geometry(params, layout, geometry, stacklevel=3)
     s_body, boxes = _stage_sizes(geom, level)
@@ -1537,14 +1537,14 @@ class FE3DResult:
 
     def save(self, path) -> None:
         """Write :meth:`to_dict` as JSON atomically (no partial file on failure)."""
-        from ._io import write_json_atomic
+        from .._io import write_json_atomic
 
         write_json_atomic(path, self.to_dict())
 
     @classmethod
     def load(cls, path) -> "FE3DResult":
         """Read a result written by :meth:`save` (ParameterError for any other file)."""
-        from ._io import read_json_result
+        from .._io import read_json_result
 
         return read_json_result(path, "an FE3DResult written by save()", cls.from_dict)
 
@@ -1579,7 +1579,7 @@ def _stage_model(geom, solid: Solid, *, mass: bool = True) -> Model:
     walls clamped; each PZT's contact face tied to a master at the contact point, its axes x
     along the PZT (free: the spring k_pzt is added by the caller), y out of the lever's plane
     and the rotations held, z across the axis in the plane free."""
-    from .geometry import CYCLE
+    from ..solid.geometry import CYCLE
 
     clamps = [f"hole:{h.name}" for h in geom.holes]
     couplings = [(f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]),
@@ -1599,7 +1599,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     Parameters
     ----------
     params : CPMParameters
-        The design (SI); its solid is :func:`cpm3prc.geometry.build` ``(params, layout)``.
+        The design (SI); its solid is :func:`cpm3prc.solid.geometry.build` ``(params, layout)``.
     level : int
         Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t);
         default :data:`STAGE_DEFAULT_LEVEL`.
@@ -1609,7 +1609,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     n_modes : int
         number of natural frequencies [-], 1 .. 20.
     pzt_modes : str
-        ``"free"`` (the mechanism alone, as :func:`cpm3prc.stage.modes` and the
+        ``"free"`` (the mechanism alone, as :func:`cpm3prc.compliance.stage.modes` and the
         paper's modal results) or ``"spring"`` (each PZT a spring of k_pzt).
     n_a : float
         safety factor of Eq. 24 [-] for the allowed stress sigma_y / n_a.
@@ -1633,7 +1633,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     face on its input block tied to a rigid master at the contact point: along the PZT
     axis a spring of k_pzt to ground (free for the PZT that is driven), held out of the
     lever's plane and in rotation, free across the axis in the lever's plane -- the
-    stack's guide as in :mod:`cpm3prc.stage` (ASSUMPTIONS["PZT"]); the platform free.
+    stack's guide as in :mod:`cpm3prc.compliance.stage` (ASSUMPTIONS["PZT"]); the platform free.
 
     One factorisation serves everything: with K0 the stiffness with all PZTs free
     axially and B the three axial master DOFs, the response with springs k on the others
@@ -1649,7 +1649,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
         raise ParameterError(f"pzt_modes = {pzt_modes!r} is invalid: allowed values are 'free', 'spring'")
     n_modes = _check_int("n_modes", n_modes, 1, 20)
     n_a = float(v.positive("n_a (safety factor)", n_a, ""))
-    from . import stage as _stage
+    from ..compliance import stage as _stage
 
     geom = _stage._geometry(params, layout, geometry, stacklevel=3)
     p = geom.params
@@ -1791,7 +1791,7 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
     list of dict
         :meth:`FE3DResult.to_dict` of each design, in the order given.
     """
-    from .params import CPMParameters
+    from ..params import CPMParameters
 
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     designs = list(designs)
@@ -1806,13 +1806,13 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
 
 def compare_network(params, level: int | None = None, *, hinge_state: HingeState | None = None,
                     fe: FE3DResult | None = None) -> dict[str, Any]:
-    """Network (:func:`cpm3prc.stage.analyse`) against the 3D FE on the same geometry:
+    """Network (:func:`cpm3prc.compliance.stage.analyse`) against the 3D FE on the same geometry:
     actuation stiffness [N/m] and amplification [-] (means over the three limbs), and
     their relative gaps network/FE - 1.  ``hinge_state``: the network's (default: its own
     default, plane strain for the exact hinges)."""
     import warnings
 
-    from . import stage as _stage
+    from ..compliance import stage as _stage
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -1830,13 +1830,13 @@ def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
     ``cpm3prc reproduce --fe3d``.
 
     Table 1 as given; Table 2 with l2 = l1/2 (the lever the paper's FEA evidently had,
-    :mod:`cpm3prc.stage`).  Each row: ``id``, ``quantity``, ``value`` (display units),
+    :mod:`cpm3prc.compliance.stage`).  Each row: ``id``, ``quantity``, ``value`` (display units),
     ``unit``, ``paper`` (the published value, :mod:`cpm3prc.paper`), ``kind`` "fe3d".
     Table 1 runs only when its estimated memory fits (its hinges are 32 t wide: see
     docs/fe3d.md); otherwise its rows carry ``value`` None and the refusal in ``note``.
     """
-    from . import TABLE1, TABLE2
-    from .paper import PUBLISHED
+    from .. import TABLE1, TABLE2
+    from ..paper import PUBLISHED
 
     level = STAGE_DEFAULT_LEVEL if level is None else _check_int("level (stage mesh level)", level, 0,
                                                                   STAGE_MAX_LEVEL)
@@ -1876,17 +1876,17 @@ def reproduce_rows(level: int | None = None) -> list[dict[str, Any]]:
 
 
 def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str | None = None):
-    """Reduced model: the compliance network of :mod:`cpm3prc.stage` with every notch hinge's
+    """Reduced model: the compliance network of :mod:`cpm3prc.compliance.stage` with every notch hinge's
     6x6 stiffness taken from the 3D solid (:func:`hinge`) instead of beam theory.
 
     All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39; the
-    bodies are the network's (``links``, one of :data:`cpm3prc.stage.LINKS`; default
-    :data:`cpm3prc.stage.DEFAULT_LINKS`, as :func:`cpm3prc.stage.analyse`).  This is the superelement reduction of
+    bodies are the network's (``links``, one of :data:`cpm3prc.compliance.stage.LINKS`; default
+    :data:`cpm3prc.compliance.stage.DEFAULT_LINKS`, as :func:`cpm3prc.compliance.stage.analyse`).  This is the superelement reduction of
     the 3D model at the hinges (each hinge condensed to its two faces, the bodies to beam
     frames); docs/fe3d.md compares it with the full 3D model.  ``hinge_level`` as
-    :func:`hinge`.  Returns a :class:`cpm3prc.stage.StageResult` (hinge_model "fe3d_level<k>").
+    :func:`hinge`.  Returns a :class:`cpm3prc.compliance.stage.StageResult` (hinge_model "fe3d_level<k>").
     """
-    from . import stage as _stage
+    from ..compliance import stage as _stage
 
     links = _stage.DEFAULT_LINKS if links is None else links
     _stage._check_choice("links", links, _stage.LINKS)

@@ -1,6 +1,6 @@
 r"""The Section 7 problem for the optimisers users already have: pymoo, SciPy, pyswarms.
 
-Each adapter is a thin view of one :class:`~cpm3prc.problem.Problem`; none adds physics,
+Each adapter is a thin view of one :class:`~cpm3prc.design.problem.Problem`; none adds physics,
 and each is tested by driving the third-party optimiser only through it
 (tests/test_adapters.py: the result is feasible and within 0.5 % of the optimum cost).
 Variables are the problem's, ``x = [a, l1, t, r, w]`` in mm.
@@ -29,8 +29,8 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from . import _kernels as K
-from ._kernels import INEQUALITIES
+from .. import _kernels as K
+from .._kernels import INEQUALITIES
 
 if TYPE_CHECKING:  # Problem's methods (to_pymoo, ...) import this module: no import back at run time
     from .problem import Problem
@@ -38,7 +38,7 @@ if TYPE_CHECKING:  # Problem's methods (to_pymoo, ...) import this module: no im
 __all__ = ["to_pymoo", "pymoo_repair", "to_scipy", "ScipyProblem", "pyswarms_objective", "PyswarmsObjective",
            "expand", "INFEASIBLE_OFFSET"]
 
-#: Offset of infeasible designs in the Deb-rule objectives (as :data:`cpm3prc.optimize.INFEASIBLE_OFFSET`).
+#: Offset of infeasible designs in the Deb-rule objectives (as :data:`cpm3prc.design.optimize.INFEASIBLE_OFFSET`).
 INFEASIBLE_OFFSET = 1e3
 
 
@@ -71,7 +71,7 @@ def to_pymoo(problem: Problem, *, reduce: bool = False):
     """``problem`` as a pymoo Problem (single objective: Eq. 45).
 
     ``reduce=False``: 5 variables ``[a, l1, t, r, w]`` [mm], ``n_ieq_constr=5`` (G, columns
-    :data:`~cpm3prc.problem.INEQUALITIES`), ``n_eq_constr=1`` (H = l1 - a [mm]); give the
+    :data:`~cpm3prc.design.problem.INEQUALITIES`), ``n_eq_constr=1`` (H = l1 - a [mm]); give the
     algorithm ``repair=pymoo_repair(problem)``.  ``reduce=True``: 4 variables ``[a, t, r, w]``
     [mm] with l1 = a, no equality; :func:`expand` maps a result back.
     """

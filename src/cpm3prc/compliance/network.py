@@ -1,6 +1,6 @@
 r"""Linear compliance networks: rigid bodies joined by compliant joints with 6x6 stiffness.
 
-A small, general assembler used by :mod:`cpm3prc.stage` to build the compliance
+A small, general assembler used by :mod:`cpm3prc.compliance.stage` to build the compliance
 model of the whole 3-PRC stage from the 6x6 compliance of each notch hinge.
 
 Each rigid body ``b`` has six small-displacement coordinates
@@ -32,22 +32,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ParameterError
+from .._rigid import point_transform, skew
+from ..errors import ParameterError
 
-__all__ = ["Joint", "Network", "skew", "point_transform"]
-
-
-def skew(c) -> np.ndarray:
-    """Cross-product matrix [c]x with [c]x v = c x v."""
-    x, y, z = np.asarray(c, dtype=float)
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def point_transform(c) -> np.ndarray:
-    """T(c): body coordinates [theta; u] -> [rotation; translation of point c], shape (6, 6)."""
-    T = np.eye(6)
-    T[3:, :3] = -skew(c)
-    return T
+__all__ = ["Joint", "Network"]
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ Designs outside the model's domain (a field <= 0, t >= 2r, t/(2r) >= 0.7467 wher
 evaluated: their outputs are NaN and ``valid`` is False there, ``n_invalid``
 counts them.
 
-Outputs under ``problem`` (a :class:`~cpm3prc.problem.Problem`, default the
+Outputs under ``problem`` (a :class:`~cpm3prc.design.problem.Problem`, default the
 paper's Section 7 problem; its ``l2_rule`` decides l2):
 
 =================  ======  ==========================================================
@@ -36,7 +36,7 @@ name               unit    meaning
 ``stress_margin``  1       stress_ratio - 1: >= 0 where Eq. 24 holds
 ``sigma_need``     Pa      peak hinge stress at alpha_need, Eq. 22
 ``objective``      1       cost of Eq. 45 (as Problem.evaluate)
-``g_<name>``       1       each constraint of :data:`~cpm3prc.problem.CONSTRAINTS` (feasible where <= 0)
+``g_<name>``       1       each constraint of :data:`~cpm3prc.design.problem.CONSTRAINTS` (feasible where <= 0)
 =================  ======  ==========================================================
 
 Examples
@@ -59,10 +59,11 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import _chunks, _kernels, _validate
-from ._io import write_atomic
-from .errors import ParameterError
-from .params import CPMParameters
+from . import _chunks
+from .. import _kernels, _validate
+from .._io import write_atomic
+from ..errors import ParameterError
+from ..params import CPMParameters
 from .problem import CONSTRAINTS, Problem
 
 __all__ = ["OUTPUTS", "DEFAULT_OUTPUTS", "SweepResult", "grid", "sample"]
@@ -86,7 +87,7 @@ class SweepResult:
     outputs: dict  #: output name -> array of shape :attr:`shape` (NaN where not valid)
     valid: np.ndarray  #: True where the design is inside the model's domain and every output is finite
     units: dict = field(repr=False)  #: output name -> SI unit
-    #: reason -> number of invalid designs (:data:`cpm3prc._chunks.INVALID_REASONS`);
+    #: reason -> number of invalid designs (:data:`cpm3prc.design._chunks.INVALID_REASONS`);
     #: empty for a dask-backed result (the counts would need a pass of their own)
     invalid_reasons: dict = field(default_factory=dict)
 
@@ -181,7 +182,7 @@ class SweepResult:
 def _setup(base, problem, outputs, chunk_size):
     problem = Problem() if problem is None else problem
     if not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.problem.Problem, not {type(problem).__name__}")
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
     base = _validate.params(problem.base if base is None else base, "base")
     names = tuple(outputs)
     unknown = [n for n in names if n not in OUTPUTS]
@@ -334,7 +335,7 @@ def _import_dask():
         import dask.array  # noqa: F401
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(
-            "dask is needed for dask arrays in cpm3prc.sweep / cpm3prc.tolerance: "
+            "dask is needed for dask arrays in cpm3prc.design.sweep / cpm3prc.design.tolerance: "
             "pip install cpm3prc[dask]"
         ) from exc
     return dask

@@ -6,10 +6,10 @@ r"""One parametric solid model of the whole 3-PRC stage: the single source of it
 volumes, masses, centroids and inertia tensors are exact), every notch hinge
 (centre, working axis, t, r, w and the two bodies it joins), the PZT seats, the
 six fixing holes of Sec. 7.3, the platform and its reference point.  The
-compliance network (:mod:`cpm3prc.stage`), the geometric mass model
-(:func:`cpm3prc.dynamics.natural_frequencies` with ``mass_model="geometric"``),
-the mobility analysis (:mod:`cpm3prc.mobility`) and the CAD export
-(:mod:`cpm3prc.cad`) all read their dimensions from here.
+compliance network (:mod:`cpm3prc.compliance.stage`), the geometric mass model
+(:func:`cpm3prc.compliance.stage.modes`),
+the mobility analysis (:mod:`cpm3prc.compliance.mobility`) and the CAD export
+(:mod:`cpm3prc.solid.cad`) all read their dimensions from here.
 
 Layout of limb 1 (actuated along x; limbs 2 and 3 follow by the cyclic
 permutation x -> y -> z -> x of Fig. 5, so that the three actuation axes meet at
@@ -46,9 +46,10 @@ from typing import Any, Literal, Mapping, cast
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from . import _kernels
-from .errors import GeometryError, GeometryWarning, ParameterError
-from .params import CPMParameters
+from .. import _kernels
+from .._rigid import rigid_mass_matrix
+from ..errors import GeometryError, GeometryWarning, ParameterError
+from ..params import CPMParameters
 
 __all__ = [
     "Layout",
@@ -164,7 +165,7 @@ class Layout(BaseModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            from .params import _format_validation_error
+            from ..params import _format_validation_error
 
             raise ParameterError(_format_validation_error(type(self), exc)) from None
 
@@ -313,24 +314,14 @@ class Body:
 
     def mass_matrix(self) -> np.ndarray:
         """6x6 rigid-body mass matrix on the network coordinates [theta; u] of
-        :mod:`cpm3prc.network` (rotation, translation of the point at the origin):
+        :mod:`cpm3prc.compliance.network` (rotation, translation of the point at the origin):
         M = T(c)^T diag(J_c, m I) T(c), c the centroid [kg, kg m, kg m^2 blocks]."""
-        return _rigid_mass_matrix(self.mass, self.centroid, self.inertia)
+        return rigid_mass_matrix(self.mass, self.centroid, self.inertia)
 
 
 def _shift(d: np.ndarray) -> np.ndarray:
     """Parallel-axis term (|d|^2 I - d d^T) per unit mass [m^2]."""
     return float(d @ d) * np.eye(3) - np.outer(d, d)
-
-
-def _rigid_mass_matrix(m: float, c: np.ndarray, J: np.ndarray) -> np.ndarray:
-    from .network import point_transform
-
-    T = point_transform(c)
-    D = np.zeros((6, 6))
-    D[:3, :3] = J
-    D[3:, 3:] = m * np.eye(3)
-    return T.T @ D @ T
 
 
 def hinge_volume(t, r, w):
@@ -400,7 +391,7 @@ class Hinge:
         return self.centre + off, self.centre - off
 
     def frame(self) -> np.ndarray:
-        """Hinge axes as columns, as :mod:`cpm3prc.stage` orders them: x = working axis,
+        """Hinge axes as columns, as :mod:`cpm3prc.compliance.stage` orders them: x = working axis,
         y = across the notch, z = along the link."""
         return np.column_stack([self.axis, self.across, self.along])
 
@@ -657,7 +648,7 @@ def build(params: CPMParameters, layout: Layout | None = None, *, check: bool = 
         raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
     layout = Layout() if layout is None else layout
     if not isinstance(layout, Layout):
-        raise ParameterError(f"layout must be a cpm3prc.geometry.Layout, got {type(layout).__name__}")
+        raise ParameterError(f"layout must be a cpm3prc.solid.geometry.Layout, got {type(layout).__name__}")
     _lever_warning(params, layout)
     d = resolved_dimensions(params, layout)
     bodies: list[Body] = []
@@ -872,7 +863,7 @@ def effective_mass(params, layout: Layout | None = None):
     """
     layout = Layout() if layout is None else layout
     if not isinstance(layout, Layout):
-        raise ParameterError(f"layout must be a cpm3prc.geometry.Layout, got {type(layout).__name__}")
+        raise ParameterError(f"layout must be a cpm3prc.solid.geometry.Layout, got {type(layout).__name__}")
     p = params
     need = ("rho", "t", "r", "w", "a", "b", "l", "l1", "l2", "l3", "amplification")
     missing = [k for k in need if not hasattr(p, k)]
@@ -881,7 +872,7 @@ def effective_mass(params, layout: Layout | None = None):
             f"effective_mass needs a CPMParameters, or an object with the attributes {', '.join(need)} "
             f"(SI, floats or arrays); {type(p).__name__} has no {', '.join(missing)}")
     if not isinstance(p, CPMParameters):  # arrays: the same checks CPMParameters makes
-        from . import _validate as v
+        from .. import _validate as v
 
         for k in need:
             v.positive(k, getattr(p, k), "" if k == "amplification" else ("kg/m^3" if k == "rho" else "m"))

@@ -19,7 +19,7 @@ import types
 
 import numpy as np
 
-from . import _kernels as K
+from .. import _kernels as K
 
 _COMPILED = None
 
@@ -80,7 +80,7 @@ def _compile():
 
 def _paper_only(problem) -> None:
     if problem.model != "paper":
-        from .errors import ParameterError
+        from ..errors import ParameterError
 
         raise ParameterError(
             f"backend='numba' compiles model='paper' only, not model={problem.model!r}: use backend='numpy'"

@@ -1,9 +1,9 @@
 """CAD files of the stage for machining (optional extra ``[cad]``: gmsh + ezdxf).
 
 * :func:`export_step` -- the whole stage as a STEP solid (gmsh's OpenCASCADE
-  kernel, :mod:`cpm3prc._occ`), in millimetres.
+  kernel, :mod:`cpm3prc.solid._occ`), in millimetres.
 * :func:`export_dxf` -- one DXF drawing per planar plate of each limb
-  (:class:`~cpm3prc.geometry.Profile`, plates "P" and "A"), in millimetres: the
+  (:class:`~cpm3prc.solid.geometry.Profile`, plates "P" and "A"), in millimetres: the
   outline as closed LWPOLYLINEs whose notch segments are true circular arcs
   (bulge -1, a semicircle), so the file can go straight to wire EDM, and the
   fixing holes as CIRCLEs.
@@ -28,8 +28,8 @@ from typing import Any, Iterator, Literal
 
 import numpy as np
 
-from ._io import probe_writable, publish, temp_beside
-from .errors import CPMValueError, GeometryError
+from .._io import probe_writable, publish, temp_beside
+from ..errors import CPMValueError, GeometryError
 
 __all__ = ["export_step", "export_dxf", "profile_outline", "Loop", "read_step_volume", "dxf_area"]
 
@@ -106,7 +106,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
 
     Parameters
     ----------
-    geom : cpm3prc.geometry.StageGeometry
+    geom : cpm3prc.solid.geometry.StageGeometry
         The solid model (SI, [m]); written in mm.
     path : str or path-like
         The ``.step`` file to write (atomically: a temporary file in the same
@@ -224,7 +224,7 @@ def _cluster(values: list[float]) -> np.ndarray:
 
 
 def profile_outline(profile: Any) -> list[Loop]:
-    """The exact outline of a :class:`~cpm3prc.geometry.Profile`: the union of its
+    """The exact outline of a :class:`~cpm3prc.solid.geometry.Profile`: the union of its
     rectangles minus its semicircular notches, as closed loops (material on the left).
 
     The rectangles are rasterised on the grid of their own edge coordinates (exact for
@@ -371,7 +371,7 @@ def export_dxf(geom: Any, directory: str | os.PathLike) -> list[Path]:
 
     Parameters
     ----------
-    geom : cpm3prc.geometry.StageGeometry
+    geom : cpm3prc.solid.geometry.StageGeometry
         The solid model (SI, [m]).
     directory : str or path-like
         Created if missing (its parent must exist).  All files are first written to

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from . import dynamics
-from .errors import ConvergenceError
-from .params import CPMParameters
+from .. import dynamics
+from ..errors import ConvergenceError
+from ..params import CPMParameters
 from .problem import PUBLISHED_OPTIMUM, Problem
 
 __all__ = ["MassModelIdentification", "identify_mass_model", "TABLE1_FREQUENCY", "table2_on_active_set"]
@@ -97,7 +97,7 @@ def identify_mass_model(problem: Problem | None = None, table1: CPMParameters | 
     table1 : CPMParameters | None
         the Table 1 design (default :data:`cpm3prc.TABLE1`); its mass constants are ignored.
     """
-    from .presets import TABLE1
+    from ..presets import TABLE1
 
     problem = Problem() if problem is None else problem
     table1 = TABLE1 if table1 is None else table1
