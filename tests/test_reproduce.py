@@ -113,12 +113,43 @@ def test_validation_page_lists_every_row(table):
     block = page.split("<!-- reproduce:begin -->", 1)[1].split("<!-- reproduce:end -->", 1)[0]
     missing = [r.id for r in table if f"\n{r.id} " not in block]
     assert not missing, f"rerun scripts/update_validation.py: rows missing from docs/validation.md: {missing}"
-    # Values too, for the rows that do not depend on the PSO's trajectory (machine-specific).
+    # Values too, for the rows that do not depend on the PSO's trajectory (machine-specific), to
+    # PAGE_REL: the page prints six significant digits (half a unit of the sixth is <= 5e-6
+    # relative) and the network's eigenvalues move in the sixth digit between BLAS builds
+    # (45.1208 Hz printed, 45.1209 Hz computed on another machine).
     for r in table:
         if r.id.startswith(("table2_", "fig15_")):
             continue
         line = next(x for x in block.splitlines() if x.startswith(r.id + " "))
-        assert f" {r.model:.6g} " in line, f"rerun scripts/update_validation.py: {r.id} is {r.model:.6g} now: {line}"
+        printed = float(line.split("|")[2].split()[0])
+        assert printed == pytest.approx(r.model, rel=PAGE_REL), (
+            f"rerun scripts/update_validation.py: {r.id} is {r.model:.6g} now: {line}")
+
+
+#: Relative tolerance of docs/validation.md's six printed digits against a computed value.
+PAGE_REL = 1e-5
+#: Relative tolerance of a recorded reproduce row against today's: the same rows on another
+#: machine differ by ~1e-6 (BLAS builds; see PAGE_REL); the PSO rows follow a swarm whose
+#: trajectory amplifies the last bits, so they are held to their own match tolerance instead.
+RECORDED_REL = 1e-5
+
+
+def test_reproduce_table_equals_the_recorded_one(table):
+    """The reproduce table row by row against tests/data/reproduce_rows.json, recorded before the
+    design tool moved into its packages (issue 17): the same ids, quantities, paper values,
+    units and kinds in the same order, and the same model values."""
+    import json
+    from pathlib import Path
+
+    recorded = json.loads((Path(__file__).parent / "data" / "reproduce_rows.json").read_text())["rows"]
+    assert [r.id for r in table] == [r["id"] for r in recorded]
+    for r, old in zip(table, recorded):
+        for key in ("quantity", "where", "paper", "unit", "kind", "identified"):
+            assert getattr(r, key) == old[key], (r.id, key)
+        if r.id.startswith(("table2_", "fig15_")):
+            assert abs(r.model - old["model"]) <= old["tolerance"], r.id
+        else:
+            assert r.model == pytest.approx(old["model"], rel=RECORDED_REL), r.id
 
 
 def test_identified_row_is_marked_in_the_table(table):

@@ -118,7 +118,7 @@ def test_default_hinge_state_is_plane_strain_for_exact_hinges_and_stress_for_prb
 
 
 def test_bad_options():
-    with pytest.raises(ParameterError, match="hinge_model = 'fea' is not known"):
+    with pytest.raises(ParameterError, match="hinge_model = 'fea' is invalid"):
         analyse(TABLE1, "fea")
     with pytest.raises(ParameterError, match="links"):
         build_network(TABLE1, links="flexible")
@@ -174,7 +174,7 @@ def test_compliance_model_workspace_near_fea():
 
 from cpm3prc.solid import geometry as _geometry_mod  # noqa: E402
 from cpm3prc.solid.geometry import Body, Box  # noqa: E402
-from cpm3prc.compliance.stage import LINKS, _assemble, _body_frame, _hinge_stiffness, _solve_stage  # noqa: E402
+from cpm3prc.compliance.stage import LINKS, _assemble, _body_frame, hinge_stiffness, solve  # noqa: E402
 
 
 def _bar(lo, hi):
@@ -211,7 +211,7 @@ def test_frame_nodes_sit_at_hinge_projections_and_box_junctions():
     R-R hinges and at the junction with the top bar; the top bar at the two lever tips and the
     junction, which both boxes share; a lever arm keeps the three nodes of links='lever_beams'."""
     g = _geometry_mod.build(TABLE2_LEVER)
-    asm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
+    asm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
     d = g.dims
     m1 = asm.frames["limb0.m1"]
     assert m1.axes == (2, 0)  # the bar facing D along z, the top bar along x
@@ -221,7 +221,7 @@ def test_frame_nodes_sit_at_hinge_projections_and_box_junctions():
     assert m1.nodes[0][2] == m1.nodes[1][2] and len(m1.node_ids) == 5
     assert m1.attach["hinge:limb0.rr_hinge_upper_m1"] == m1.nodes[0][1]
     assert m1.attach["hinge:limb0.lever_tip_outer"] == m1.nodes[1][0]
-    arm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "lever_beams", None).frames
+    arm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "lever_beams", None).frames
     assert set(arm) == {f"limb{k}.arm_{s}" for k in range(3) for s in ("outer", "inner")}
     r = TABLE2_LEVER.r
     assert np.allclose(arm["limb0.arm_outer"].stations, [[d["zpiv"] + r, d["zin"]], [d["zin"], d["ztip"] - r]])
@@ -235,11 +235,11 @@ def test_frames_tend_to_rigid_links_as_the_bodies_stiffen(design):
     compliance (< 25 %) over 1e4, so 1e-3 bounds it with margin (measured <= 7e-5 for Table 2,
     1.2e-5 for Table 1); and ten times softer bodies are ten times farther (Table 2)."""
     g = _geometry_mod.build(design)
-    Kh = _hinge_stiffness(design, "exact_euler_bernoulli")
-    k_r, t_r, c_r = _solve_stage(g, Kh, "rigid")
+    Kh = hinge_stiffness(design, "exact_euler_bernoulli")
+    k_r, t_r, c_r = solve(g, Kh, "rigid")
     gaps = []
     for factor in (1e3, 1e4):
-        k, t, c = _solve_stage(g, Kh, "frames", body_modulus=design.E * factor)
+        k, t, c = solve(g, Kh, "frames", body_modulus=design.E * factor)
         gaps.append(np.max(np.abs(k / k_r - 1)))
         if factor == 1e4:
             assert np.allclose(k, k_r, rtol=1e-3)
@@ -275,7 +275,7 @@ def test_frame_masses_sum_to_the_solids():
     from cpm3prc._rigid import rigid_mass_matrix
 
     g = _geometry_mod.build(TABLE2_LEVER)
-    asm = _assemble(g, _hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
+    asm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
     M = asm.mass_matrix()
     n = asm.network.n_bodies
     S = np.vstack([np.eye(6)] * n)[6:]  # every node (not the ground, node 0) moving alike
@@ -295,7 +295,7 @@ def test_links_unknown_names_the_allowed_values():
     assert LINKS == ("rigid", "lever_beams", "frames")
     for call in (lambda: analyse(TABLE1, links="beams"), lambda: stage_modes(TABLE1, links="beams"),
                  lambda: build_network(TABLE1, links="beams")):
-        with pytest.raises(ParameterError, match="links = 'beams' is not known: use one of rigid, lever_beams, frames"):
+        with pytest.raises(ParameterError, match="links = 'beams' is invalid: allowed values are 'rigid', 'lever_beams', 'frames'"):
             call()
 
 

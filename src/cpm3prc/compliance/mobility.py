@@ -331,7 +331,7 @@ def compliance_check(params, *, length: float | None = None, layout=None,
             L = float("nan")
         if not (np.isfinite(L) and L > 0):
             raise ParameterError(f"length = {length!r} m is invalid: allowed range is finite and > 0 m")
-    Kh = stage._hinge_stiffness(params, hinge_model)
+    Kh = stage.hinge_stiffness(params, hinge_model)
     asm = stage._assemble(geom, Kh, stage.DEFAULT_LINKS, free_pzt="all")
     C = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
     S = np.diag([L, L, L, 1.0, 1.0, 1.0])

@@ -42,7 +42,9 @@ from typing import Literal, Mapping
 import numpy as np
 
 from . import hinges
+from .. import _validate as v
 from ..errors import GeometryWarning, ParameterError
+from ..solid import geometry as _g
 from ..solid.geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
 from .network import Joint, Network
 from ..params import CPMParameters
@@ -85,14 +87,9 @@ _EX, _EY, _EZ = np.eye(3)
 _RIGID = 1e4
 
 
-def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
-    if value not in allowed:
-        raise ParameterError(f"{name} = {value!r} is not known: use one of {', '.join(allowed)}")
-
-
 def _modulus(params: CPMParameters, state: str) -> float:
     """Young's modulus [Pa] for plane stress, or E/(1 - nu^2) for a wide hinge (plane strain)."""
-    _check_choice("hinge_state", state, ("plane_stress", "plane_strain"))
+    v.choice("hinge_state", state, ("plane_stress", "plane_strain"))
     return params.E if state == "plane_stress" else params.E / (1.0 - params.nu**2)
 
 
@@ -104,10 +101,10 @@ def _resolve_state(model: str, state: str | None) -> str:
     return "plane_stress" if model == "prb" else DEFAULT_HINGE_STATE
 
 
-def _hinge_stiffness(params: CPMParameters, model: str, state: str | None = None) -> np.ndarray:
+def hinge_stiffness(params: CPMParameters, model: str, state: str | None = None) -> np.ndarray:
     """6x6 stiffness of one hinge at its centre, ordered [rotation; translation] in the
     hinge frame (x: working axis, y: across the notch, z: along the hinge)."""
-    _check_choice("hinge_model", model, HINGE_MODELS)
+    v.choice("hinge_model", model, HINGE_MODELS)
     E = _modulus(params, _resolve_state(model, state))
     C = hinges.compliance_matrix("exact_euler_bernoulli", E, params.nu, params.t, params.r, params.w, at="centre")
     # hinges orders [ux, uy, uz, thx, thy, thz]; the network orders [rotation; translation].
@@ -135,8 +132,6 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
     across, L/(E A) along.  Raises :class:`~cpm3prc.errors.ParameterError` unless every
     length, E and 1 + nu are finite and > 0.
     """
-    from .. import _validate as v
-
     for name, value, unit in (("E", E, "Pa"), ("length", length, "m"), ("width", width, "m"),
                               ("depth", depth, "m"), ("1 + nu", 1.0 + nu, "")):
         v.positive(f"beam {name}", value, unit)
@@ -161,17 +156,13 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
 _TOL = 1e-9  #: [m] stations closer than this are one node; faces closer than this touch (as geometry's)
 
 
-def _is_arm(name: str) -> bool:
-    return name.rsplit(".", 1)[-1] in ("arm_outer", "arm_inner")
-
-
 def _framed_bodies(geom, links: str) -> set[str]:
     """Names of the bodies modelled as frames of beams: none (``"rigid"``), the lever arms
     (``"lever_beams"``), or every body but the platform (``"frames"``)."""
     if links == "frames":
         return {b.name for b in geom.bodies if b.kind != "platform"}
     if links == "lever_beams":
-        return {b.name for b in geom.bodies if _is_arm(b.name)}
+        return {b.name for b in geom.bodies if _g.is_lever_arm(b.name)}
     return set()
 
 
@@ -555,9 +546,9 @@ def build_network(
     """
     from ..solid import geometry
 
-    _check_choice("links", links, LINKS)
+    v.choice("links", links, LINKS)
     geom = geometry.build(params, layout)
-    asm = _assemble(geom, _hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
+    asm = _assemble(geom, hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
     return asm.network, asm.inputs, asm.contacts
 
 
@@ -643,10 +634,10 @@ def analyse(
     >>> round(float(prb.actuation_stiffness[1] / actuation_stiffness(TABLE1, "eq39")), 3)
     1.0
     """
-    _check_choice("links", links, LINKS)
-    geom = _geometry(params, layout, geometry, stacklevel=3)
-    Kh = _hinge_stiffness(geom.params, hinge_model, hinge_state)  # once: one warning, one computation
-    stiffness, transmission, compliance = _solve_stage(geom, Kh, links)
+    v.choice("links", links, LINKS)
+    geom = _g.resolve(params, layout, geometry, stacklevel=3)
+    Kh = hinge_stiffness(geom.params, hinge_model, hinge_state)  # once: one warning, one computation
+    stiffness, transmission, compliance = solve(geom, Kh, links)
     return StageResult(
         hinge_model=hinge_model,
         hinge_state=_resolve_state(hinge_model, hinge_state),
@@ -658,8 +649,8 @@ def analyse(
     )
 
 
-def _solve_stage(geom, Kh: np.ndarray, links: str, *, body_modulus: float | None = None):
-    """Actuation stiffness [N/m] (3,), transmission (6, 3) [-] and platform compliance (6, 6) of
+def solve(geom, Kh: np.ndarray, links: str, *, body_modulus: float | None = None):
+    """The network of a built stage: actuation stiffness [N/m] (3,), transmission (6, 3) [-] and platform compliance (6, 6) of
     the network of ``geom`` (hinge stiffness ``Kh``, ``links``; ``body_modulus`` [Pa] as
     :func:`_assemble`): each PZT in turn free and pushed by a unit force, the others springs."""
     stiffness = np.empty(3)
@@ -674,28 +665,6 @@ def _solve_stage(geom, Kh: np.ndarray, links: str, *, body_modulus: float | None
     asm = _assemble(geom, Kh, links, free_pzt=None, body_modulus=body_modulus)
     compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
     return stiffness, transmission, compliance
-
-
-def _geometry(params, layout, geometry, stacklevel: int = 3):
-    from ..solid import geometry as _g
-
-    if geometry is not None:
-        if not isinstance(geometry, _g.StageGeometry):
-            raise ParameterError(f"geometry must be a StageGeometry, got {type(geometry).__name__}")
-        if layout is not None:
-            raise ParameterError("give either layout or geometry, not both")
-        if params is not None and params != geometry.params:
-            raise ParameterError("geometry was built from other parameters than params: pass "
-                                 "geometry.build(params) or params=geometry.params")
-        return geometry
-    if not isinstance(params, CPMParameters):
-        raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", GeometryWarning)
-        geom = _g.build(params, layout)
-    for w in caught:  # re-issue at the caller of the public function
-        warnings.warn(w.message, w.category, stacklevel=stacklevel)
-    return geom
 
 
 def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
@@ -767,12 +736,12 @@ def modes(
     """
     import scipy.linalg
 
-    _check_choice("pzt", pzt, ("free", "spring"))
-    _check_choice("links", links, LINKS)
+    v.choice("pzt", pzt, ("free", "spring"))
+    v.choice("links", links, LINKS)
     if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
         raise ParameterError(f"n_modes = {n_modes!r} is invalid: allowed range is a whole number >= 1")
-    geom = _geometry(params, layout, geometry, stacklevel=3)
-    Kh = _hinge_stiffness(geom.params, hinge_model, hinge_state)
+    geom = _g.resolve(params, layout, geometry, stacklevel=3)
+    Kh = hinge_stiffness(geom.params, hinge_model, hinge_state)
     asm = _assemble(geom, Kh, links, free_pzt=None, pzt=pzt)
     K = asm.network.stiffness()[6:, 6:]
     M = asm.mass_matrix()[6:, 6:]

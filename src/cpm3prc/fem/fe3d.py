@@ -44,6 +44,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
+from ..solid import geometry as _geometry
 
 if TYPE_CHECKING:
     from ..compliance.stage import HingeState
@@ -1054,7 +1055,7 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
     its end faces' cells (:func:`hinge_divisions`), grading linearly to the body size over
     that distance; the lever arms at w/2 (they bend, :mod:`stage` models them as beams);
     a box of the hole diameter around each fixing hole at d/2; every other body at w."""
-    from ..compliance.stage import _is_arm
+    from ..solid.geometry import is_lever_arm
 
     p = geom.params
     s_body = p.w
@@ -1065,7 +1066,7 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
         bl = hg.blank
         boxes.append((bl.lo, bl.hi, min(div["end_size"], s_arm), s_body))
     for b in geom.bodies:
-        if _is_arm(b.name):
+        if is_lever_arm(b.name):
             for bx in b.boxes:
                 boxes.append((bx.lo, bx.hi, s_arm, 2.0 * s_arm))
     for hole in geom.holes:  # the clamped walls: a few elements around each hole
@@ -1089,14 +1090,14 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     from ..compliance import stage as _stage
 
-    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     s_body, boxes = _stage_sizes(geom, level)
     div = hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level])
     nh = len(geom.hinges)
     V = geom.volume
     Vh = sum(h.volume for h in geom.hinges)
-    arms = [b for b in geom.bodies if _stage._is_arm(b.name)]
+    arms = [b for b in geom.bodies if _geometry.is_lever_arm(b.name)]
     Va = sum(b.volume for b in arms)
     end_triangles = nh * 4 * div["n_t"] * div["n_w"]  # 2 end faces x n_t x n_w quads x 2
     tets_body = (_TETS_PER_V_S3 * (Va / (p.w / 2.0) ** 3 + max(V - Vh - Va, 0.0) / s_body**3)
@@ -1413,7 +1414,7 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     from ..compliance import stage as _stage
     from ..solid._occ import build_occ, gmsh_session
 
-    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
     s_body, boxes = _stage_sizes(geom, level)
     t0 = time.perf_counter()
     with gmsh_session("cpm3prc-fe3d") as gmsh:
@@ -1651,7 +1652,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     n_a = float(v.positive("n_a (safety factor)", n_a, ""))
     from ..compliance import stage as _stage
 
-    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     est = stage_size(p, level, geometry=geom)
     avail = available_memory()
@@ -1889,14 +1890,14 @@ def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: 
     from ..compliance import stage as _stage
 
     links = _stage.DEFAULT_LINKS if links is None else links
-    _stage._check_choice("links", links, _stage.LINKS)
-    geom = _stage._geometry(params, layout, geometry, stacklevel=3)
+    v.choice("links", links, _stage.LINKS)
+    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     h = hinge(p.E, p.nu, p.t, p.r, p.w, level=hinge_level)
     order = [3, 4, 5, 0, 1, 2]  # hinges' [u; theta] -> the network's [theta; u]
     Kh = np.linalg.inv(h.compliance)[np.ix_(order, order)]
     Kh = 0.5 * (Kh + Kh.T)
-    stiffness, transmission, compliance = _stage._solve_stage(geom, Kh, links)
+    stiffness, transmission, compliance = _stage.solve(geom, Kh, links)
     return _stage.StageResult(hinge_model=f"fe3d_level{hinge_level}", hinge_state="3d", links=links,
                               actuation_stiffness=stiffness, transmission=transmission,
                               platform_compliance=compliance, stroke=p.stroke)

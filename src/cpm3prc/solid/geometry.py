@@ -62,6 +62,8 @@ __all__ = [
     "StageGeometry",
     "Finding",
     "build",
+    "resolve",
+    "is_lever_arm",
     "effective_mass",
     "resolved_dimensions",
     "LAYOUT_SOURCES",
@@ -1055,3 +1057,41 @@ def _arms(g: StageGeometry) -> list[Finding]:
                                f"{name} = {length * 1e3:.4g} mm leaves {(length - 2 * p.r) * 1e3:.3g} mm of "
                                f"link between its two hinges of length 2r = {2 * p.r * 1e3:.3g} mm"))
     return out
+
+
+def resolve(params, layout=None, geometry=None, *, stacklevel: int = 3) -> "StageGeometry":
+    """The solid that a public function of the design tool works on: ``geometry`` as given
+    (checked against ``params``), else :func:`build` ``(params, layout)`` with its warnings
+    re-issued ``stacklevel`` frames up (at the caller of that public function).
+
+    Parameters
+    ----------
+    params : CPMParameters or None
+        The design (SI); may be None when ``geometry`` is given.
+    layout : Layout, optional
+        The layout rules of :func:`build`; not with ``geometry``.
+    geometry : StageGeometry, optional
+        A solid built already.
+    """
+    if geometry is not None:
+        if not isinstance(geometry, StageGeometry):
+            raise ParameterError(f"geometry must be a StageGeometry, got {type(geometry).__name__}")
+        if layout is not None:
+            raise ParameterError("give either layout or geometry, not both")
+        if params is not None and params != geometry.params:
+            raise ParameterError("geometry was built from other parameters than params: pass "
+                                 "geometry.build(params) or params=geometry.params")
+        return geometry
+    if not isinstance(params, CPMParameters):
+        raise ParameterError(f"params must be a CPMParameters, got {type(params).__name__}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", GeometryWarning)
+        geom = build(params, layout)
+    for w in caught:  # re-issue at the caller of the public function
+        warnings.warn(w.message, w.category, stacklevel=stacklevel)
+    return geom
+
+def is_lever_arm(name: str) -> bool:
+    """True for the lever arms' bodies (``"<limb>.arm_outer"``, ``"<limb>.arm_inner"``)."""
+    return name.rsplit(".", 1)[-1] in ("arm_outer", "arm_inner")
+
