@@ -23,6 +23,7 @@ import numpy as np
 from . import _kernels
 from . import _validate as v
 from .errors import FormulaValidityWarning
+from .paper import SAFETY_FACTOR
 from .params import CPMParameters
 
 __all__ = [
@@ -340,10 +341,10 @@ def stiffness_ratios(params: CPMParameters) -> tuple[float, float]:
 
 @v.takes_params
 @v.finite_output('alpha_max (allowable rotation)', 'rad')
-def allowable_rotation(params: CPMParameters, n_a: float = 1.25) -> float:
+def allowable_rotation(params: CPMParameters, n_a: float = SAFETY_FACTOR) -> float:
     """Largest hinge rotation with peak stress sigma_y / n_a, Eqs. 21-23 [rad].
 
-    ``n_a`` [-] is the safety factor (1.25 in Section 7).
+    ``n_a`` [-] is the safety factor (default 1.25, :data:`cpm3prc.paper.SAFETY_FACTOR`, Section 7).
     """
     return float(alpha_max(params.E, params.sigma_y, params.t, params.r, n_a))
 

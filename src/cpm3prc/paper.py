@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from .units import to_si
 
-__all__ = ["Number", "PUBLISHED", "TABLE2_OPTIMUM", "FIG15_COST", "get"]
+__all__ = ["Number", "PUBLISHED", "TABLE2_OPTIMUM", "FIG15_COST", "SAFETY_FACTOR", "get"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,10 @@ PUBLISHED: dict[str, Number] = {n.id: n for n in _NUMBERS}
 TABLE2_OPTIMUM: dict[str, float] = {k: PUBLISHED[f"table2_{k}"].value for k in ("a", "l1", "t", "r", "w")}
 #: The final global-best cost of Fig. 15 (Eq. 45, dimensionless in the paper's units).
 FIG15_COST: float = PUBLISHED["fig15_cost"].value
+#: The safety factor n_a [-] of the allowable rotation, Eq. 24, as Section 7.1 sets it: the
+#: default of :func:`cpm3prc.flexure.allowable_rotation`, the workspace limits, the design
+#: problem and the 3D FE's stress check.
+SAFETY_FACTOR: float = 1.25
 
 
 def get(id: str) -> Number:

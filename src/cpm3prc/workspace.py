@@ -22,6 +22,7 @@ from . import _validate as v
 from . import flexure
 from .errors import ParameterError
 from .kinematics import _others_sq, _outside_stroke
+from .paper import SAFETY_FACTOR
 from .params import CPMParameters
 
 __all__ = [
@@ -68,7 +69,7 @@ def _displacement(params: CPMParameters, displacement: str) -> float:
 @v.finite_output('minimum arm length (Eq. 24)', 'm')
 def min_arm_length(
     params: CPMParameters,
-    n_a: float = 1.25,
+    n_a: float = SAFETY_FACTOR,
     displacement: Literal["stroke", "output"] = "stroke",
 ) -> float:
     """Shortest arm length allowed by Eq. 24 [m].
@@ -76,7 +77,7 @@ def min_arm_length(
     Parameters
     ----------
     n_a : float
-        safety factor [-] (1.25 in Section 7).
+        safety factor [-] (default 1.25, :data:`cpm3prc.paper.SAFETY_FACTOR`, Section 7).
     displacement : Literal["stroke", "output"]
         ``"stroke"`` uses d = Q as the paper does; ``"output"`` uses
         d = A_p Q, the displacement the arms really turn through.
@@ -87,7 +88,7 @@ def min_arm_length(
 
 @v.takes_params
 @v.finite_output('elastic stroke limit', 'm')
-def elastic_stroke_limit(params: CPMParameters, n_a: float = 1.25) -> float:
+def elastic_stroke_limit(params: CPMParameters, n_a: float = SAFETY_FACTOR) -> float:
     """Largest output displacement [m] keeping every hinge within sigma_y / n_a (Eqs. 12-14, 22).
 
     The arm that turns most is the shortest of l, l1 and a.

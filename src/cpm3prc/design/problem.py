@@ -44,7 +44,7 @@ from .. import _kernels as K
 from .. import _validate as v
 from .. import dynamics, flexure, statics
 from ..errors import ParameterError
-from ..paper import FIG15_COST, TABLE2_OPTIMUM
+from ..paper import FIG15_COST, SAFETY_FACTOR, TABLE2_OPTIMUM
 from ..params import CPMParameters
 from ..units import FACTOR, MM
 
@@ -142,7 +142,7 @@ class Problem(BaseModel):
     eta: float = _f("compensation factor on the analytic stiffness and frequency", "1", 0.85, gt=0, le=1)
     f_ctrl: float = _f("control frequency f_ctrl", "Hz", 18.0, gt=0)
     f_max: float = _f("maximum sampling rate f_max of the controller", "Hz", 1000.0, gt=0)
-    n_a: float = _f("safety factor of Eq. 24", "1", 1.25, gt=0)
+    n_a: float = _f("safety factor of Eq. 24", "1", SAFETY_FACTOR, gt=0)
     a_min: float = _f("lower bound of a", "m", 60e-3, gt=0)
     a_max: float = _f("upper bound of a", "m", 160e-3, gt=0)
     l1_min: float = _f("lower bound of l1", "m", 60e-3, gt=0)

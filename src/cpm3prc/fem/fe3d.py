@@ -44,6 +44,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
+from ..paper import SAFETY_FACTOR
 from ..solid import geometry as _geometry
 
 if TYPE_CHECKING:
@@ -990,7 +991,7 @@ _NODES_PER_BODY_TET = 2.19
 #: 543468: 5.88 GiB; 945435: 10.94 GiB; the fit is within 0.3 % of each; benchmarks/fe3d.py).
 _LU_A, _LU_P = 2106.0, 1.129
 #: Default safety factor n_a of Eq. 24 (cpm3prc.design.problem.Problem.n_a).
-N_A = 1.25  # the safety factor of Sec. 7 (Eq. 24); the same default as cpm3prc.design.problem.Problem.n_a (a test checks)
+N_A = SAFETY_FACTOR  # the safety factor of Sec. 7 (Eq. 24), cpm3prc.paper.SAFETY_FACTOR
 
 
 def _bump_count(length: float, s_mid: float, s_end: float) -> tuple[int, float]:

@@ -31,16 +31,16 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
-from . import parasitic
-from .errors import ParameterError
-from .params import CPMParameters
-from .design.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from .. import parasitic
+from ..errors import ParameterError
+from ..params import CPMParameters
+from ..design.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from .design.optimize import OptimizationResult
-    from .reproduce import Row
+    from ..design.optimize import OptimizationResult
+    from ..reproduce import Row
 
 __all__ = [
     "FEA_PARASITIC_TABLE2",
@@ -214,7 +214,7 @@ def design_space(
     -------
     matplotlib.figure.Figure
     """
-    from .design.optimize import FEASIBILITY_TOL
+    from ..design.optimize import FEASIBILITY_TOL
 
     problem = Problem() if problem is None else problem
     lo, hi = problem.bounds_mm
@@ -315,7 +315,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     -------
     matplotlib.figure.Figure
     """
-    from .design.optimize import INFEASIBLE_OFFSET
+    from ..design.optimize import INFEASIBLE_OFFSET
 
     results = _check_results(results)
     fig = _figure(figsize=(9.6, 4.8))
@@ -478,7 +478,7 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
     known = set(next(iter(result.sensitivities.values()), {}))
     unknown = [o for o in outputs if o not in known]
     if unknown:
-        from .errors import ParameterError
+        from ..errors import ParameterError
 
         raise ParameterError(
             f"no sensitivity of {', '.join(map(repr, unknown))} in this study; available: {', '.join(sorted(known))}"
@@ -552,10 +552,10 @@ def write_figures(
         ``design_space.png``, ``convergence.png``, ``swarm_spread.png``,
         ``paper_vs_model.png``.
     """
-    from . import reproduce
-    from .presets import TABLE1, TABLE2
+    from .. import reproduce
+    from ..presets import TABLE1, TABLE2
 
-    from ._io import write_atomic
+    from .._io import write_atomic
 
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -603,7 +603,7 @@ _PZT_COLOUR = "#ff9f1c"
 
 def _pzt_box(geom, seat):
     """The piezo stack drawn as a square bar 0.8 w across, from its seat to m3 [m]."""
-    from .solid.geometry import Box
+    from ..solid.geometry import Box
 
     half = 0.4 * geom.params.w * (1.0 - np.abs(seat.axis))
     return Box(np.minimum(seat.seat, seat.contact) - half, np.maximum(seat.seat, seat.contact) + half)
@@ -644,7 +644,7 @@ def geometry(geom, ax=None, view: str = "three") -> "Figure":
     -------
     matplotlib.figure.Figure
     """
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     if view not in ("three", "iso"):
         raise ParameterError(f"view = {view!r} is invalid: allowed values are 'three', 'iso'")
