@@ -21,21 +21,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from . import _validate
 from .errors import ParameterError, UnitsWarning
+from .units import DISPLAY_UNITS, MM, TO_DISPLAY, UM
 
-__all__ = ["CPMParameters", "DISPLAY_UNITS"]
-
-#: Display unit of each unit family and its factor to SI: value_SI = value_display * factor.
-DISPLAY_UNITS: dict[str, tuple[str, float]] = {
-    "m": ("mm", 1e-3),
-    "Pa": ("GPa", 1e9),
-    "Pa_strength": ("MPa", 1e6),
-    "kg/m^3": ("g/cm^3", 1e3),
-    "m_stroke": ("um", 1e-6),
-    "m_resolution": ("nm", 1e-9),
-    "N/m": ("N/um", 1e6),
-    "1": ("", 1.0),
-}
-
+__all__ = ["CPMParameters"]
 
 _LENGTH = (1e-6, 10.0, "1 um .. 10 m: the models' products of lengths and E stay inside double precision")
 #: Declared domain of each field [SI]: (lowest, highest, why).  Values outside raise
@@ -241,7 +229,7 @@ class CPMParameters(BaseModel):
     def from_display_units(cls, **values: float) -> "CPMParameters":
         """Build a design from values in display units (mm, GPa, MPa, g/cm^3, um, nm, N/um).
 
-        These are the units of the paper's tables; see :data:`DISPLAY_UNITS`.  Each value
+        These are the units of the paper's tables; see :data:`cpm3prc.units.DISPLAY_UNITS`.  Each value
         is a real number (a unit-carrying object is converted to the display unit).
 
         Raises
@@ -273,16 +261,16 @@ class CPMParameters(BaseModel):
                     f"(pass {k}={float(arr) / factor:g}), or build CPMParameters({k}={float(arr)!r}) in SI")
             si[k] = x
         lengths = {k: values[k] for k in si if cls.display_unit(k)[0] == "mm"}
-        if len(lengths) >= 3 and max(si[k] for k in lengths) < 1e-6:
+        if len(lengths) >= 3 and max(si[k] for k in lengths) < UM:
             raise ParameterError(
                 "every length given is below 1 um in mm: "
                 + ", ".join(f"{k}={float(_validate.as_float(k, x, 'mm'))!r}" for k, x in lengths.items())
                 + " mm; these look like metres: from_display_units takes mm (e.g. a=120), "
                   "CPMParameters(...) takes metres")
-        if len(lengths) >= 3 and max(si[k] for k in lengths) < 1e-3:
+        if len(lengths) >= 3 and max(si[k] for k in lengths) < MM:
             warnings.warn(
                 "every length given is below 1 mm (largest "
-                f"{max(si[k] for k in lengths) * 1e3:g} mm): if these are metres, from_display_units takes mm",
+                f"{max(si[k] for k in lengths) * TO_DISPLAY['mm']:g} mm): if these are metres, from_display_units takes mm",
                 UnitsWarning, stacklevel=2)
         return cls(**si)
 
