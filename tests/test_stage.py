@@ -346,3 +346,85 @@ def test_state_space_of_the_network_has_coupling():
     res = stage.analyse(TABLE2_LEVER)
     G = control.dcgain(stage.state_space(TABLE2_LEVER, inputs="pzt_force"))
     assert np.allclose(G, np.diag(res.amplification / res.actuation_stiffness), rtol=1e-9)
+
+
+# --- the network's numbers, recorded before its coordinates became [u; theta] -------------------
+
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from cpm3prc import TABLE2_LEVER as _LEVER  # noqa: E402
+from cpm3prc._rigid import MOTIONS  # noqa: E402
+from cpm3prc.compliance import mobility  # noqa: E402
+
+#: tests/data/network_motions.json: every six-motion row or column keyed by its motion's name, so
+#: that the comparison does not depend on the order of the network's coordinates; recorded on
+#: main before the order changed from [theta; u] to [u; theta] (issue 17).
+RECORDED = json.loads((Path(__file__).parent / "data" / "network_motions.json").read_text())
+RECORDED_DESIGNS = {"table1": TABLE1, "table2_lever": _LEVER}
+RTOL = 1e-12  #: relative to the largest entry of each compared array
+
+
+def _same(got, recorded):
+    recorded = np.asarray(recorded, dtype=float)
+    np.testing.assert_allclose(got, recorded, rtol=RTOL, atol=RTOL * np.abs(recorded).max())
+
+
+@pytest.mark.filterwarnings("ignore::cpm3prc.errors.FormulaValidityWarning")
+@pytest.mark.parametrize("key", sorted(RECORDED["analyse"]))
+def test_network_results_are_those_recorded_before_the_order_changed(key):
+    """Actuation stiffness, amplification, transmission, platform compliance and the parasitic
+    motion of 2 designs x 2 hinge models x 3 link models, to 1e-12 of the recorded values."""
+    design, model, links = key.split("/")
+    rec = RECORDED["analyse"][key]
+    res = analyse(RECORDED_DESIGNS[design], model, links=links)
+    _same(res.actuation_stiffness, rec["actuation_stiffness"])
+    _same(res.amplification, rec["amplification"])
+    _same(res.transmission, [rec["transmission"][m] for m in MOTIONS])
+    _same(res.platform_compliance, [[rec["platform_compliance"][a][b] for b in MOTIONS] for a in MOTIONS])
+    par = res.parasitic_at_full_stroke(1)
+    assert set(par) == set(MOTIONS)
+    _same([par[m] for m in MOTIONS], [rec["parasitic"][m] for m in MOTIONS])
+
+
+@pytest.mark.parametrize("key", sorted(RECORDED["modes"]))
+def test_network_modes_are_those_recorded_before_the_order_changed(key):
+    """Frequencies, mode kinds and moving mass as recorded; the platform's mode shapes too, compared
+    per group of equal frequencies as S S^T (a degenerate group's shapes are any basis of it)."""
+    design, links, pzt = key.split("/")
+    rec = RECORDED["modes"][key]
+    m = stage_modes(RECORDED_DESIGNS[design], len(rec["frequencies"]), links=links, pzt=pzt)
+    _same(m.frequencies, rec["frequencies"])
+    assert list(m.kinds) == rec["kinds"]
+    assert m.total_mass == pytest.approx(rec["total_mass"], rel=RTOL)
+    shapes = np.array([rec["shapes"][name] for name in MOTIONS])
+    f = np.asarray(rec["frequencies"])
+    k = 0
+    while k < len(f):
+        g = [j for j in range(k, len(f)) if abs(f[j] - f[k]) <= 1e-9 * f[k]]
+        _same(m.shapes[:, g] @ m.shapes[:, g].T, shapes[:, g] @ shapes[:, g].T)
+        k = g[-1] + 1
+
+
+@pytest.mark.parametrize("design", sorted(RECORDED_DESIGNS))
+def test_mobility_verdicts_are_those_recorded_before_the_order_changed(design):
+    d = RECORDED_DESIGNS[design]
+    for reading in mobility.READINGS:
+        rec = RECORDED["mobility"][f"{design}/{reading}"]
+        res = mobility.analyse(d, reading)
+        assert (res.dof, list(res.kinds), res.pure_translations, res.actuated_locked_dof, res.summary()) == (
+            rec["dof"], rec["kinds"], rec["pure_translations"], rec["actuated_locked_dof"], rec["summary"])
+        assert [t.shape[1] for t in res.limb_twists] == rec["limb_twists"]
+        assert [w.shape[1] for w in res.limb_wrenches] == rec["limb_wrenches"]
+    rec = RECORDED["mobility"][f"{design}/c_joint"]
+    c = mobility.c_joint_equivalence(d)
+    assert (c["equal"], c["prpr_equals_prc"]) == (rec["equal"], rec["prpr_equals_prc"])
+    _same(c["axis"], rec["axis"])
+    _same(c["p_direction"], rec["p_direction"])
+    check, rec = mobility.compliance_check(d), RECORDED["compliance_check"][design]
+    assert set(check) == set(rec)
+    for key, value in rec.items():
+        if isinstance(value, bool):
+            assert check[key] is value, key
+        else:
+            _same(check[key], value)

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["skew", "point_transform", "rigid_mass_matrix"]
+__all__ = ["MOTIONS", "skew", "point_transform", "rigid_mass_matrix"]
+
+#: The six body coordinates, in order: every label of a six-motion vector reads this tuple.
+MOTIONS = ("theta_x", "theta_y", "theta_z", "u_x", "u_y", "u_z")
 
 
 def skew(c) -> np.ndarray:

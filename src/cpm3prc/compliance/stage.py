@@ -43,6 +43,7 @@ import numpy as np
 
 from . import hinges
 from .. import _validate as v
+from .._rigid import MOTIONS
 from ..errors import GeometryWarning, ParameterError
 from ..solid import geometry as _g
 from ..solid.geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
@@ -581,8 +582,7 @@ class StageResult:
         Translations [m], rotations [rad].
         """
         q = self.transmission[:, limb] * self.stroke
-        names = ("theta_x", "theta_y", "theta_z", "u_x", "u_y", "u_z")
-        return dict(zip(names, (float(v) for v in q)))
+        return dict(zip(MOTIONS, (float(v) for v in q)))
 
 
 def analyse(
@@ -673,7 +673,6 @@ def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
     Within a group of close frequencies (within 5 %) the names are given greedily without
     repetition, largest component first: the modes of a (nearly) degenerate group mix the
     axes arbitrarily, and any rotation of an exactly degenerate group is a mode too."""
-    names = ("theta_x", "theta_y", "theta_z", "u_x", "u_y", "u_z")
     scale = np.array([L, L, L, 1.0, 1.0, 1.0])
     kinds = ["internal"] * len(freqs)
     k = 0
@@ -687,7 +686,7 @@ def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
         used: set[int] = set()
         for j, axis in sorted(((j, a) for j in moving for a in range(6)), key=lambda ja: -comps[ja[0]][ja[1]]):
             if kinds[j] == "internal" and axis not in used:
-                kinds[j] = names[axis]
+                kinds[j] = MOTIONS[axis]
                 used.add(axis)
         k = group[-1] + 1
     return tuple(kinds)
