@@ -1,0 +1,123 @@
+"""The PSO reproduces runs recorded before its three loops became one engine, bit for bit.
+
+tests/data/pso_runs.json was written by this file's recorder on main at d8b73ba (the three
+loops: pyswarms' operators, the lean single-swarm loop and the lockstep multi-swarm driver)::
+
+    python tests/test_optimize_recorded.py   # rewrites tests/data/pso_runs.json
+
+Each case is a public call (optimize, optimize_many, solve_slsqp) on the numpy and numba
+backends and both models; its record is every field of each result (``as_dict`` without the
+problem: x, cost, g, active, stop reason, the whole convergence history ...) and the number of
+designs the PSO evaluated.  Floats are compared with ``==``: a seeded run is deterministic on
+one machine, and a changed operation order would move the trajectory.  (A machine whose numpy
+or LLVM computes cos, sqrt or arctan differently would need a new record; the recorder is here.)
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+DATA = Path(__file__).parent / "data" / "pso_runs.json"
+
+
+def _interrupt_at_50(it, best):
+    if it == 50:
+        raise KeyboardInterrupt
+
+
+def _cases():
+    """name -> a call returning one result or a list of them (imported late: numba is optional)."""
+    from cpm3prc.design.optimize import PSOSettings, optimize, optimize_many, solve_slsqp
+    from cpm3prc.design.problem import Problem
+
+    early = PSOSettings(max_iter=400, window=40, tol=1e-4)
+    return {
+        "optimize_seed1": lambda: optimize(seed=1, progress=False),
+        "optimize_seed7_early_stop": lambda: optimize(seed=7, settings=early, progress=False),
+        "optimize_seed0_interrupted": lambda: optimize(seed=0, callback=_interrupt_at_50, progress=False),
+        "optimize_seed1_polish": lambda: optimize(seed=1, polish=True, progress=False),
+        "optimize_many_seeds012": lambda: optimize_many(seeds=[0, 1, 2]),
+        "optimize_many_early_stop": lambda: optimize_many(seeds=[3, 7], settings=early),
+        "optimize_geometric_seed1": lambda: optimize(Problem(model="geometric"), seed=1,
+                                                     settings=PSOSettings(max_iter=300), progress=False),
+        "optimize_numba_seed1": lambda: optimize(seed=1, backend="numba", progress=False),
+        "optimize_many_numba": lambda: optimize_many(seeds=[0, 2], settings=early, backend="numba"),
+        "slsqp_3_starts": lambda: solve_slsqp(starts=3, seed=0),
+        "slsqp_geometric_2_starts": lambda: solve_slsqp(Problem(model="geometric"), starts=2, seed=4),
+    }
+
+
+class _Counter:
+    """Counts the designs the PSO's cost functions see (Problem.unit_fitness, _fast.unit_fitness)."""
+
+    def __init__(self, patch):
+        from cpm3prc.design import _fast
+        from cpm3prc.design.problem import Problem
+
+        self.n = 0
+        for owner, name in ((Problem, "unit_fitness"), (_fast, "unit_fitness")):
+            patch(owner, name, self._wrap(getattr(owner, name)))
+
+    def _wrap(self, make):
+        def counted_make(*args, **kwargs):
+            cost = make(*args, **kwargs)
+
+            def counted(U):
+                self.n += len(U)
+                return cost(U)
+
+            return counted
+
+        return counted_make
+
+
+def _record(call, patch) -> dict:
+    counter = _Counter(patch)
+    out = call()
+    results = out if isinstance(out, list) else [out]
+    runs = []
+    for r in results:
+        d = r.as_dict()
+        d.pop("problem")
+        runs.append(d)
+    return {"runs": runs, "n_evaluations": counter.n}
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    return json.loads(DATA.read_text())
+
+
+@pytest.mark.parametrize("name", list(_cases()))
+def test_run_is_bit_identical_to_the_record(name, recorded, monkeypatch):
+    got = _record(_cases()[name], monkeypatch.setattr)
+    want = recorded[name]
+    assert got["n_evaluations"] == want["n_evaluations"]
+    assert len(got["runs"]) == len(want["runs"])
+    for g, w in zip(got["runs"], want["runs"]):
+        assert g == w  # every float with ==: x, cost, g, max_violation, each entry of history
+
+
+def _main() -> None:  # the recorder
+    undo = []
+
+    def patch(owner, name, value):
+        undo.append((owner, name, getattr(owner, name)))
+        setattr(owner, name, value)
+
+    data = {}
+    for name, call in _cases().items():
+        data[name] = _record(call, patch)
+        for owner, attr, value in reversed(undo):
+            setattr(owner, attr, value)
+        undo.clear()
+        print(name, data[name]["n_evaluations"], file=sys.stderr)
+    DATA.write_text(json.dumps(data) + "\n")
+
+
+if __name__ == "__main__":
+    _main()
