@@ -2,7 +2,7 @@
 
     python benchmarks/cad.py
 
-Targets: ``geometry.build`` (with its check) + mass properties of every body
+Targets: ``solid.build`` (with its check) + mass properties of every body
 <= 50 ms per design, without gmsh; STEP export <= 10 s.  Each row prints the
 measured seconds and the ratio measured / target (< 1 meets the target).  The
 geometry row is the best of several builds (it is fast and the machine is
@@ -15,15 +15,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from cpm3prc import TABLE1, TABLE2
-from cpm3prc.solid import geometry
+from cpm3prc import TABLE1, TABLE2_LEVER, solid
 
 TARGET_BUILD = 0.050  # [s] per design, build + mass properties
 TARGET_STEP = 10.0  # [s]
 
 
 def build_and_mass(params) -> float:
-    g = geometry.build(params)
+    g = solid.build(params)
     total = g.mass + g.moving_mass
     for b in g.bodies:
         total += float(b.mass_matrix()[0, 0]) + float(b.inertia[0, 0])
@@ -36,16 +35,16 @@ def report(what: str, seconds: float, target: float) -> None:
 
 
 def main() -> int:
-    designs = {"TABLE1": TABLE1, "TABLE2 (l2 = l1/2)": TABLE2.replace(l2=TABLE2.l1 / 2)}
+    designs = {"TABLE1": TABLE1, "TABLE2_LEVER (l2 = l1/2)": TABLE2_LEVER}
     for name, p in designs.items():
         build_and_mass(p)  # warm-up (imports, caches)
         best = min(_timed(lambda: build_and_mass(p)) for _ in range(20))
-        report(f"geometry.build + mass properties, {name}", best, TARGET_BUILD)
+        report(f"solid.build + mass properties, {name}", best, TARGET_BUILD)
     from cpm3prc.solid import cad
 
     with tempfile.TemporaryDirectory() as d:
         for name, p in designs.items():
-            g = geometry.build(p)
+            g = solid.build(p)
             for solids in ("fused", "fragmented"):
                 t = _timed(lambda: cad.export_step(g, Path(d) / "stage.step", solids=solids))
                 report(f"export_step ({solids}), {name}", t, TARGET_STEP)

@@ -233,7 +233,7 @@ def solvers():
     warnings.simplefilter("ignore")
     P = _designs()["table2"]
     solid = fe3d.stage_mesh(P, 0)
-    geom = __import__("cpm3prc.solid.geometry", fromlist=["build"]).build(P)
+    geom = __import__("cpm3prc.solid", fromlist=["build"]).build(P)
     model = fe3d._stage_model(geom, solid, mass=False)
     B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
     rows = []

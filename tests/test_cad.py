@@ -8,16 +8,15 @@ import gmsh  # noqa: F401  (the [cad] extra; a missing extra must fail, not skip
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2
-from cpm3prc.solid import geometry
+from cpm3prc import TABLE1, TABLE2_LEVER, solid
 from cpm3prc.solid._occ import build_occ, gmsh_session
 
-DESIGNS = {"table1": TABLE1, "table2_l2_half": TABLE2.replace(l2=TABLE2.l1 / 2)}
+DESIGNS = {"table1": TABLE1, "table2_lever": TABLE2_LEVER}
 
 
 @pytest.fixture(scope="module", params=sorted(DESIGNS))
 def geom(request):
-    return geometry.build(DESIGNS[request.param])
+    return solid.build(DESIGNS[request.param])
 
 
 def _boundary(g, vols):
@@ -47,7 +46,7 @@ def test_occ_fragment_gives_conforming_shared_faces(geom):
 
 
 def test_occ_tags_for_clamping_and_actuation():
-    geom = geometry.build(TABLE1)
+    geom = solid.build(TABLE1)
     with gmsh_session() as g:
         occ = build_occ(geom)
         assert occ.platform_volumes == occ.body_volumes["platform"]
@@ -111,7 +110,7 @@ def test_step_bad_path_is_refused_before_work(tmp_path, monkeypatch, case):
 
     monkeypatch.setattr(occ_mod, "build_occ", no_work)
     with pytest.raises(CPMValueError, match="STEP"):
-        cad.export_step(geometry.build(TABLE1), path)
+        cad.export_step(solid.build(TABLE1), path)
 
 
 def test_step_failure_leaves_no_partial_file(tmp_path, monkeypatch):
@@ -125,7 +124,7 @@ def test_step_failure_leaves_no_partial_file(tmp_path, monkeypatch):
 
     monkeypatch.setattr(gmsh, "write", broken_write)
     with pytest.raises(RuntimeError, match="disk full"):
-        cad.export_step(geometry.build(DESIGNS["table2_l2_half"]), target, solids="fragmented")
+        cad.export_step(solid.build(DESIGNS["table2_lever"]), target, solids="fragmented")
     assert target.read_text() == "old contents"  # the old file is intact
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stage.step"]
     assert not gmsh.isInitialized()
@@ -133,7 +132,7 @@ def test_step_failure_leaves_no_partial_file(tmp_path, monkeypatch):
 
 def test_step_unknown_solids_option(tmp_path):
     with pytest.raises(CPMValueError, match="solids"):
-        cad.export_step(geometry.build(TABLE1), tmp_path / "s.step", solids="glued")
+        cad.export_step(solid.build(TABLE1), tmp_path / "s.step", solids="glued")
 
 
 # --- DXF ----------------------------------------------------------------------------
@@ -175,7 +174,7 @@ def test_dxf_area_is_independent_of_the_writer(tmp_path):
     accuracy), so dxf_area's exact arc formula is not checking itself."""
     from ezdxf import path as ezpath
 
-    geom = geometry.build(DESIGNS["table2_l2_half"])
+    geom = solid.build(DESIGNS["table2_lever"])
     f = cad.export_dxf(geom, tmp_path)[1]  # an "A" plate: holes and inner voids
     msp = ezdxf.readfile(f).modelspace()
     total = 0.0
@@ -190,7 +189,7 @@ def test_dxf_area_is_independent_of_the_writer(tmp_path):
 
 
 def test_profile_outline_loops_have_material_on_the_left():
-    geom = geometry.build(TABLE1)
+    geom = solid.build(TABLE1)
     for prof in geom.profiles:
         loops = cad.profile_outline(prof)
         outer = max(loops, key=lambda L: abs(L.area))
@@ -202,7 +201,7 @@ def test_profile_outline_loops_have_material_on_the_left():
 def test_notch_off_the_outline_is_a_geometry_error():
     from dataclasses import replace
 
-    prof = geometry.build(TABLE1).profiles[0]
+    prof = solid.build(TABLE1).profiles[0]
     u0, u1, v0, v1 = prof.rects[0]
     bad = replace(prof, notches=prof.notches + ((0.5 * (u0 + u1), 0.5 * (v0 + v1), 1e-4),))
     with pytest.raises(GeometryError, match="notch"):
@@ -211,7 +210,7 @@ def test_notch_off_the_outline_is_a_geometry_error():
 
 def test_dxf_bad_directory_is_refused_and_failure_writes_nothing(tmp_path, monkeypatch):
     (tmp_path / "afile").write_text("x")
-    geom = geometry.build(TABLE1)
+    geom = solid.build(TABLE1)
     for bad in (tmp_path / "afile", tmp_path / "missing" / "deeper"):
         with pytest.raises(CPMValueError, match="DXF"):
             cad.export_dxf(geom, bad)
@@ -243,8 +242,8 @@ def test_plot_geometry_three_views_label_the_main_dimensions():
     from cpm3prc import plot
     from matplotlib.patches import Rectangle, Wedge
 
-    p = DESIGNS["table2_l2_half"]
-    geom = geometry.build(p)
+    p = DESIGNS["table2_lever"]
+    geom = solid.build(p)
     fig = plot.geometry(geom)
     titles = [a.get_title() for a in fig.axes]
     assert any("top view" in t for t in titles) and any("front view" in t for t in titles)
@@ -273,7 +272,7 @@ def test_plot_geometry_iso_and_given_axes_and_bad_view():
     from cpm3prc.errors import ParameterError
     from matplotlib.figure import Figure
 
-    geom = geometry.build(TABLE1)
+    geom = solid.build(TABLE1)
     fig = plot.geometry(geom, view="iso")
     assert len(fig.axes) == 1 and "isometric" in fig.axes[0].get_title()
     assert len(fig.axes[0].patches) >= 3 * (sum(len(b.boxes) for b in geom.bodies) + len(geom.hinges))
@@ -316,7 +315,7 @@ def test_cli_cad_writes_and_verifies_step_and_dxf(tmp_path, capsys):
                            "--solids", "fragmented", "--json"], capsys)
     assert code == 0, err
     data = json.loads(out)
-    geom = geometry.build(TABLE1)
+    geom = solid.build(TABLE1)
     assert data["volume_m3"] == pytest.approx(geom.volume, rel=1e-12)
     # fragmented: one solid per body box and per hinge, the union's volume still geom.volume
     assert data["step"]["n_solids"] == len(geom.hinges) + sum(len(b.boxes) for b in geom.bodies)
@@ -345,7 +344,7 @@ def test_cli_cad_design_file_and_missing_run(design_file, tmp_path, capsys):
 @pytest.mark.parametrize("option", ["--step", "--dxf"])
 def test_cli_cad_unwritable_output_is_refused_before_work(tmp_path, capsys, monkeypatch, option):
     (tmp_path / "afile").write_text("x")
-    monkeypatch.setattr(geometry, "build", lambda *a, **k: pytest.fail("built before the path check"))
+    monkeypatch.setattr(solid, "build", lambda *a, **k: pytest.fail("built before the path check"))
     bad = str(tmp_path / "afile" / "out") if option == "--step" else str(tmp_path / "afile")
     code, out, err = _cli(["cad", "--design", "table2", option, bad, "--json"], capsys)
     assert code == 2
@@ -364,7 +363,7 @@ def test_cli_cad_interfering_geometry_is_a_geometry_error(design_file, tmp_path,
     from cpm3prc.design.optimize import read_design
 
     with pytest.raises(GeometryError) as exc_info, pytest.warns(GeometryWarning, match="l1/l2"):
-        geometry.build(read_design(bad, run=0))
+        solid.build(read_design(bad, run=0))
     code, out, err = _cli(["cad", "--design-file", str(bad), "--run", "0", "--step", str(tmp_path / "s.step"),
                            "--json"], capsys)
     assert code == 2

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cpm3prc import TABLE1
-from cpm3prc.solid import geometry
+from cpm3prc import solid
 from cpm3prc.compliance import stage
 from conftest import run_cli
 from cpm3prc.cli import main
@@ -18,7 +18,7 @@ def test_stage_json_matches_the_api(capsys):
     res = stage.analyse(TABLE1)
     assert np.allclose(out["actuation_stiffness_N_per_m"], res.actuation_stiffness, rtol=1e-12)
     assert np.allclose(out["frequencies_Hz"], stage.modes(TABLE1).frequencies, rtol=1e-12)
-    assert out["mass_kg"] == pytest.approx(geometry.build(TABLE1).mass)
+    assert out["mass_kg"] == pytest.approx(solid.build(TABLE1).mass)
     assert out["mobility_dof"] == 3 and out["mobility_kinds"] == ["3 translations"]
     assert set(out["parasitic_at_full_stroke"]) == {"theta_x_rad", "theta_y_rad", "theta_z_rad",
                                                    "u_x_m", "u_y_m", "u_z_m"}

@@ -1,4 +1,4 @@
-"""The parametric solid model of the stage (cpm3prc.solid.geometry)."""
+"""The parametric solid model of the stage (cpm3prc.solid: layout, parts, construction, mass, checks)."""
 
 import math
 import warnings
@@ -7,12 +7,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2, GeometryWarning, ParameterError, dynamics, statics
+from cpm3prc import TABLE1, TABLE2, TABLE2_LEVER, GeometryWarning, ParameterError, dynamics, statics
 from cpm3prc.compliance import stage
 from cpm3prc.errors import GeometryError
-from cpm3prc.solid.geometry import LAYOUT_SOURCES, Box, Layout, build, effective_mass
+from cpm3prc.solid import LAYOUT_SOURCES, Box, Layout, build, stage_effective_mass
 
-TABLE2_LEVER = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)
 DESIGNS = [TABLE1, TABLE2_LEVER]
 IDS = ["TABLE1", "TABLE2 l2=l1/A_p"]
 
@@ -108,7 +107,7 @@ def test_inertia_of_a_body_with_a_hole_against_a_fine_sum():
     dv = np.prod((box.hi - box.lo) / n)
     Pk = P[keep]
     m = base.rho * dv * len(Pk)
-    from cpm3prc.solid.geometry import Body
+    from cpm3prc.solid import Body
     single = Body("t", "ground", 0, (box,), base.rho, (hole,))
     assert single.mass == pytest.approx(m, rel=2e-3)
     c = Pk.mean(axis=0)
@@ -179,14 +178,14 @@ def test_effective_mass_uses_the_lever_as_built():
     and matches the network's modes in the PRB limit as for A_p."""
     layout = Layout(lever="params")
     with pytest.warns(GeometryWarning):
-        M = effective_mass(TABLE2, layout)
+        M = stage_effective_mass(TABLE2, layout)
         K = stage.analyse(TABLE2, "prb", links="rigid", layout=layout).actuation_stiffness[1]
         f_net = stage.modes(TABLE2, 1, hinge_model="prb", links="rigid", layout=layout).frequencies[0]
     assert np.sqrt(K / M) / (2 * np.pi) == pytest.approx(f_net, rel=5e-3)
-    with pytest.raises(ParameterError, match="effective_mass needs a CPMParameters"):
-        effective_mass({"a": 1.0})
+    with pytest.raises(ParameterError, match="stage_effective_mass needs a CPMParameters"):
+        stage_effective_mass({"a": 1.0})
     with pytest.raises(ParameterError, match="layout must be"):
-        effective_mass(TABLE1, {"clearance": 1e-3})
+        stage_effective_mass(TABLE1, {"clearance": 1e-3})
 
 
 def test_arm_shorter_than_its_stroke_is_found():
@@ -204,7 +203,7 @@ def test_layout_fields_validate_and_say_where_they_come_from():
         Layout(clearance=-1.0)
     with pytest.raises(ParameterError, match=r"unknown field\(s\) 'depth' for Layout"):
         Layout(depth=1.0)
-    with pytest.raises(ParameterError, match="layout must be a cpm3prc.solid.geometry.Layout"):
+    with pytest.raises(ParameterError, match="layout must be a cpm3prc.solid.Layout"):
         build(TABLE1, {"clearance": 1e-3})
     with pytest.raises(ParameterError, match="params must be a CPMParameters"):
         build({"a": 0.1})
@@ -245,7 +244,7 @@ def test_vectorised_effective_mass_matches_the_network_modes_in_the_prb_limit():
     """Eq. 38 completed from the solids = the network's modal analysis with PRB hinges and rigid
     links (the same kinetic energy), to 0.5 %."""
     for design in DESIGNS:
-        M = effective_mass(design)
+        M = stage_effective_mass(design)
         f = np.sqrt(statics.actuation_stiffness(design, "eq39") / M) / (2 * np.pi)
         modes = stage.modes(design, 3, hinge_model="prb", links="rigid")
         assert modes.frequencies == pytest.approx(np.full(3, f), rel=5e-3)
@@ -257,10 +256,10 @@ def test_vectorised_effective_mass_broadcasts():
     ns = SimpleNamespace(**{k: getattr(TABLE2_LEVER, k) for k in fields})
     ns.a = a
     ns.l1 = a
-    M = effective_mass(ns)
+    M = stage_effective_mass(ns)
     assert M.shape == (3,)
     for k in range(3):
-        assert M[k] == pytest.approx(effective_mass(TABLE2_LEVER.replace(a=a[k], l1=a[k], l2=a[k] / 2)), rel=1e-12)
+        assert M[k] == pytest.approx(stage_effective_mass(TABLE2_LEVER.replace(a=a[k], l1=a[k], l2=a[k] / 2)), rel=1e-12)
 
 
 def test_geometric_masses_are_plausible_and_lighter_than_identified():
@@ -268,8 +267,8 @@ def test_geometric_masses_are_plausible_and_lighter_than_identified():
     masses came from 123 mm-deep legs)."""
     g1, g2 = build(TABLE1), build(TABLE2_LEVER)
     assert 1.0 < g1.mass < 10.0 and 0.3 < g2.mass < 5.0
-    assert effective_mass(TABLE1) < dynamics.mass_matrix(TABLE1)[0, 0]
-    assert effective_mass(TABLE2_LEVER) < dynamics.mass_matrix(TABLE2)[0, 0]
+    assert stage_effective_mass(TABLE1) < dynamics.mass_matrix(TABLE1)[0, 0]
+    assert stage_effective_mass(TABLE2_LEVER) < dynamics.mass_matrix(TABLE2)[0, 0]
 
 
 def test_docs_tabulate_every_layout_field():

@@ -88,7 +88,7 @@ MODULES, EVERY, TOP = _graph()
 
 
 def test_the_graph_sees_the_package():
-    assert {"design.problem", "_kernels", "design.optimize", "statics", "solid.geometry"} <= set(MODULES)
+    assert {"design.problem", "_kernels", "design.optimize", "statics", "solid.construction"} <= set(MODULES)
     assert "_kernels" in EVERY["statics"] and "design.problem" in EVERY["design.optimize"]
     assert {layer(m) for m in MODULES} == set(range(len(LAYERS)))
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from cpm3prc import TABLE1, TABLE2, ParameterError
+from cpm3prc import TABLE1, TABLE2_LEVER, ParameterError
 from cpm3prc.compliance import mobility
-from cpm3prc.solid.geometry import build
+from cpm3prc.solid import build
 
 
 def test_reciprocal_product_of_basic_screws():
@@ -29,7 +29,7 @@ def test_two_parallel_revolutes_span_a_rotation_and_a_translation():
     assert np.linalg.matrix_rank(np.column_stack([S, ty]), tol=1e-9) == 2  # a - b is a translation along y
 
 
-@pytest.mark.parametrize("design", [TABLE1, TABLE2.replace(l2=TABLE2.l1 / 2)], ids=["TABLE1", "TABLE2"])
+@pytest.mark.parametrize("design", [TABLE1, TABLE2_LEVER], ids=["TABLE1", "TABLE2_LEVER"])
 def test_each_parallelogram_is_a_p_joint_along_the_expected_axis(design):
     g = build(design)
     for limb in range(3):
@@ -101,6 +101,6 @@ def test_bad_limb_and_layout():
         with pytest.raises(ParameterError, match="limb = .* is invalid: allowed values are 0, 1, 2"):
             mobility.limb_twists(g, limb)
     with pytest.raises(ParameterError, match="already has its layout"):
-        from cpm3prc.solid.geometry import Layout
+        from cpm3prc.solid import Layout
 
         mobility.analyse(g, layout=Layout())

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cpm3prc import ParameterError, TABLE2, dynamics
-from cpm3prc.solid import geometry
+from cpm3prc import solid
 from cpm3prc.compliance import hinges
 from cpm3prc.design.problem import MODELS, Problem
 
@@ -32,7 +32,7 @@ def test_geometric_model_uses_the_geometry_and_exact_hinges():
         c = hinges.compliance("exact_euler_bernoulli", d.E, d.nu, d.t, d.r, d.w)
         k = 1.0 / float(c["thx_Mx"])
         K = k * (4 * d.amplification**2 / d.l**2 + 5 / d.l2**2 + 4 * d.amplification**2 / d.a**2)  # Eq. 39
-        M = float(geometry.effective_mass(d))
+        M = float(solid.stage_effective_mass(d))
         assert fm == pytest.approx(np.sqrt(K / M) / (2 * np.pi), rel=1e-12)
 
 

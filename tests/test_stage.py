@@ -49,8 +49,6 @@ def test_network_bad_input():
         net.add(Joint(0, 1, np.zeros(3), np.eye(3), np.ones((3, 3))))
 
 
-TABLE2_LEVER = TABLE2.replace(l2=TABLE2.l1 / TABLE2.amplification)
-
 
 @pytest.mark.parametrize("design", [TABLE1, TABLE2_LEVER], ids=["TABLE1", "TABLE2 l2=l1/A_p"])
 def test_prb_limit_reproduces_eq39(design):
@@ -86,7 +84,7 @@ def test_lever_follows_amplification_and_warns_when_params_l2_disagrees():
 
 
 def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
-    from cpm3prc.solid.geometry import Layout
+    from cpm3prc.solid import Layout
 
     with pytest.warns(GeometryWarning, match=r"amplifies by l1/l2 = 5, not by A_p = 2"):
         res = analyse(TABLE2, "prb", links="rigid", layout=Layout(lever="params"))
@@ -172,8 +170,8 @@ def test_compliance_model_workspace_near_fea():
 
 # --- bodies as frames of beams (links="frames") ------------------------------------------------
 
-from cpm3prc.solid import geometry as _geometry_mod  # noqa: E402
-from cpm3prc.solid.geometry import Body, Box  # noqa: E402
+from cpm3prc import solid  # noqa: E402
+from cpm3prc.solid import Body, Box  # noqa: E402
 from cpm3prc.compliance.stage import LINKS, _assemble, _body_frame, hinge_stiffness, solve  # noqa: E402
 
 
@@ -210,7 +208,7 @@ def test_frame_nodes_sit_at_hinge_projections_and_box_junctions():
     """Table 2's output block m1 (a C-frame of two boxes): its bar facing D has nodes at the two
     R-R hinges and at the junction with the top bar; the top bar at the two lever tips and the
     junction, which both boxes share; a lever arm keeps the three nodes of links='lever_beams'."""
-    g = _geometry_mod.build(TABLE2_LEVER)
+    g = solid.build(TABLE2_LEVER)
     asm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
     d = g.dims
     m1 = asm.frames["limb0.m1"]
@@ -234,7 +232,7 @@ def test_frames_tend_to_rigid_links_as_the_bodies_stiffen(design):
     their holes become the ground) to first order in 1/factor: the bodies' share of the
     compliance (< 25 %) over 1e4, so 1e-3 bounds it with margin (measured <= 7e-5 for Table 2,
     1.2e-5 for Table 1); and ten times softer bodies are ten times farther (Table 2)."""
-    g = _geometry_mod.build(design)
+    g = solid.build(design)
     Kh = hinge_stiffness(design, "exact_euler_bernoulli")
     k_r, t_r, c_r = solve(g, Kh, "rigid")
     gaps = []
@@ -274,7 +272,7 @@ def test_frame_masses_sum_to_the_solids():
     theirs); and modes() keeps the moving mass of links='lever_beams'."""
     from cpm3prc._rigid import rigid_mass_matrix
 
-    g = _geometry_mod.build(TABLE2_LEVER)
+    g = solid.build(TABLE2_LEVER)
     asm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
     M = asm.mass_matrix()
     n = asm.network.n_bodies
@@ -353,7 +351,6 @@ def test_state_space_of_the_network_has_coupling():
 import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from cpm3prc import TABLE2_LEVER as _LEVER  # noqa: E402
 from cpm3prc._rigid import MOTIONS  # noqa: E402
 from cpm3prc.compliance import mobility  # noqa: E402
 
@@ -361,7 +358,7 @@ from cpm3prc.compliance import mobility  # noqa: E402
 #: that the comparison does not depend on the order of the network's coordinates; recorded on
 #: main before the order changed from [theta; u] to [u; theta] (issue 17).
 RECORDED = json.loads((Path(__file__).parent / "data" / "network_motions.json").read_text())
-RECORDED_DESIGNS = {"table1": TABLE1, "table2_lever": _LEVER}
+RECORDED_DESIGNS = {"table1": TABLE1, "table2_lever": TABLE2_LEVER}
 RTOL = 1e-12  #: relative to the largest entry of each compared array
 
 

@@ -51,7 +51,7 @@ class UnreachablePositionError(CPMValueError):
 
 class GeometryError(CPMValueError):
     """A stage geometry is physically wrong: parts overlap, a notch does not fit its body,
-    a wall is too thin or an arm is shorter than its stroke (:mod:`cpm3prc.solid.geometry`)."""
+    a wall is too thin or an arm is shorter than its stroke (:mod:`cpm3prc.solid.checks`)."""
 
 
 class ConvergenceError(RuntimeError):

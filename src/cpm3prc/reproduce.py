@@ -271,13 +271,13 @@ def _compliance_model() -> list[Row]:
 
 
 def _geometric() -> list[Row]:
-    """The parametric geometry (cpm3prc.solid.geometry): masses with no identified constant, the
+    """The parametric geometry (cpm3prc.solid): masses with no identified constant, the
     modes of the network with them, and the screw-theory mobility of Sec. 4.1."""
-    from .solid import geometry
+    from . import solid
     from .compliance import mobility, stage
 
     lever2 = TABLE2_LEVER
-    g1, g2 = geometry.build(TABLE1), geometry.build(lever2)
+    g1, g2 = solid.build(TABLE1), solid.build(lever2)
     f1 = stage.modes(TABLE1, 6, geometry=g1)
     f2 = stage.modes(lever2, 6, geometry=g2)
     how = "network stiffness (exact hinges in plane strain, every body but the platform a frame of beams, PZTs free) with the solids' 6-DOF masses"
@@ -292,10 +292,10 @@ def _geometric() -> list[Row]:
              f"{how}, l2 = l1/A_p; modes 1-6: " + ", ".join(f"{x:.1f}" for x in f2.frequencies)),
         _row("geo_table1_mass", "Total stage mass, Table 1 (Ti), parametric geometry", "Table 1", None,
              g1.mass, "kg", "fea", f"moving {g1.moving_mass:.3f} kg; identified effective mass "
-             f"{dynamics.mass_matrix(TABLE1)[0, 0]:.2f} kg, geometric {geometry.effective_mass(TABLE1):.2f} kg"),
+             f"{dynamics.mass_matrix(TABLE1)[0, 0]:.2f} kg, geometric {solid.stage_effective_mass(TABLE1):.2f} kg"),
         _row("geo_table2_mass", "Total stage mass, Table 2 (Al), parametric geometry", "Table 2", None,
              g2.mass, "kg", "fea", f"moving {g2.moving_mass:.3f} kg; identified effective mass "
-             f"{dynamics.mass_matrix(TABLE2)[0, 0]:.2f} kg, geometric {geometry.effective_mass(lever2):.2f} kg"),
+             f"{dynamics.mass_matrix(TABLE2)[0, 0]:.2f} kg, geometric {solid.stage_effective_mass(lever2):.2f} kg"),
         # the model value counts only pure translations: 3 rotations would not "match" 3 translations
         _row("sec41_mobility", "Platform DOF by screw theory (3 translations)", "Sec. 4.1", P("sec41_mobility"),
              mob.dof if mob.pure_translations else 0, "DOF", "analytic",

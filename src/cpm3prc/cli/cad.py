@@ -1,6 +1,6 @@
 """``cpm3prc cad``: CAD files of a design for machining (STEP solid, DXF plates for wire EDM).
 
-The design's parametric solid (:func:`cpm3prc.solid.geometry.build`) is written as a STEP
+The design's parametric solid (:func:`cpm3prc.solid.build`) is written as a STEP
 file (mm, one fused solid; ``--solids fragmented`` for one solid per part) and as
 one DXF drawing per planar plate of each limb (mm; notches as true arcs, fixing
 holes as circles), see :mod:`cpm3prc.solid.cad` and docs/cad.md.  Both outputs are
@@ -82,11 +82,11 @@ def run(args: argparse.Namespace) -> int:
         import ezdxf  # noqa: F401
     except ImportError as exc:
         raise C.UsageError(f"cpm3prc cad needs the [cad] extra: pip install 'cpm3prc[cad]' ({exc})") from None
-    from ..solid import geometry
+    from .. import solid
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        geom = geometry.build(design)  # GeometryError (a CPMValueError) -> exit 2 with its message
+        geom = solid.build(design)  # GeometryError (a CPMValueError) -> exit 2 with its message
     notes = [str(w.message) for w in caught]
     for note in notes:
         print(f"cpm3prc cad: warning: {note}", file=sys.stderr)

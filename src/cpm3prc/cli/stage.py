@@ -1,6 +1,6 @@
 """``cpm3prc stage``: the compliance network of the whole stage, its modes and its mobility.
 
-Builds the design's parametric solid (:func:`cpm3prc.solid.geometry.build`) and reports what
+Builds the design's parametric solid (:func:`cpm3prc.solid.build`) and reports what
 :mod:`cpm3prc.compliance.stage` and :mod:`cpm3prc.compliance.mobility` compute on it: the actuation
 stiffness and amplification of each PZT, the parasitic motion at full stroke, the
 lowest six natural frequencies with the solids' masses, the total and moving mass,
@@ -53,13 +53,13 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..solid import geometry
+    from .. import solid
     from ..compliance import mobility, stage
 
     design, label = C.load_design(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        geom = geometry.build(design)
+        geom = solid.build(design)
         opts = dict(hinge_state=args.hinge_state, links=args.links)
         res = stage.analyse(design, args.hinge_model, geometry=geom, **opts)
         modes = stage.modes(design, 6, hinge_model=args.hinge_model, geometry=geom, **opts)
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         "frequencies_Hz": modes.frequencies.tolist(),
         "mode_kinds": list(modes.kinds),
         "mass_kg": geom.mass, "moving_mass_kg": geom.moving_mass,
-        "effective_mass_kg": float(geometry.effective_mass(design)),
+        "effective_mass_kg": float(solid.stage_effective_mass(design)),
         "mobility_dof": mob.dof, "mobility_kinds": list(mob.kinds),
         "warnings": notes,
     }

@@ -1,6 +1,6 @@
 r"""Screw-theory mobility of the 3-PRC CPM (Sec. 4.1; the analysis the paper cites as ref. [16]).
 
-Every notch hinge of the geometry (:mod:`cpm3prc.solid.geometry`) is a revolute joint
+Every notch hinge of the geometry (:mod:`cpm3prc.solid`) is a revolute joint
 about its working axis through its centre.  A unit twist is written
 :math:`\$ = [\omega;\ v]`, with :math:`v` the velocity of the body point at the
 origin (the platform's reference point P), so a revolute joint of axis
@@ -130,11 +130,11 @@ def reciprocal_complement(twists) -> np.ndarray:
 
 def _geometry_of(params_or_geometry, layout=None):
     """A StageGeometry from a design (built with ``layout``) or as given (then no layout)."""
-    from ..solid import geometry
+    from .. import solid
 
     if isinstance(params_or_geometry, CPMParameters):
-        return geometry.build(params_or_geometry, layout)
-    if isinstance(params_or_geometry, geometry.StageGeometry):
+        return solid.build(params_or_geometry, layout)
+    if isinstance(params_or_geometry, solid.StageGeometry):
         if layout is not None:
             raise ParameterError("a StageGeometry already has its layout: give layout only with a CPMParameters")
         return params_or_geometry
@@ -166,7 +166,7 @@ def parallelogram_twists(geom, limb: int, legs: tuple[str, str]) -> np.ndarray:
 
 
 def limb_twists(geom, limb: int, reading: str = "parallelograms", *, actuated_free: bool = True) -> dict:
-    """The twist system of limb ``limb`` (0, 1, 2) of a :class:`~cpm3prc.solid.geometry.StageGeometry`.
+    """The twist system of limb ``limb`` (0, 1, 2) of a :class:`~cpm3prc.solid.StageGeometry`.
 
     ``reading``: ``"parallelograms"`` or ``"prpr"`` (see the module docstring).
     ``actuated_free``: include the actuated P joint (mobility); False locks it.

@@ -15,7 +15,7 @@ stroke -- the counterparts of the paper's ANSYS results (Sec. 3.2, 5.2, 7.3,
 Figs. 10 and 17).
 
 Geometry: every position, axis and link section comes from the parametric solid
-of :mod:`cpm3prc.solid.geometry` (``geometry.build(params, layout)``; its dimensions
+of :mod:`cpm3prc.solid` (``solid.build(params, layout)``; its dimensions
 and their sources are in docs/theory/geometry.md).  Each notch hinge of the solid
 is a joint at its centre in its own frame; each rigid body is a network body (the
 three fixing blocks are the ground, the platform is body 1); with ``links="frames"``
@@ -41,14 +41,13 @@ from typing import Literal, Mapping
 
 import numpy as np
 
-from . import hinges
 from .. import _validate as v
-from .._rigid import MOTIONS
+from .. import solid
+from .._rigid import MOTIONS, rigid_mass_matrix
 from ..errors import GeometryWarning, ParameterError
-from ..solid import geometry as _g
-from ..solid.geometry import CYCLE as _CYCLE  # limb 1 -> limb 2 -> limb 3
-from .network import Joint, Network
 from ..params import CPMParameters
+from . import hinges
+from .network import Joint, Network
 
 __all__ = ["StageResult", "ModalResult", "Assembly", "BodyFrame", "analyse", "modes", "state_space", "build_network", "ASSUMPTIONS",
            "HINGE_MODELS", "LINKS", "DEFAULT_LINKS"]
@@ -70,7 +69,7 @@ DEFAULT_LINKS: Links = "frames"
 
 #: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
 ASSUMPTIONS = {
-    "geometry": "every hinge position, axis and link section from cpm3prc.solid.geometry.build(params, layout)",
+    "geometry": "every hinge position, axis and link section from cpm3prc.solid.build(params, layout)",
     "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.compliance.hinges), or Eq. 27 alone ('prb')",
     "links": "rigid bodies (links='rigid'); the lever arms as beams of the arm section ('lever_beams'); or "
     "every body but the platform as a frame of beams along its boxes, nodes at the hinges' projections and "
@@ -163,7 +162,7 @@ def _framed_bodies(geom, links: str) -> set[str]:
     if links == "frames":
         return {b.name for b in geom.bodies if b.kind != "platform"}
     if links == "lever_beams":
-        return {b.name for b in geom.bodies if _g.is_lever_arm(b.name)}
+        return {b.name for b in geom.bodies if solid.is_lever_arm(b.name)}
     return set()
 
 
@@ -180,7 +179,7 @@ def _point_box(body, point: np.ndarray) -> int:
 
 def _hinge_box(body, hinge) -> int:
     """Index of the box of ``body`` whose face carries ``hinge``'s blank: the largest contact
-    area, as :meth:`cpm3prc.solid.geometry.StageGeometry.check` measures a notch's fit; else the box
+    area, as :meth:`cpm3prc.solid.StageGeometry.check` measures a notch's fit; else the box
     nearest to the hinge's centre."""
     blank = hinge.blank
     along = np.abs(hinge.along)
@@ -227,7 +226,7 @@ class BodyFrame:
     """
 
     body: str
-    boxes: tuple  #: the body's boxes (cpm3prc.solid.geometry.Box)
+    boxes: tuple  #: the body's boxes (cpm3prc.solid.Box)
     axes: tuple[int, ...]
     stations: tuple[tuple[float, ...], ...]
     nodes: tuple[tuple[int, ...], ...]
@@ -279,9 +278,6 @@ class BodyFrame:
         stations gives half of its rigid mass matrix to each end node; the overhangs beyond the
         end stations go whole to the nearest node.  Density ``rho`` [kg/m^3]; the body's holes
         are the caller's (they sit on nodes)."""
-        from .._rigid import rigid_mass_matrix
-        from ..solid.geometry import Box
-
         if not (np.isfinite(rho) and rho > 0):
             raise ParameterError(f"rho = {rho!r} kg/m^3 is invalid: allowed range is finite and > 0 kg/m^3")
         out = []
@@ -296,7 +292,7 @@ class BodyFrame:
                     continue
                 lo, hi = np.array(bx.lo, dtype=float), np.array(bx.hi, dtype=float)
                 lo[k], hi[k] = s0, s1
-                piece = Box(lo, hi)
+                piece = solid.Box(lo, hi)
                 m = rho * piece.volume
                 Mb = rigid_mass_matrix(m, piece.centre, piece.inertia(m))
                 for n in who:
@@ -383,7 +379,7 @@ def _components(n: int, junctions) -> int:
 
 
 class Assembly:
-    """The network of a :class:`~cpm3prc.solid.geometry.StageGeometry` and how its nodes map
+    """The network of a :class:`~cpm3prc.solid.StageGeometry` and how its nodes map
     back to the solids: ``node`` (rigid body name -> network body index; the fixing blocks
     are node 0 unless they are frames, the platform is node 1), ``frames`` (body name ->
     :class:`BodyFrame` for the bodies modelled as beams), ``inputs`` (each limb's input-block
@@ -418,16 +414,13 @@ class Assembly:
         """Global 6n x 6n rigid-body mass matrix on the network's coordinates [kg, kg m, kg m^2].
 
         Each rigid body contributes its exact 6x6 mass matrix (boxes, holes;
-        :meth:`cpm3prc.solid.geometry.Body.mass_matrix`); a body modelled as a frame shares each box
+        :meth:`cpm3prc.solid.Body.mass_matrix`); a body modelled as a frame shares each box
         among its nodes (:meth:`BodyFrame.masses`: half of each piece between two nodes to
         each, overhangs to the nearest node) and its holes' (negative) mass at their nodes;
         each hinge gives half its mass, as a point mass at its centre, to the node it attaches
         to on each body it joins.  Node 0 (the ground) is fixed and carries no mass.  On a rigid
         motion of a whole frame its nodes' blocks sum to the body's own mass matrix.
         """
-        from .._rigid import rigid_mass_matrix
-        from ..solid.geometry import Body
-
         g = self.geometry
         n = self.network.n_bodies
         M = np.zeros((6 * n, 6 * n))
@@ -442,7 +435,7 @@ class Assembly:
                     add(node, Mb)
                 for hole in b.holes:  # a body of the hole alone: its (negative) mass matrix
                     add(self.node_of(b.name, f"hole:{hole.name}"),
-                        Body(hole.name, b.kind, b.limb, (), b.rho, (hole,)).mass_matrix())
+                        solid.Body(hole.name, b.kind, b.limb, (), b.rho, (hole,)).mass_matrix())
             elif b.kind != "ground":
                 add(self.node[b.name], b.mass_matrix())
         for h in g.hinges:
@@ -514,7 +507,7 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
     for seat in geom.pzt:
         free = pzt == "free" or free_pzt == seat.limb or free_pzt == "all"
         k_axial = 0.0 if free else p.k_pzt
-        R = np.linalg.matrix_power(_CYCLE, seat.limb)
+        R = np.linalg.matrix_power(solid.CYCLE, seat.limb)
         # axis: K_PZT; out of the lever's plane and in rotation: held by the preloaded stack's
         # end fixture (rigid); in the lever's plane, across the axis: free, because the input
         # hinge sits beside the arm and moves by theta (ad/2 + r) across the axis to first order
@@ -536,7 +529,7 @@ def build_network(
     free_pzt: int | None = None,
     layout=None,
 ) -> tuple[Network, list[int], list[np.ndarray]]:
-    """Assemble the stage from its geometry (:func:`cpm3prc.solid.geometry.build`; body 0: the
+    """Assemble the stage from its geometry (:func:`cpm3prc.solid.build`; body 0: the
     ground -- the fixing blocks themselves with ``links="rigid"`` or ``"lever_beams"``, what
     their frames are clamped to at the fixing holes with ``"frames"``; body 1: the platform).
 
@@ -545,10 +538,8 @@ def build_network(
     :data:`LINKS` (see :func:`analyse`).  Returns the network, the input-block node of
     each limb, and each PZT's contact point [m].
     """
-    from ..solid import geometry
-
     v.choice("links", links, LINKS)
-    geom = geometry.build(params, layout)
+    geom = solid.build(params, layout)
     asm = _assemble(geom, hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
     return asm.network, asm.inputs, asm.contacts
 
@@ -601,7 +592,7 @@ def analyse(
     params : CPMParameters
         The design (SI): the hinge t, r, w [m], E [Pa], nu [-], k_pzt [N/m], stroke [m].
         Every position, axis and link section comes from
-        :func:`cpm3prc.solid.geometry.build` ``(params, layout)``.
+        :func:`cpm3prc.solid.build` ``(params, layout)``.
     hinge_model : str
         ``"exact_euler_bernoulli"`` (default; full 6x6 compliance of
         :mod:`cpm3prc.compliance.hinges`) or ``"prb"`` (only the working-axis compliance of
@@ -621,9 +612,9 @@ def analyse(
         docs/theory/stage.md), ``"lever_beams"`` (only the amplifier's
         lever arms as such beams between their hinges; every other link rigid) or
         ``"rigid"`` (the PRB assumption).
-    layout : cpm3prc.solid.geometry.Layout, optional
+    layout : cpm3prc.solid.Layout, optional
         The dimensions the paper does not give (default ``Layout()``).
-    geometry : cpm3prc.solid.geometry.StageGeometry, optional
+    geometry : cpm3prc.solid.StageGeometry, optional
         A geometry already built (then ``layout`` must be None).
 
     Examples
@@ -635,7 +626,7 @@ def analyse(
     1.0
     """
     v.choice("links", links, LINKS)
-    geom = _g.resolve(params, layout, geometry, stacklevel=3)
+    geom = solid.resolve(params, layout, geometry, stacklevel=3)
     Kh = hinge_stiffness(geom.params, hinge_model, hinge_state)  # once: one warning, one computation
     stiffness, transmission, compliance = solve(geom, Kh, links)
     return StageResult(
@@ -739,7 +730,7 @@ def modes(
     v.choice("links", links, LINKS)
     if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
         raise ParameterError(f"n_modes = {n_modes!r} is invalid: allowed range is a whole number >= 1")
-    geom = _g.resolve(params, layout, geometry, stacklevel=3)
+    geom = solid.resolve(params, layout, geometry, stacklevel=3)
     Kh = hinge_stiffness(geom.params, hinge_model, hinge_state)
     asm = _assemble(geom, Kh, links, free_pzt=None, pzt=pzt)
     K = asm.network.stiffness()[6:, 6:]
@@ -768,7 +759,7 @@ def state_space(params: CPMParameters, zeta: float | None = None, inputs: str = 
 
     :func:`cpm3prc.dynamics.state_space` (Eq. 37 with modal damping) with the compliance
     network's actuation stiffness (:func:`analyse`) and the solid's effective mass
-    (:func:`cpm3prc.solid.geometry.effective_mass`), so that stiffness and mass describe one
+    (:func:`cpm3prc.solid.stage_effective_mass`), so that stiffness and mass describe one
     stage.  The output is the network's amplification along each axis; with ``coupling=True``
     it is the platform's translation per unit input of each PZT (the transmission), with its
     cross-coupling.
@@ -788,12 +779,11 @@ def state_space(params: CPMParameters, zeta: float | None = None, inputs: str = 
         Passed to :func:`analyse` (``hinge_model``, ``links`` ...).
     """
     from .. import dynamics
-    from ..solid import geometry
 
     if not isinstance(coupling, (bool, np.bool_)):
         raise ParameterError(f"coupling = {coupling!r} must be True or False")
     res = analyse(params, **options)  # the geometry's warnings (e.g. l2 not used) reach the caller
-    mass = float(geometry.effective_mass(params))
+    mass = float(solid.stage_effective_mass(params))
     if coupling:
         T = res.transmission[3:6, :]
         out = T * np.sign(np.diag(T))[None, :]

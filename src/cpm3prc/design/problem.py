@@ -475,14 +475,14 @@ class Problem(BaseModel):
 
 def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
     """Effective mass M [kg] of designs (lengths in m) from the parametric geometry:
-    :func:`cpm3prc.solid.geometry.effective_mass` (Eq. 38 completed, for any A_p, no identified
+    :func:`cpm3prc.solid.stage_effective_mass` (Eq. 38 completed, for any A_p, no identified
     constant; its lever is l2 = l1 / A_p), the other fields from ``c`` (SI)."""
     from types import SimpleNamespace
 
-    from ..solid import geometry
+    from .. import solid
 
     fields = {k: c[k] for k in ("rho", "b", "l", "l3", "amplification")}
-    return geometry.effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
+    return solid.stage_effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
 
 
 #: Display unit of each SI unit of a Problem field (the CLI's --set), factors from cpm3prc.units.

@@ -45,7 +45,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import ParameterError
 from ..paper import SAFETY_FACTOR
-from ..solid import geometry as _geometry
+from .. import solid as _solid
 
 if TYPE_CHECKING:
     from ..compliance.stage import HingeState
@@ -1056,7 +1056,7 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
     its end faces' cells (:func:`hinge_divisions`), grading linearly to the body size over
     that distance; the lever arms at w/2 (they bend, :mod:`stage` models them as beams);
     a box of the hole diameter around each fixing hole at d/2; every other body at w."""
-    from ..solid.geometry import is_lever_arm
+    from ..solid import is_lever_arm
 
     p = geom.params
     s_body = p.w
@@ -1091,14 +1091,14 @@ def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[st
     level = _check_int("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     from ..compliance import stage as _stage
 
-    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
+    geom = _solid.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     s_body, boxes = _stage_sizes(geom, level)
     div = hinge_divisions(p.t, p.r, p.w, STAGE_ACROSS_T[level])
     nh = len(geom.hinges)
     V = geom.volume
     Vh = sum(h.volume for h in geom.hinges)
-    arms = [b for b in geom.bodies if _geometry.is_lever_arm(b.name)]
+    arms = [b for b in geom.bodies if _solid.is_lever_arm(b.name)]
     Va = sum(b.volume for b in arms)
     end_triangles = nh * 4 * div["n_t"] * div["n_w"]  # 2 end faces x n_t x n_w quads x 2
     tets_body = (_TETS_PER_V_S3 * (Va / (p.w / 2.0) ** 3 + max(V - Vh - Va, 0.0) / s_body**3)
@@ -1298,7 +1298,7 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
     :data:`STAGE_MAX_LEVEL`; ``block_stiffness_factor`` [-] > 0 (default 1: the stage's
     bodies have modulus E); ``solver`` one of :data:`SOLVERS`.
     Returns a :class:`HingeResult` (``ny`` = n_t)."""
-    from ..solid.geometry import Hinge
+    from ..solid import Hinge
     from ..compliance.hinges import check_hinge
     from ..solid._occ import add_hinge, gmsh_session
 
@@ -1415,7 +1415,7 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     from ..compliance import stage as _stage
     from ..solid._occ import build_occ, gmsh_session
 
-    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
+    geom = _solid.resolve(params, layout, geometry, stacklevel=3)
     s_body, boxes = _stage_sizes(geom, level)
     t0 = time.perf_counter()
     with gmsh_session("cpm3prc-fe3d") as gmsh:
@@ -1581,7 +1581,7 @@ def _stage_model(geom, solid: Solid, *, mass: bool = True) -> Model:
     walls clamped; each PZT's contact face tied to a master at the contact point, its axes x
     along the PZT (free: the spring k_pzt is added by the caller), y out of the lever's plane
     and the rotations held, z across the axis in the plane free."""
-    from ..solid.geometry import CYCLE
+    from ..solid import CYCLE
 
     clamps = [f"hole:{h.name}" for h in geom.holes]
     couplings = [(f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]),
@@ -1601,7 +1601,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     Parameters
     ----------
     params : CPMParameters
-        The design (SI); its solid is :func:`cpm3prc.solid.geometry.build` ``(params, layout)``.
+        The design (SI); its solid is :func:`cpm3prc.solid.build` ``(params, layout)``.
     level : int
         Mesh level 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t);
         default :data:`STAGE_DEFAULT_LEVEL`.
@@ -1653,7 +1653,7 @@ def stage(params, level: int | None = None, layout=None, *, geometry=None, solve
     n_a = float(v.positive("n_a (safety factor)", n_a, ""))
     from ..compliance import stage as _stage
 
-    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
+    geom = _solid.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     est = stage_size(p, level, geometry=geom)
     avail = available_memory()
@@ -1892,7 +1892,7 @@ def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: 
 
     links = _stage.DEFAULT_LINKS if links is None else links
     v.choice("links", links, _stage.LINKS)
-    geom = _geometry.resolve(params, layout, geometry, stacklevel=3)
+    geom = _solid.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     h = hinge(p.E, p.nu, p.t, p.r, p.w, level=hinge_level)
     order = [3, 4, 5, 0, 1, 2]  # hinges' [u; theta] -> the network's [theta; u]

@@ -603,7 +603,7 @@ _PZT_COLOUR = "#ff9f1c"
 
 def _pzt_box(geom, seat):
     """The piezo stack drawn as a square bar 0.8 w across, from its seat to m3 [m]."""
-    from ..solid.geometry import Box
+    from ..solid import Box
 
     half = 0.4 * geom.params.w * (1.0 - np.abs(seat.axis))
     return Box(np.minimum(seat.seat, seat.contact) - half, np.maximum(seat.seat, seat.contact) + half)
@@ -631,7 +631,7 @@ def geometry(geom, ax=None, view: str = "three") -> "Figure":
 
     Parameters
     ----------
-    geom : cpm3prc.solid.geometry.StageGeometry
+    geom : cpm3prc.solid.StageGeometry
         The solid model (SI, [m]); drawn in mm.
     ax : matplotlib Axes or sequence of Axes, optional
         ``view="iso"``: one Axes to draw in.  ``view="three"``: a sequence of three
@@ -649,7 +649,7 @@ def geometry(geom, ax=None, view: str = "three") -> "Figure":
     if view not in ("three", "iso"):
         raise ParameterError(f"view = {view!r} is invalid: allowed values are 'three', 'iso'")
     if not hasattr(geom, "bodies") or not hasattr(geom, "hinges"):
-        raise ParameterError(f"geom must be a cpm3prc.solid.geometry.StageGeometry, got {type(geom).__name__}")
+        raise ParameterError(f"geom must be a cpm3prc.solid.StageGeometry, got {type(geom).__name__}")
     if view == "iso":
         if ax is None:
             fig = _figure(figsize=(8.0, 7.0))

@@ -1,6 +1,6 @@
 """The stage's solid in gmsh's OpenCASCADE kernel (optional extra ``[cad]``).
 
-:func:`build_occ` turns a :class:`~cpm3prc.solid.geometry.StageGeometry` into OCC
+:func:`build_occ` turns a :class:`~cpm3prc.solid.StageGeometry` into OCC
 volumes inside the current gmsh model: every body's boxes (the fixing blocks
 with their fixing holes cut), every notch hinge as its blank
 ``2r x (t + 2r) x w`` minus the two notch cylinders of radius r (Fig. 6).  The
@@ -16,7 +16,7 @@ Use inside :func:`gmsh_session`::
         occ = build_occ(geom)
         gmsh.model.mesh.generate(3)
 
-All lengths are SI [m], as in :mod:`cpm3prc.solid.geometry`.
+All lengths are SI [m], as in :mod:`cpm3prc.solid`.
 """
 
 from __future__ import annotations
@@ -167,7 +167,7 @@ def _seam_outward(gmsh: Any, cyl: int, centre: np.ndarray, axis: np.ndarray, out
 
 
 def add_hinge(gmsh: Any, hg: Any, scale: float = 1.0) -> int:
-    """Add one notch hinge of the geometry (:class:`cpm3prc.solid.geometry.Hinge`) to the current
+    """Add one notch hinge of the geometry (:class:`cpm3prc.solid.Hinge`) to the current
     gmsh model: its blank less the two notch cylinders, their seams turned away from the neck
     (:func:`_seam_outward`), in model units of ``scale`` per metre.  Returns the volume tag."""
     occ = gmsh.model.occ
@@ -189,7 +189,7 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
 
     Parameters
     ----------
-    geom : cpm3prc.solid.geometry.StageGeometry
+    geom : cpm3prc.solid.StageGeometry
         The solid model (SI, [m]).
     fragment : bool
         Fragment all volumes together (default), so that touching solids share

@@ -3,7 +3,7 @@
 * :func:`export_step` -- the whole stage as a STEP solid (gmsh's OpenCASCADE
   kernel, :mod:`cpm3prc.solid._occ`), in millimetres.
 * :func:`export_dxf` -- one DXF drawing per planar plate of each limb
-  (:class:`~cpm3prc.solid.geometry.Profile`, plates "P" and "A"), in millimetres: the
+  (:class:`~cpm3prc.solid.Profile`, plates "P" and "A"), in millimetres: the
   outline as closed LWPOLYLINEs whose notch segments are true circular arcs
   (bulge -1, a semicircle), so the file can go straight to wire EDM, and the
   fixing holes as CIRCLEs.
@@ -106,7 +106,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
 
     Parameters
     ----------
-    geom : cpm3prc.solid.geometry.StageGeometry
+    geom : cpm3prc.solid.StageGeometry
         The solid model (SI, [m]); written in mm.
     path : str or path-like
         The ``.step`` file to write (atomically: a temporary file in the same
@@ -224,7 +224,7 @@ def _cluster(values: list[float]) -> np.ndarray:
 
 
 def profile_outline(profile: Any) -> list[Loop]:
-    """The exact outline of a :class:`~cpm3prc.solid.geometry.Profile`: the union of its
+    """The exact outline of a :class:`~cpm3prc.solid.Profile`: the union of its
     rectangles minus its semicircular notches, as closed loops (material on the left).
 
     The rectangles are rasterised on the grid of their own edge coordinates (exact for
@@ -371,7 +371,7 @@ def export_dxf(geom: Any, directory: str | os.PathLike) -> list[Path]:
 
     Parameters
     ----------
-    geom : cpm3prc.solid.geometry.StageGeometry
+    geom : cpm3prc.solid.StageGeometry
         The solid model (SI, [m]).
     directory : str or path-like
         Created if missing (its parent must exist).  All files are first written to

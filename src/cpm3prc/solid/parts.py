@@ -1,0 +1,253 @@
+"""The parts of the solid: axis-aligned boxes, rigid bodies, notch hinges, fixing holes, PZT
+seats and the planar profiles of the plates, with their exact volumes, masses, centroids and
+inertia tensors.  Frozen, SI (m, kg, kg m^2); :func:`cpm3prc.solid.build` makes them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import cast
+
+import numpy as np
+
+from .._rigid import rigid_mass_matrix
+
+__all__ = ["Box", "Hole", "Body", "Hinge", "PZTSeat", "Profile", "hinge_volume", "read_only"]
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box from corner ``lo`` to corner ``hi`` [m] (global axes)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @property
+    def size(self) -> np.ndarray:
+        """Edge lengths along x, y, z [m]."""
+        return self.hi - self.lo
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Centre [m]."""
+        return 0.5 * (self.lo + self.hi)
+
+    @property
+    def volume(self) -> float:
+        """[m^3]"""
+        return float(np.prod(self.size))
+
+    def inertia(self, mass: float) -> np.ndarray:
+        """Inertia tensor about the box centre [kg m^2] for a mass ``mass`` [kg]."""
+        a, b, c = self.size
+        return mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+
+    def overlap(self, other: "Box") -> np.ndarray:
+        """Overlap depth along each axis [m] (all > 0 means the interiors intersect)."""
+        return np.minimum(self.hi, other.hi) - np.maximum(self.lo, other.lo)
+
+    def transformed(self, R: np.ndarray) -> "Box":
+        """The box under a permutation matrix R (stays axis-aligned)."""
+        p, q = R @ self.lo, R @ self.hi
+        return Box(read_only(np.minimum(p, q)), read_only(np.maximum(p, q)))
+
+
+def read_only(a) -> np.ndarray:
+    """A read-only float copy: the geometry is frozen, its arrays too."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+
+@dataclass(frozen=True)
+class Hole:
+    """A cylindrical through hole [m]: centre, unit axis, diameter, depth; in body ``body``."""
+
+    name: str
+    body: str
+    centre: np.ndarray
+    axis: np.ndarray
+    diameter: float
+    depth: float
+
+    @property
+    def volume(self) -> float:
+        return math.pi * self.diameter**2 / 4.0 * self.depth
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body of the stage: disjoint boxes minus holes, of density ``rho``.
+
+    ``kind`` is ``"platform"``, ``"link"``, ``"block"`` or ``"ground"``; ``limb`` is
+    0, 1, 2 (None for the platform).  ``plate`` names the planar profile(s) the body
+    is cut from (``"P"``, ``"A"`` or both).
+    """
+
+    name: str
+    kind: str
+    limb: int | None
+    boxes: tuple[Box, ...]
+    rho: float
+    holes: tuple[Hole, ...] = ()
+    plate: tuple[str, ...] = ()
+
+    @property
+    def volume(self) -> float:
+        """[m^3]"""
+        return sum(b.volume for b in self.boxes) - sum(h.volume for h in self.holes)
+
+    @property
+    def mass(self) -> float:
+        """[kg]"""
+        return self.rho * self.volume
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """[m]"""
+        m = sum(b.volume * b.centre for b in self.boxes) - sum(h.volume * h.centre for h in self.holes)
+        return cast(np.ndarray, m / self.volume)  # m is an array (sum of volume * centre)
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia tensor about the centroid [kg m^2], shape (3, 3)."""
+        c = self.centroid
+        J = np.zeros((3, 3))
+        for b in self.boxes:
+            m = self.rho * b.volume
+            J += b.inertia(m) + m * _shift(b.centre - c)
+        for h in self.holes:
+            m = self.rho * h.volume
+            R2, L = (h.diameter / 2.0) ** 2, h.depth
+            ax = np.asarray(h.axis, dtype=float)
+            own = m * ((3 * R2 + L * L) / 12.0 * (np.eye(3) - np.outer(ax, ax)) + R2 / 2.0 * np.outer(ax, ax))
+            J -= own + m * _shift(h.centre - c)
+        return J
+
+    def mass_matrix(self) -> np.ndarray:
+        """6x6 rigid-body mass matrix on the network coordinates [theta; u] of
+        :mod:`cpm3prc.compliance.network` (rotation, translation of the point at the origin):
+        M = T(c)^T diag(J_c, m I) T(c), c the centroid [kg, kg m, kg m^2 blocks]."""
+        return rigid_mass_matrix(self.mass, self.centroid, self.inertia)
+
+
+def _shift(d: np.ndarray) -> np.ndarray:
+    """Parallel-axis term (|d|^2 I - d d^T) per unit mass [m^2]."""
+    return float(d @ d) * np.eye(3) - np.outer(d, d)
+
+
+def hinge_volume(t, r, w):
+    """Volume [m^3] of a right-circular notch hinge (Fig. 6): its blank 2r x (t + 2r) x w minus
+    two semicircular notches of radius r, w (2r (t + 2r) - pi r^2); t, r, w [m], arrays broadcast."""
+    return w * (2.0 * r * (t + 2.0 * r) - math.pi * r**2)
+
+
+
+@dataclass(frozen=True)
+class Hinge:
+    """A right-circular notch hinge (Fig. 6).
+
+    ``axis`` is the working (rotation) axis, ``along`` the direction of the link
+    through the hinge, ``across`` = axis x along the direction across the notch;
+    ``t`` thinnest section, ``r`` notch radius, ``w`` width along ``axis`` [m].
+    It joins ``bodies[0]`` to ``bodies[1]``.
+    """
+
+    name: str
+    limb: int
+    centre: np.ndarray
+    axis: np.ndarray
+    along: np.ndarray
+    t: float
+    r: float
+    w: float
+    bodies: tuple[str, str]
+    rho: float
+
+    @property
+    def across(self) -> np.ndarray:
+        """Unit vector across the notch, axis x along [-]."""
+        return np.cross(self.axis, self.along)
+
+    @property
+    def blank_depth(self) -> float:
+        """h = t + 2r [m]."""
+        return self.t + 2.0 * self.r
+
+    @property
+    def volume(self) -> float:
+        """Blank 2r x h x w minus two semicircular notches (pi r^2 w in all) [m^3]."""
+        return hinge_volume(self.t, self.r, self.w)
+
+    @property
+    def mass(self) -> float:
+        """[kg]"""
+        return self.rho * self.volume
+
+    @property
+    def blank(self) -> Box:
+        """The hinge's blank as an axis-aligned box [m]."""
+        half = (np.abs(self.along) * self.r + np.abs(self.across) * self.blank_depth / 2.0
+                + np.abs(self.axis) * self.w / 2.0)
+        return Box(self.centre - half, self.centre + half)
+
+    @property
+    def notch_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres of the two notch circles [m] (on the blank's faces)."""
+        off = (self.t / 2.0 + self.r) * self.across
+        return self.centre + off, self.centre - off
+
+    def frame(self) -> np.ndarray:
+        """Hinge axes as columns, as :mod:`cpm3prc.compliance.stage` orders them: x = working axis,
+        y = across the notch, z = along the link."""
+        return np.column_stack([self.axis, self.across, self.along])
+
+
+@dataclass(frozen=True)
+class PZTSeat:
+    """Piezo stack of a limb: its axis (unit, direction of push), the seat point on the
+    fixing block and the contact point on the input block m3 [m]; length [m]."""
+
+    limb: int
+    axis: np.ndarray
+    seat: np.ndarray
+    contact: np.ndarray
+    length: float
+    seat_body: str
+    input_body: str
+
+
+@dataclass(frozen=True)
+class Profile:
+    """One planar plate of a limb, for a 2D drawing (DXF for wire EDM).
+
+    ``origin`` and the unit vectors ``u``, ``v`` map plane coordinates to space;
+    ``rects`` are disjoint (u0, u1, v0, v1) rectangles [m]; ``notches`` are the
+    (u, v, radius) of the semicircular notches on rectangle edges (material
+    removed); ``holes`` are (u, v, radius) through holes; ``thickness`` [m] along
+    ``normal``, centred on the plane.
+    """
+
+    name: str
+    limb: int
+    origin: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    thickness: float
+    rects: tuple[tuple[float, float, float, float], ...]
+    notches: tuple[tuple[float, float, float], ...]
+    holes: tuple[tuple[float, float, float], ...]
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit normal of the plate, u x v [-]."""
+        return np.cross(self.u, self.v)
+
+    @property
+    def area(self) -> float:
+        """Area of the profile [m^2]: rectangles - notch semicircles - holes."""
+        rect = sum((u1 - u0) * (v1 - v0) for u0, u1, v0, v1 in self.rects)
+        return rect - sum(math.pi * r * r / 2.0 for *_, r in self.notches) - sum(
+            math.pi * r * r for *_, r in self.holes)
