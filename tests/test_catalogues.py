@@ -8,7 +8,7 @@ import re
 import pytest
 
 from cpm3prc import TABLE1, TABLE2, ParameterError, actuators, materials
-from cpm3prc.presets import P178_50
+from cpm3prc.paper import ACTUATOR
 
 REQUIRED_MATERIALS = ["Al 7075-T6", "Al 6061-T6", "Ti-6Al-4V", "spring steel", "17-4PH", "BeCu"]
 
@@ -61,9 +61,9 @@ def test_unknown_name_lists_the_catalogue(module, kind: str) -> None:
 def test_actuators_paper_and_three_more() -> None:
     assert len(actuators.ACTUATORS) >= 4
     p = actuators.get("p178_50")
-    assert math.isclose(p.stroke, P178_50["stroke"] * 1e-6)
-    assert math.isclose(p.stiffness, P178_50["k_pzt"] * 1e6)
-    assert math.isclose(p.resolution, P178_50["pzt_resolution"] * 1e-9)
+    assert math.isclose(p.stroke, ACTUATOR["stroke"] * 1e-6)
+    assert math.isclose(p.stiffness, ACTUATOR["k_pzt"] * 1e6)
+    assert math.isclose(p.resolution, ACTUATOR["pzt_resolution"] * 1e-9)
     for a in actuators.ACTUATORS.values():
         assert 1e-6 < a.stroke < 1e-3 and 1e6 < a.stiffness < 1e9
         assert a.resolution is None or 0 < a.resolution < 100e-9

@@ -32,6 +32,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import _catalogue
+from .paper import PUBLISHED
+from .units import N_PER_UM, UM
 
 __all__ = ["Actuator", "ACTUATORS", "get", "names"]
 
@@ -79,8 +81,6 @@ class Actuator:
         return out
 
 
-_UM, _NM, _N_UM = 1e-6, 1e-9, 1e6
-
 _PIEZODRIVE = ("PiezoDrive, 'SA Stack Actuators -- 150V Piezoelectric Stack Actuators' data "
                "sheet (columns: range +/-10 % [um], length [mm], cross-section [mm], "
                "capacitance [uF], mass [g], blocking force [N], stiffness [N/um], resonance "
@@ -90,24 +90,25 @@ _PD_NOTE = ("0-150 V drive; resolution not specified by the maker (set by the am
 
 _ENTRIES = [
     Actuator("p178_50", "Physik Instrumente (PI) P-178.50",
-             stroke=80 * _UM, stiffness=17.6 * _N_UM, resolution=1.6 * _NM,
+             stroke=PUBLISHED["sec7_pzt_stroke"].si, stiffness=PUBLISHED["sec7_k_pzt"].si,
+             resolution=PUBLISHED["sec7_pzt_resolution"].si,
              blocking_force=None,
              source="Li & Xu (2009), Sec. 7, citing PI: 'P-178.50 ... stroke of Q = 80 um "
                     "with a resolution of 1.6 nm'; constraint (1) 'K_PZT = 17.6 N/um'",
              notes="blocking force: not given by the paper, and the P-178 data sheet is not "
                    "among the sources used here"),
     Actuator("sa030318", "PiezoDrive SA030318 (3 x 3 x 18 mm)",
-             stroke=25 * _UM, stiffness=18 * _N_UM, resolution=None, blocking_force=330.0,
+             stroke=25 * UM, stiffness=18 * N_PER_UM, resolution=None, blocking_force=330.0,
              source=_PIEZODRIVE + ": SA030318 range 25 um, length 18 mm, 3x3, blocking "
                     "force 330 N, stiffness 18 N/um, resonance 83 kHz",
              notes=_PD_NOTE),
     Actuator("sa050536", "PiezoDrive SA050536 (5 x 5 x 36 mm)",
-             stroke=56 * _UM, stiffness=28 * _N_UM, resolution=None, blocking_force=900.0,
+             stroke=56 * UM, stiffness=28 * N_PER_UM, resolution=None, blocking_force=900.0,
              source=_PIEZODRIVE + ": SA050536 range 56 um, length 36 mm, 5x5, blocking "
                     "force 900 N, stiffness 28 N/um, resonance 42 kHz",
              notes=_PD_NOTE),
     Actuator("sa070742", "PiezoDrive SA070742 (7 x 7 x 42 mm)",
-             stroke=70 * _UM, stiffness=51 * _N_UM, resolution=None, blocking_force=1800.0,
+             stroke=70 * UM, stiffness=51 * N_PER_UM, resolution=None, blocking_force=1800.0,
              source=_PIEZODRIVE + ": SA070742 range 70 um, length 42 mm, 7x7, blocking "
                     "force 1800 N, stiffness 51 N/um, resonance 36 kHz",
              notes=_PD_NOTE),

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 from .units import to_si
 
-__all__ = ["Number", "PUBLISHED", "TABLE2_OPTIMUM", "FIG15_COST", "SAFETY_FACTOR", "get"]
+__all__ = ["Number", "PUBLISHED", "TABLE2_OPTIMUM", "FIG15_COST", "FEA_PARASITIC_TABLE2", "SAFETY_FACTOR",
+           "ACTUATOR", "get"]
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,9 @@ class Number:
     unit: str  #: display unit, a key of :data:`cpm3prc.units.FACTOR`
     where: str  #: section, equation, table or figure of the paper
     printed: str  #: the digits as printed (their count gives the rounding)
-    kind: str = "analytic"  #: "analytic" (the paper's own model) or "fea" (its ANSYS results)
+    #: "analytic" (the paper's own model), "fea" (its ANSYS results) or "input" (a value the
+    #: paper's models take, such as its actuator's stroke)
+    kind: str = "analytic"
 
     @property
     def si(self) -> float:
@@ -76,6 +79,13 @@ _NUMBERS = [
        "fea"),
     _n("fea_table2_parasitic_theta_z", "Max parasitic theta_z at full stroke, Table 2", "0.019", "deg", "Fig. 17",
        "fea"),
+    # Sec. 5.2's load case of Table 1: the external force F_y and the displacement q_y it needs
+    _n("sec52_force", "External force F_y on the platform (Table 1)", "8.1", "N", "Sec. 5.2", "input"),
+    _n("sec52_displacement", "Platform displacement q_y under F_y (Table 1)", "0.2", "mm", "Sec. 5.2", "input"),
+    # Section 7's actuator, the Physik Instrumente P-178.50 (inputs of both presets)
+    _n("sec7_pzt_stroke", "PZT stroke Q of the P-178.50", "80", "um", "Sec. 7", "input"),
+    _n("sec7_pzt_resolution", "PZT resolution of the P-178.50", "1.6", "nm", "Sec. 7", "input"),
+    _n("sec7_k_pzt", "PZT stiffness K_PZT of the P-178.50, constraint (1)", "17.6", "N/um", "Sec. 7.1", "input"),
     # Sec. 4.1: "possesses three translational DOF as can be shown by resorting to the screw theory"
     Number("sec41_mobility", "Platform mobility (screw theory): 3 translations", 3.0, "DOF", "Sec. 4.1",
            "3", "analytic"),
@@ -88,6 +98,16 @@ PUBLISHED: dict[str, Number] = {n.id: n for n in _NUMBERS}
 TABLE2_OPTIMUM: dict[str, float] = {k: PUBLISHED[f"table2_{k}"].value for k in ("a", "l1", "t", "r", "w")}
 #: The final global-best cost of Fig. 15 (Eq. 45, dimensionless in the paper's units).
 FIG15_COST: float = PUBLISHED["fig15_cost"].value
+#: Maximum parasitic translations of the paper's FEA of the Table 2 design, limb 2 driven
+#: over 0 .. 0.16 mm (Sec. 7.3, Fig. 17) [m], keyed ``u_x``, ``u_z``.
+FEA_PARASITIC_TABLE2: dict[str, float] = {"u_x": PUBLISHED["fea_table2_parasitic_ux"].si,
+                                          "u_z": PUBLISHED["fea_table2_parasitic_uz"].si}
+#: Section 7's actuator, the P-178.50, in display units, keyed by
+#: :class:`~cpm3prc.params.CPMParameters` field: ``stroke`` [um], ``pzt_resolution`` [nm],
+#: ``k_pzt`` [N/um] (the presets' actuator and the catalogue's ``p178_50``).
+ACTUATOR: dict[str, float] = {"stroke": PUBLISHED["sec7_pzt_stroke"].value,
+                              "pzt_resolution": PUBLISHED["sec7_pzt_resolution"].value,
+                              "k_pzt": PUBLISHED["sec7_k_pzt"].value}
 #: The safety factor n_a [-] of the allowable rotation, Eq. 24, as Section 7.1 sets it: the
 #: default of :func:`cpm3prc.flexure.allowable_rotation`, the workspace limits, the design
 #: problem and the 3D FE's stress check.

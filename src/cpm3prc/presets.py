@@ -1,4 +1,10 @@
-"""The paper's two designs, typed in the units of its tables.
+"""The paper's two designs, in the units of its tables.
+
+These presets *are* the paper's Tables 1 and 2: their values are typed here, as printed,
+except the numbers :mod:`cpm3prc.paper` holds because a result is compared with them or
+another module reads them: Table 2's optimum a, l1, t, r, w
+(:data:`cpm3prc.paper.TABLE2_OPTIMUM`, the optimiser's target) and Section 7's actuator
+(:data:`cpm3prc.paper.ACTUATOR`, also the catalogue's ``p178_50``).
 
 * :data:`TABLE1` -- the prototype of Table 1 (Ti alloy), used in Sections 3--6.
 * :data:`TABLE2` -- the optimised design of Table 2 (Al 7075, Section 7).
@@ -21,12 +27,10 @@ Values the paper does not give for a design are stated here with their source:
 from __future__ import annotations
 
 from . import _kernels
+from .paper import ACTUATOR, TABLE2_OPTIMUM
 from .params import CPMParameters
 
-__all__ = ["TABLE1", "TABLE2", "TABLE2_LEVER", "P178_50"]
-
-#: Physik Instrumente P-178.50 piezo stack (Section 7), display units.
-P178_50 = {"stroke": 80.0, "pzt_resolution": 1.6, "k_pzt": 17.6}
+__all__ = ["TABLE1", "TABLE2", "TABLE2_LEVER", "MASS_MODEL"]
 
 #: Mass-model constants identified by :func:`cpm3prc.design.identify.identify_mass_model`
 #: (tests/test_dynamics.py::test_identification_reruns_to_the_presets reruns it).
@@ -49,23 +53,20 @@ TABLE1 = CPMParameters.from_display_units(
     sigma_y=880.0,
     nu=0.342,
     rho=4.43,
-    **P178_50,
+    **ACTUATOR,
     leg_depth=MASS_MODEL["leg_depth_mm"],
     platform_ratio=MASS_MODEL["platform_ratio_table1"],
 )
 
 #: Table 2 and Section 7: optimised CPM (Al 7075); non-optimised lengths from Table 1.
 TABLE2 = CPMParameters.from_display_units(
-    **{**_TABLE1_GEOMETRY, "a": 120.00, "l1": 120.00},
+    **{**_TABLE1_GEOMETRY, **TABLE2_OPTIMUM},
     amplification=2.0,
-    t=1.19,
-    r=2.97,
-    w=10.00,
     E=71.7,
     sigma_y=503.0,
     nu=0.33,
     rho=2.81,
-    **P178_50,
+    **ACTUATOR,
     leg_depth=MASS_MODEL["leg_depth_mm"],
     platform_ratio=MASS_MODEL["platform_ratio_table2"],
 )

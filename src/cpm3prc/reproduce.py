@@ -30,6 +30,7 @@ from . import dynamics, flexure, parasitic, statics, workspace
 from . import paper as _paper
 from ._text import text_table
 from .presets import TABLE1, TABLE2, TABLE2_LEVER
+from .units import from_si
 from .design.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
 
 __all__ = ["Row", "rows", "to_json", "format_table"]
@@ -100,15 +101,14 @@ def _row(id, quantity, where, printed, model, unit, kind, note="", tolerance=Non
 
 # --- row builders, one concern each ---------------------------------------------------
 
-from .units import FACTOR as _FACTOR  # noqa: E402  (value_SI = value_display * FACTOR[unit])
-
-MM, UM, NM = 1 / _FACTOR["mm"], 1 / _FACTOR["um"], 1 / _FACTOR["nm"]  # SI -> display
-N_PER_MM = 1 / _FACTOR["N/mm"]
-
-
 def P(id: str) -> str:
     """The paper's number ``id`` as printed (the one table of published numbers: cpm3prc.paper)."""
     return _paper.get(id).printed
+
+
+def _load_case() -> tuple[float, float]:
+    """Sec. 5.2's load case of Table 1: the force F_y [N] and the displacement q_y [m] it needs."""
+    return _paper.get("sec52_force").si, _paper.get("sec52_displacement").si
 
 
 def _buckling() -> list[Row]:
@@ -118,16 +118,17 @@ def _buckling() -> list[Row]:
         _row("eq1_buckling_load", "Buckling load of a notch hinge (Table 1)", "Eq. 1, Sec. 3.2",
              P("eq1_buckling_load"), flexure.buckling_load(TABLE1), "N", "analytic"),
         _row("eq1_buckling_stroke", "Actuation stroke at buckling, P_cr / 136.0 N/mm", "Sec. 3.2",
-             P("eq1_buckling_stroke"), flexure.buckling_stroke(TABLE1, k_fea) * MM, "mm", "analytic",
+             P("eq1_buckling_stroke"), from_si(flexure.buckling_stroke(TABLE1, k_fea), "mm"), "mm", "analytic",
              "divides by the paper's FEA stiffness, as the paper does"),
         _row("eq1_buckling_stroke_prb", "Actuation stroke at buckling, P_cr / K (Eq. 39)", "Eq. 1, 39",
-             None, flexure.buckling_stroke(TABLE1, k_prb) * MM, "mm", "analytic",
+             None, from_si(flexure.buckling_stroke(TABLE1, k_prb), "mm"), "mm", "analytic",
              "library value: the analytic stiffness instead of the FEA one"),
     ]
 
 
 def _statics() -> list[Row]:
-    F, q = [0.0, 8.1, 0.0], [0.0, 0.2e-3, 0.0]
+    Fy, qy = _load_case()
+    F, q = [0.0, Fy, 0.0], [0.0, qy, 0.0]
     f33 = statics.actuation_force(TABLE1, F, q, stiffness="eq33")[1]
     f39 = statics.actuation_force(TABLE1, F, q, stiffness="eq39")[1]
     return [
@@ -138,12 +139,12 @@ def _statics() -> list[Row]:
         _row("fea_eq35_actuation_force_eq39", "Actuation force f_y vs FEA (Eq. 39 stiffness)",
              "Sec. 5.2", P("fea_eq35_actuation_force"), f39, "N", "fea", "energy-consistent stiffness A_p^2 sum K_iy"),
         _row("fea_table1_actuation_stiffness", "Actuation stiffness, Table 1 (Eq. 39)",
-             "Sec. 3.2, Fig. 8", P("fea_table1_actuation_stiffness"), statics.actuation_stiffness(TABLE1) * N_PER_MM,
+             "Sec. 3.2, Fig. 8", P("fea_table1_actuation_stiffness"), from_si(statics.actuation_stiffness(TABLE1), "N/mm"),
              "N/mm", "fea"),
         _row("fea_table2_actuation_stiffness", "Actuation stiffness, Table 2 (Eq. 39)",
-             "Sec. 7.3", P("fea_table2_actuation_stiffness"), statics.actuation_stiffness(TABLE2) * N_PER_MM, "N/mm", "fea",
+             "Sec. 7.3", P("fea_table2_actuation_stiffness"), from_si(statics.actuation_stiffness(TABLE2), "N/mm"), "N/mm", "fea",
              "l2 = 24 mm held from Table 1 (l2 = l1/2 gives "
-             f"{statics.actuation_stiffness(TABLE2.replace(l2=TABLE2.l1 / 2)) * N_PER_MM:.1f})"),
+             f"{from_si(statics.actuation_stiffness(TABLE2_LEVER), 'N/mm'):.1f})"),
     ]
 
 
@@ -151,18 +152,18 @@ def _workspace() -> list[Row]:
     e = parasitic.translations(TABLE2, workspace.workspace_edge(TABLE2))
     return [
         _row("workspace_edge", "Workspace cube edge 2Q, Q = 80 um", "Sec. 4.4",
-             P("workspace_edge"), workspace.workspace_edge(TABLE2) * UM, "um", "analytic"),
+             P("workspace_edge"), from_si(workspace.workspace_edge(TABLE2), "um"), "um", "analytic"),
         _row("fea_table1_output_ratio", "Output ratio modified/original CPM, same input (Table 1)",
              "Fig. 7", P("fea_table1_output_ratio"), TABLE1.amplification, "-", "fea",
              "PRB: the lever ratio A_p (the original CPM is direct-drive)"),
         _row("fea_table2_workspace_edge", "Workspace edge, Table 2", "Sec. 7.3",
-             P("fea_table2_workspace_edge"), workspace.workspace_edge(TABLE2) * UM, "um", "fea"),
+             P("fea_table2_workspace_edge"), from_si(workspace.workspace_edge(TABLE2), "um"), "um", "fea"),
         _row("fea_table2_resolution", "Platform resolution, Table 2 (A_p x 1.6 nm)", "Sec. 7.3",
-             P("fea_table2_resolution"), workspace.output_resolution(TABLE2) * NM, "nm", "fea"),
+             P("fea_table2_resolution"), from_si(workspace.output_resolution(TABLE2), "nm"), "nm", "fea"),
         _row("fea_table2_parasitic_ux", "Max parasitic u_x at full stroke, Table 2 (e1)",
-             "Fig. 17", P("fea_table2_parasitic_ux"), abs(float(e.u_x)) * UM, "um", "fea", "PRB e1 of Eq. 9 at d2 = 2Q"),
+             "Fig. 17", P("fea_table2_parasitic_ux"), from_si(abs(float(e.u_x)), "um"), "um", "fea", "PRB e1 of Eq. 9 at d2 = 2Q"),
         _row("fea_table2_parasitic_uz", "Max parasitic u_z at full stroke, Table 2 (e2 - e3)",
-             "Fig. 17", P("fea_table2_parasitic_uz"), abs(float(e.u_z)) * UM, "um", "fea", "PRB: zero since l1 = a (Eq. 15)"),
+             "Fig. 17", P("fea_table2_parasitic_uz"), from_si(abs(float(e.u_z)), "um"), "um", "fea", "PRB: zero since l1 = a (Eq. 15)"),
     ]
 
 
@@ -234,19 +235,19 @@ def _compliance_model() -> list[Row]:
     k1s = stage.analyse(TABLE1, hinge_state="plane_stress").actuation_stiffness[1]
     k2s = stage.analyse(lever2, hinge_state="plane_stress").actuation_stiffness[1]
     par = t2.parasitic_at_full_stroke(1)
-    deg = 180.0 / np.pi
     how = "exact hinges (plane strain, the 3D FE's evidence), every body but the platform a frame of beams, on the parametric geometry"
     m1 = dynamics.mass_matrix(TABLE1)[0, 0]
     m2 = dynamics.mass_matrix(TABLE2)[0, 0]
     return [
         _row("cm_table1_actuation_stiffness", "Actuation stiffness, Table 1, compliance model", "Sec. 3.2",
-             P("fea_table1_actuation_stiffness"), t1.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
-             f"{how}; plane stress: {k1s * N_PER_MM:.1f}"),
+             P("fea_table1_actuation_stiffness"), from_si(t1.actuation_stiffness[1], "N/mm"), "N/mm", "fea",
+             f"{how}; plane stress: {from_si(k1s, 'N/mm'):.1f}"),
         _row("cm_table2_actuation_stiffness", "Actuation stiffness, Table 2, compliance model", "Sec. 7.3",
-             P("fea_table2_actuation_stiffness"), t2.actuation_stiffness[1] * N_PER_MM, "N/mm", "fea",
-             f"{how}, l2 = l1/A_p; plane stress: {k2s * N_PER_MM:.1f}"),
+             P("fea_table2_actuation_stiffness"), from_si(t2.actuation_stiffness[1], "N/mm"), "N/mm", "fea",
+             f"{how}, l2 = l1/A_p; plane stress: {from_si(k2s, 'N/mm'):.1f}"),
         _row("cm_table1_statics_force", "Actuation force f_y, F = 8.1 N, q = 0.2 mm, compliance model",
-             "Sec. 5.2", P("fea_eq35_actuation_force"), t1.actuation_force(1, 8.1, 0.2e-3), "N", "fea", "K q + A F by reciprocity"),
+             "Sec. 5.2", P("fea_eq35_actuation_force"), t1.actuation_force(1, *_load_case()), "N", "fea",
+             "K q + A F by reciprocity"),
         _row("cm_table1_natural_frequency", "First natural frequency, Table 1, compliance model K",
              "Sec. 6.2", P("fea_table1_natural_frequency"), np.sqrt(t1.actuation_stiffness[1] / m1) / (2 * np.pi), "Hz", "fea",
              "with the identified mass of Eq. 38"),
@@ -254,19 +255,19 @@ def _compliance_model() -> list[Row]:
              "Sec. 7.3", P("fea_table2_natural_frequency"), np.sqrt(t2.actuation_stiffness[1] / m2) / (2 * np.pi), "Hz", "fea",
              "mass identified under the held-l2 reading (K = 513.7 N/mm): inconsistent with l2 = l1/A_p"),
         _row("cm_table2_workspace_edge", "Workspace edge, Table 2, compliance model (A Q)", "Sec. 7.3",
-             P("fea_table2_workspace_edge"), t2.amplification[1] * TABLE2.stroke * UM, "um", "fea", "lever bending lowers A below 2"),
+             P("fea_table2_workspace_edge"), from_si(t2.amplification[1] * TABLE2.stroke, "um"), "um", "fea", "lever bending lowers A below 2"),
         _row("cm_table2_resolution", "Platform resolution, Table 2, compliance model", "Sec. 7.3",
-             P("fea_table2_resolution"), t2.amplification[1] * TABLE2.pzt_resolution * NM, "nm", "fea"),
+             P("fea_table2_resolution"), from_si(t2.amplification[1] * TABLE2.pzt_resolution, "nm"), "nm", "fea"),
         _row("cm_table2_parasitic_ux", "Parasitic u_x at full stroke, Table 2, compliance model", "Fig. 17",
-             P("fea_table2_parasitic_ux"), abs(par["u_x"]) * UM, "um", "fea", "linear cross-coupling only (no 1 - cos terms)"),
+             P("fea_table2_parasitic_ux"), from_si(abs(par["u_x"]), "um"), "um", "fea", "linear cross-coupling only (no 1 - cos terms)"),
         _row("cm_table2_parasitic_uz", "Parasitic u_z at full stroke, Table 2, compliance model", "Fig. 17",
-             P("fea_table2_parasitic_uz"), abs(par["u_z"]) * UM, "um", "fea"),
+             P("fea_table2_parasitic_uz"), from_si(abs(par["u_z"]), "um"), "um", "fea"),
         _row("cm_table2_parasitic_theta_x", "Parasitic theta_x at full stroke, Table 2, compliance model",
-             "Fig. 17", P("fea_table2_parasitic_theta_x"), abs(par["theta_x"]) * deg, "deg", "fea"),
+             "Fig. 17", P("fea_table2_parasitic_theta_x"), from_si(abs(par["theta_x"]), "deg"), "deg", "fea"),
         _row("cm_table2_parasitic_theta_y", "Parasitic theta_y at full stroke, Table 2, compliance model",
-             "Fig. 17", P("fea_table2_parasitic_theta_y"), abs(par["theta_y"]) * deg, "deg", "fea"),
+             "Fig. 17", P("fea_table2_parasitic_theta_y"), from_si(abs(par["theta_y"]), "deg"), "deg", "fea"),
         _row("cm_table2_parasitic_theta_z", "Parasitic theta_z at full stroke, Table 2, compliance model",
-             "Fig. 17", P("fea_table2_parasitic_theta_z"), abs(par["theta_z"]) * deg, "deg", "fea"),
+             "Fig. 17", P("fea_table2_parasitic_theta_z"), from_si(abs(par["theta_z"]), "deg"), "deg", "fea"),
     ]
 
 

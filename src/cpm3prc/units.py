@@ -1,7 +1,7 @@
 """Display units of cpm3prc: the one table of factors between SI and the paper's units.
 
 One convention everywhere: ``value_SI = value_display * FACTOR[unit]`` and
-``value_display = value_SI * TO_DISPLAY[unit]`` (``TO_DISPLAY[u] == 1 / FACTOR[u]``).
+``value_display = value_SI * TO_DISPLAY[unit]`` (``TO_DISPLAY[u]`` is ``1 / FACTOR[u]``).
 Inside the library everything is SI; millimetres, micrometres, GPa, N/mm ... appear only
 at the edges (CLI, reports, plots, presets, the design variables of
 :class:`~cpm3prc.design.problem.Problem`).
@@ -28,6 +28,7 @@ True
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 from .errors import ParameterError
 
@@ -72,9 +73,9 @@ FACTOR: dict[str, float] = {
     "1": 1.0,
 }
 
-#: Factor of SI to each display unit: value_display = value_SI * TO_DISPLAY[unit]
-#: (``1 / FACTOR[unit]``: 1e3 for mm, 1e6 for um, exactly; 1 / 1e-9 for nm).
-TO_DISPLAY: dict[str, float] = {unit: 1.0 / f for unit, f in FACTOR.items()}
+#: Factor of SI to each display unit: value_display = value_SI * TO_DISPLAY[unit], the inverse
+#: of the decimal factor (1e3 for mm, 1e9 for nm, exactly: not 1 / 1e-9 = 999999999.9999999).
+TO_DISPLAY: dict[str, float] = {unit: float(1 / Fraction(repr(f))) for unit, f in FACTOR.items()}
 
 #: Display unit of each family of quantities and its factor to SI (value_SI = value * factor).
 #: A family is the SI unit, with a suffix where one SI unit has two display units.
