@@ -11,7 +11,7 @@ import matplotlib  # noqa: F401  (in the "test" extra: a missing install must fa
 
 from matplotlib.figure import Figure  # noqa: E402
 
-from cpm3prc import TABLE1, TABLE2, parasitic, plot, reproduce  # noqa: E402
+from cpm3prc import TABLE1, TABLE2, paper, parasitic, plot, reproduce  # noqa: E402
 from cpm3prc.design.optimize import PSOSettings, optimize  # noqa: E402
 from cpm3prc.design.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, Problem  # noqa: E402
 
@@ -79,7 +79,7 @@ def inside_axes(fig, legend):
     return any(box.overlaps(ax.get_window_extent(renderer)) for ax in main_axes(fig))
 
 
-@pytest.mark.parametrize("params, fea", [(TABLE1, None), (TABLE2, plot.FEA_PARASITIC_TABLE2)])
+@pytest.mark.parametrize("params, fea", [(TABLE1, None), (TABLE2, paper.FEA_PARASITIC_TABLE2)])
 def test_parasitic_motion(params, fea):
     fig = plot.parasitic_motion(params, name="design", fea=fea)
     axes = check_figure(fig)

@@ -49,31 +49,37 @@ from typing import IO, Mapping
 
 import numpy as np
 
-from . import __version__, dynamics, flexure, parasitic, statics, workspace
+from . import __version__, dynamics, flexure, parasitic, statics, units, workspace
 from .errors import ParameterError
 from .params import CPMParameters
 from .design.problem import CONSTRAINT_LABELS, INEQUALITIES, VARIABLES, Problem
 
 __all__ = ["QUANTITIES", "performance", "constraint_margins", "html_report", "html_page"]
 
-#: The performance numbers of :func:`performance`: key -> (label, SI unit, display unit,
-#: factor display-from-SI, format).
+def _q(label: str, si_unit: str, unit: str, fmt: str) -> tuple[str, str, str, float, str]:
+    """A row of :data:`QUANTITIES`: ``unit`` is a key of :data:`cpm3prc.units.FACTOR`."""
+    return label, si_unit, units.label(unit), units.TO_DISPLAY[unit], fmt
+
+
+#: The performance numbers of :func:`performance`: key -> (label, SI unit, display unit as
+#: typeset, factor display-from-SI (:data:`cpm3prc.units.TO_DISPLAY`), format).
 QUANTITIES: dict[str, tuple[str, str, str, float, str]] = {
-    "f1": ("first natural frequency (Eq. 44)", "Hz", "Hz", 1.0, ".4g"),
-    "K_act": ("actuation stiffness K (Eq. 39)", "N/m", "N/µm", 1e-6, ".4g"),
-    "workspace_edge": ("workspace cube edge A_p Q (Sec. 4.4)", "m", "µm", 1e6, ".4g"),
-    "workspace_volume": ("workspace volume", "m^3", "mm³", 1e9, ".4g"),
-    "resolution": ("platform resolution (Sec. 4.4)", "m", "nm", 1e9, ".4g"),
-    "sigma_peak": ("peak hinge stress at full stroke (Eq. 22)", "Pa", "MPa", 1e-6, ".4g"),
-    "yield_margin": ("yield margin sigma_y / peak stress", "1", "", 1.0, ".3f"),
-    "elastic_margin": ("elastic-stroke margin (the problem's n_a) / A_p Q", "1", "", 1.0, ".3f"),
-    "P_cr": ("buckling load of one hinge (Eq. 1)", "N", "N", 1.0, ".0f"),
-    "buckling_margin": ("buckling margin: stroke at P_cr over Q (Sec. 3.2)", "1", "", 1.0, ".3f"),
-    "parasitic_e1": ("parasitic e1 = -u_x at A_p Q (Eq. 9)", "m", "µm", 1e6, ".4g"),
-    "parasitic_e2": ("parasitic e2 at A_p Q (Eq. 10)", "m", "µm", 1e6, ".4g"),
-    "parasitic_e3": ("parasitic e3 at A_p Q (Eq. 11)", "m", "µm", 1e6, ".4g"),
-    "parasitic_uz": ("net parasitic u_z = e2 - e3 at A_p Q (Eq. 15)", "m", "µm", 1e6, ".4g"),
+    "f1": _q("first natural frequency (Eq. 44)", "Hz", "Hz", ".4g"),
+    "K_act": _q("actuation stiffness K (Eq. 39)", "N/m", "N/um", ".4g"),
+    "workspace_edge": _q("workspace cube edge A_p Q (Sec. 4.4)", "m", "um", ".4g"),
+    "workspace_volume": _q("workspace volume", "m^3", "mm^3", ".4g"),
+    "resolution": _q("platform resolution (Sec. 4.4)", "m", "nm", ".4g"),
+    "sigma_peak": _q("peak hinge stress at full stroke (Eq. 22)", "Pa", "MPa", ".4g"),
+    "yield_margin": _q("yield margin sigma_y / peak stress", "1", "", ".3f"),
+    "elastic_margin": _q("elastic-stroke margin (the problem's n_a) / A_p Q", "1", "", ".3f"),
+    "P_cr": _q("buckling load of one hinge (Eq. 1)", "N", "N", ".0f"),
+    "buckling_margin": _q("buckling margin: stroke at P_cr over Q (Sec. 3.2)", "1", "", ".3f"),
+    "parasitic_e1": _q("parasitic e1 = -u_x at A_p Q (Eq. 9)", "m", "um", ".4g"),
+    "parasitic_e2": _q("parasitic e2 at A_p Q (Eq. 10)", "m", "um", ".4g"),
+    "parasitic_e3": _q("parasitic e3 at A_p Q (Eq. 11)", "m", "um", ".4g"),
+    "parasitic_uz": _q("net parasitic u_z = e2 - e3 at A_p Q (Eq. 15)", "m", "um", ".4g"),
 }
+
 
 def performance(params: CPMParameters, problem: Problem | None = None) -> dict[str, float]:
     """Every performance number of one design, SI units (keys of :data:`QUANTITIES`).
@@ -131,7 +137,7 @@ def _check_problem(problem, params: CPMParameters) -> Problem:
 
 
 def _x_mm(params: CPMParameters) -> np.ndarray:
-    return np.array([getattr(params, k) * 1e3 for k in VARIABLES])
+    return np.array([getattr(params, k) * units.TO_DISPLAY["mm"] for k in VARIABLES])
 
 
 def constraint_margins(params: CPMParameters, problem: Problem | None = None) -> dict[str, float]:
@@ -162,42 +168,17 @@ def constraint_margins(params: CPMParameters, problem: Problem | None = None) ->
     return {k: v + 0.0 for k, v in out.items()}  # + 0.0: no "-0" for a constraint met exactly
 
 
-#: What each constraint says, for the report.
-#: The constraints' labels: problem.py's table (one home), in the report's order.
-_CONSTRAINT_TEXT = CONSTRAINT_LABELS
-
-
 def _png(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=80)
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _margins_figure(margins: Mapping[str, Mapping[str, float]]):
-    """Grouped horizontal bars: each constraint's margin, one colour per design."""
-    from .plot import _figure
-
-    keys = list(_CONSTRAINT_TEXT)
-    fig = _figure(figsize=(8.0, 0.45 * len(keys) * max(1, len(margins)) ** 0.5 + 1.6))
-    ax = fig.subplots()
-    y = np.arange(len(keys))[::-1]
-    h = 0.8 / len(margins)
-    for k, (name, m) in enumerate(margins.items()):
-        ax.barh(y + (len(margins) - 1) / 2 * h - k * h, [m[c] for c in keys], h, label=name)
-    ax.axvline(0, color="k", lw=1)
-    ax.set_yticks(y, [_CONSTRAINT_TEXT[c] for c in keys], fontsize=8)
-    ax.set_xlabel("margin -g [-] (fraction of the limit to spare; < 0: violated)")
-    ax.set_title("Section 7 constraints", fontsize=10)
-    ax.grid(alpha=0.3, axis="x")
-    fig.legend(fontsize=8, loc="outside lower center", ncols=min(3, len(margins)), frameon=False)
-    return fig
-
-
 def _figures(designs: Mapping[str, CPMParameters],
              margins: Mapping[str, Mapping[str, float]]) -> list[tuple[str, str]]:
     from . import plot
 
-    out = [("Margin of each Section 7 constraint, designs side by side", _png(_margins_figure(margins)))]
+    out = [("Margin of each Section 7 constraint, designs side by side", _png(plot.margins(margins)))]
     for name, params in designs.items():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -344,7 +325,7 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
     margins = {n: constraint_margins(designs[n], problems[n]) for n in names}
     parts.append("<h2>Constraints of Section 7: margin -g</h2>"
                  f"<table><tr><th>constraint</th><th>unit</th>{head}</tr>")
-    for key, text in _CONSTRAINT_TEXT.items():
+    for key, text in CONSTRAINT_LABELS.items():
         cells = "".join(_td(margins[n][key], "+.4f", 1.0, key, n,
                             "bad" if margins[n][key] < -1e-9 else "ok") for n in names)
         parts.append(f"<tr><th>{html.escape(text)}</th><td class='unit'>–</td>{cells}</tr>")
