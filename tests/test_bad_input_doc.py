@@ -33,8 +33,11 @@ def _table(marker: str) -> list[list[str]]:
 def test_exit_code_table_is_the_code():
     rows = _table("exit-codes")
     documented = {int(code): name.strip("`") for code, name, _ in rows}
-    actual = {getattr(C, n): n for n in dir(C) if n.startswith("EXIT_")}
+    actual = {getattr(C, n): n for n in dir(C) if n.startswith("EXIT_") and n != "EXIT_CODES"}
     assert documented == actual
+    assert list(documented) == list(C.EXIT_CODES)  # every code of the one table, in its order
+    for code, _, meaning in rows:  # the page explains the code's short meaning, which it starts with
+        assert meaning.startswith(C.EXIT_CODES[int(code)]), (code, meaning)
 
 
 def test_domain_table_is_the_declared_domain():

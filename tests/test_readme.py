@@ -87,3 +87,11 @@ def test_readme_commands_match_ci():
     assert "pip install . && cpm3prc reproduce" in readme
     assert 'pip install ".[test]" && pytest' in readme
     assert 'pip install --quiet ".[test]"' in ci and "\npytest" in ci
+
+
+def test_readme_exit_codes_are_the_code():
+    """The Command line section states the exit codes as cpm3prc.cli._common.EXIT_CODES has them."""
+    from cpm3prc.cli._common import exit_codes_text
+
+    section = (ROOT / "README.md").read_text().split("## Command line", 1)[1]
+    assert f"exits {exit_codes_text()} (docs/errors.md)" in " ".join(section.split())

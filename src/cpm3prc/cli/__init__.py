@@ -3,11 +3,8 @@
 Every subcommand is a module of this package (``cpm3prc/cli/NAME.py``, found at start)
 with ``configure_parser(subparsers)`` and ``run(args) -> int``; the rules they share
 (numbers, seeds, designs, output paths, --json errors, repeated options, progress,
-exit codes) live in :mod:`cpm3prc.cli._common` and are listed in ``docs/errors.md``.
-
-Exit codes: 0 ok; 1 results computed but not written where asked (saved elsewhere,
-the message says where); 2 bad input; 3 the answer is infeasible or invalid;
-130 interrupted (Ctrl-C).
+exit codes) live in :mod:`cpm3prc.cli._common` and are listed in ``docs/errors.md``,
+which explains each exit code (``cpm3prc --help`` names them).
 """
 
 from __future__ import annotations
@@ -16,7 +13,7 @@ import importlib
 import pkgutil
 import sys
 
-from ._common import _JSON_MODE, EXIT_INTERRUPTED, CLIParser, report_error
+from ._common import _JSON_MODE, EXIT_INTERRUPTED, CLIParser, exit_codes_text, report_error
 
 __all__ = ["main", "build_parser", "commands"]
 
@@ -38,8 +35,7 @@ def build_parser() -> CLIParser:
     parser = CLIParser(
         prog="cpm3prc",
         description="Analytical models of the 3-PRC compliant parallel micromanipulator (Li & Xu 2009). "
-        "Exit codes: 0 ok, 1 output not written (saved elsewhere), 2 bad input, "
-        "3 infeasible or invalid answer, 130 interrupted.",
+        f"Exit codes: {exit_codes_text()}.",
     )
     parser.add_argument("--version", action="version", version=f"cpm3prc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=CLIParser)

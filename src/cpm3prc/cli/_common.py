@@ -15,10 +15,8 @@ A subcommand is a module ``cpm3prc/cli/NAME.py`` with::
     def run(args) -> int:      # 0 ok, 3 infeasible/invalid answer
         ...                    # raise UsageError(message, field="samples") for bad input
 
-Exit codes: :data:`EXIT_OK` 0, :data:`EXIT_WRITE` 1 (the results were computed but
-could not be written where asked: they were printed and saved elsewhere, the
-message says where), :data:`EXIT_USAGE` 2 (bad input), :data:`EXIT_INVALID` 3
-(the answer is infeasible or invalid), :data:`EXIT_INTERRUPTED` 130 (Ctrl-C).
+Exit codes: :data:`EXIT_CODES`, the one statement of them (the parser's help prints
+:func:`exit_codes_text`; the tests hold docs/errors.md and the README to it).
 """
 
 from __future__ import annotations
@@ -38,17 +36,32 @@ from pathlib import Path
 from typing import Any, Callable
 
 __all__ = [
-    "EXIT_OK", "EXIT_WRITE", "EXIT_USAGE", "EXIT_INVALID", "EXIT_INTERRUPTED",
+    "EXIT_OK", "EXIT_WRITE", "EXIT_USAGE", "EXIT_INVALID", "EXIT_INTERRUPTED", "EXIT_CODES", "exit_codes_text",
     "CLIParser", "UsageError", "InvalidAnswer", "add_command", "whole", "real", "seed_type",
     "add_design_arguments", "load_design", "add_output_argument", "check_output_path",
     "write_output", "parse_assignments", "progress", "announce", "emit_json",
 ]
 
 EXIT_OK = 0
-EXIT_WRITE = 1
+EXIT_WRITE = 1  #: the results were computed but could not be written where asked (saved elsewhere)
 EXIT_USAGE = 2
 EXIT_INVALID = 3
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130  #: Ctrl-C
+
+#: Every exit code of ``cpm3prc`` and what it means, in short.
+EXIT_CODES: dict[int, str] = {
+    EXIT_OK: "ok",
+    EXIT_WRITE: "output not written (saved elsewhere)",
+    EXIT_USAGE: "bad input",
+    EXIT_INVALID: "infeasible or invalid answer",
+    EXIT_INTERRUPTED: "interrupted",
+}
+
+
+def exit_codes_text() -> str:
+    """:data:`EXIT_CODES` as one line: ``"0 ok, 1 output not written (saved elsewhere), ..."``."""
+    return ", ".join(f"{code} {meaning}" for code, meaning in EXIT_CODES.items())
+
 
 # --json given on the command line being parsed (argparse errors happen before the
 # namespace exists, so main() records it here).
