@@ -61,3 +61,18 @@ def test_jupyter_commands_are_installed_by_the_examples_extra():
     deps = " ".join(EXTRAS["examples"])
     for _, sub in used:
         assert JUPYTER[sub] in deps, f"`jupyter {sub}` needs {JUPYTER[sub]} in [examples]: {deps}"
+
+
+def test_the_test_extra_installs_every_extra_and_repeats_no_pin():
+    """[test] (and [examples]) name the other extras instead of copying their pins."""
+    from packaging.requirements import Requirement
+
+    def own(extra: str) -> set[str]:
+        return {Requirement(r).name for r in EXTRAS[extra] if Requirement(r).name != "cpm3prc"}
+
+    test = [Requirement(r) for r in EXTRAS["test"]]
+    named = set().union(*(r.extras for r in test if r.name == "cpm3prc"))
+    assert named == set(EXTRAS) - {"test", "examples"}, named  # tests/ must not skip silently
+    for extra in ("test", "examples"):
+        others = set().union(*(own(x) for x in EXTRAS if x not in ("test", "examples")))
+        assert not own(extra) & others, f"[{extra}] repeats pins of other extras: {own(extra) & others}"
