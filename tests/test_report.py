@@ -119,8 +119,10 @@ def test_constraint_margins_are_minus_g(page):
 def test_every_constraint_has_one_label_from_the_problem():
     from cpm3prc.design import problem
     from cpm3prc import report
+    from cpm3prc.plot import design
 
-    assert report._CONSTRAINT_TEXT is problem.CONSTRAINT_LABELS
+    assert report.CONSTRAINT_LABELS is problem.CONSTRAINT_LABELS  # the table and the chart
+    assert design.CONSTRAINT_LABELS is problem.CONSTRAINT_LABELS
     assert set(problem.CONSTRAINT_LABELS) == set(INEQUALITIES) | {"l1_equals_a", "bounds"}
     assert set(constraint_margins(TABLE2)) == set(problem.CONSTRAINT_LABELS)
 

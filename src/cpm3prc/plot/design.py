@@ -258,7 +258,7 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
 def _check_results(results) -> list:
     results = list(results)
     if not results:
-        raise ValueError("results is empty: pass at least one OptimizationResult (cpm3prc.design.optimize.optimize)")
+        raise ParameterError("results is empty: pass at least one OptimizationResult (cpm3prc.design.optimize.optimize)")
     return results
 
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 import numpy as np
 
 from .. import parasitic
+from ..errors import ParameterError
 from ..params import CPMParameters
 from ..units import TO_DISPLAY, from_si
 from ._common import new_figure
@@ -144,7 +145,7 @@ def paper_vs_model(rows: Sequence["Row"]) -> "Figure":
     """
     rows = [r for r in rows if r.rel_error is not None]
     if not rows:
-        raise ValueError("no row has a paper value: pass the rows of cpm3prc.reproduce.rows()")
+        raise ParameterError("no row has a paper value: pass the rows of cpm3prc.reproduce.rows()")
     fig = new_figure(figsize=(13.0, 0.30 * len(rows) + 1.8))
     ax = fig.subplots()
     y = np.arange(len(rows))[::-1]
