@@ -214,7 +214,7 @@ def _c2_saved_beside(tmp_path):
 
 
 def _c2_numpy_int_seed(tmp_path):
-    from cpm3prc.design.optimize import OptimizationResult
+    from cpm3prc.design.results import OptimizationResult
 
     r = optimize(seed=np.int64(3), settings=PSOSettings(max_iter=2), progress=False)
     r.save(tmp_path / "r.json")
@@ -254,7 +254,7 @@ CLASS3 = [
      (2, r"would take about .* samples/s\), more than --max-seconds")),
     ("c3-tolerance-estimate-states-size", lambda: tolerance.estimate(samples=10**10), None),
     ("c3-fe-level-upper-limit", lambda: fe.estimate_size(1e-3, 3e-3, level=13),
-     (ParameterError, r"allowed range is an integer 0 \.\. 12")),
+     (ParameterError, r"level \(mesh refinement level\) = 13 is invalid: allowed range is 0 \.\. 12")),
     ("c3-fe-memory-refused-with-numbers", lambda: fe.check_memory(1e-3, 3e-3, level=12),
      (ParameterError, r"GiB estimated, .* GiB available")),
     ("c3-cli-fe-level-refused", lambda: _cli(["hinge", "--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7",
@@ -293,7 +293,7 @@ CLASS4 = [
      (ParameterError, r"at row 1")),
     ("c4-broadcast-shapes", lambda: statics.actuation_force(TABLE1, np.zeros((2, 3)), np.zeros((3, 3))),
      (ParameterError, "must broadcast")),
-    ("c4-problem-batch-shape", lambda: __import__("cpm3prc.design.problem").problem.Problem().evaluate(np.zeros((3, 4))),
+    ("c4-problem-batch-shape", lambda: __import__("cpm3prc.design.problem").design.problem.Problem().evaluate(np.zeros((3, 4))),
      (ParameterError, r"expected \(\.\.\., 5\)")),
     ("c4-fe-level-bool", lambda: fe.estimate_size(1e-3, 3e-3, level=True), (ParameterError, "level")),
     ("c4-flag-not-bool", lambda: kinematics.inverse(TABLE2, [0, 0, -1e-5], within_stroke="no"),
