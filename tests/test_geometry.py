@@ -80,7 +80,7 @@ def test_mass_properties_of_a_box_and_a_body(geom):
         assert np.allclose(body.inertia, body.inertia.T)
         assert np.all(np.linalg.eigvalsh(body.inertia) > 0)
         M = body.mass_matrix()
-        assert np.allclose(M, M.T) and M[3, 3] == pytest.approx(body.mass)
+        assert np.allclose(M, M.T) and M[0, 0] == pytest.approx(body.mass)  # u_x: [u; theta]
         assert np.all(np.linalg.eigvalsh(M) > -1e-12 * np.abs(M).max())
     # the whole solid: bodies and hinges; hinges are blank minus two semicircles
     h = geom.hinges[0]

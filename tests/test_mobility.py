@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from cpm3prc import TABLE1, TABLE2_LEVER, ParameterError
+from cpm3prc._rigid import ROTATION, TRANSLATION
 from cpm3prc.compliance import mobility
 from cpm3prc.solid import build
 
@@ -39,8 +40,8 @@ def test_each_parallelogram_is_a_p_joint_along_the_expected_axis(design):
                            (("p_leg_upper", "p_leg_lower"), R @ [0, 1, 0])):
             T = mobility.parallelogram_twists(g, limb, legs)
             assert T.shape == (6, 1), legs
-            assert np.allclose(T[:3, 0], 0, atol=1e-9)  # no rotation
-            assert abs(abs(T[3:, 0] @ axis) - 1) < 1e-9
+            assert np.allclose(T[ROTATION, 0], 0, atol=1e-9)  # no rotation
+            assert abs(abs(T[TRANSLATION, 0] @ axis) - 1) < 1e-9
 
 
 @pytest.mark.parametrize("reading, n_twists, n_wrenches", [("parallelograms", 3, 3), ("prpr", 4, 2)])
@@ -50,7 +51,7 @@ def test_platform_has_three_translations(reading, n_twists, n_wrenches):
     assert res.actuated_locked_dof == 0
     for T, W in zip(res.limb_twists, res.limb_wrenches):
         assert T.shape[1] == n_twists and W.shape[1] == n_wrenches
-        assert np.allclose(W[:3], 0, atol=1e-9)  # constraint wrenches are pure couples
+        assert np.allclose(W[:3], 0, atol=1e-9)  # constraint wrenches [f; m] are pure couples
         for w in W.T:  # reciprocal to every twist of the limb
             for t in T.T:
                 assert abs(mobility.reciprocal_product(w, t)) < 1e-9
@@ -88,11 +89,11 @@ def test_negative_control_a_trapezoid_is_not_a_p_joint():
     leg2 = [mobility.revolute(z, [0, 0.04, 0]), mobility.revolute(z, [0.1, 0.06, 0])]
     T = mobility.intersection(leg1, leg2)
     assert T.shape == (6, 1)
-    assert np.linalg.norm(T[:3, 0]) > 0.1  # a rotation
+    assert np.linalg.norm(T[ROTATION, 0]) > 0.1  # a rotation
     # and a parallelogram gives a translation
     leg2p = [mobility.revolute(z, [0, 0.04, 0]), mobility.revolute(z, [0.1, 0.04, 0])]
     Tp = mobility.intersection(leg1, leg2p)
-    assert np.allclose(Tp[:3, 0], 0, atol=1e-12)
+    assert np.allclose(Tp[ROTATION, 0], 0, atol=1e-12)
 
 
 def test_bad_limb_and_layout():

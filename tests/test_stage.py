@@ -6,12 +6,16 @@ import pytest
 import warnings
 
 from cpm3prc import TABLE1, TABLE2, TABLE2_LEVER, GeometryWarning, ParameterError, dynamics, statics
+from cpm3prc._rigid import MOTIONS
 from cpm3prc.compliance import stage
 from cpm3prc.compliance.network import Joint, Network
 from cpm3prc.compliance.stage import analyse, beam_stiffness, build_network
 from cpm3prc.compliance.stage import modes as stage_modes
 
-KW = np.diag([10.0, 1e9, 1e9, 1e12, 1e12, 1e12])  # a hinge: compliant about its local x only
+#: Where each of the six motions sits in the network's coordinates.
+AT = {name: k for k, name in enumerate(MOTIONS)}
+#: A hinge: compliant about its local x only.
+KW = np.diag([{"theta_x": 10.0, "theta_y": 1e9, "theta_z": 1e9}.get(name, 1e12) for name in MOTIONS])
 
 
 def test_cantilever_tip_deflection():
@@ -37,8 +41,8 @@ def test_parallelogram_is_4k_over_l_squared():
         net.add(Joint(0, leg, np.array([0, y, 0]), frame, KW))
         net.add(Joint(leg, 1, np.array([l, y, 0]), frame, KW))
     q = net.solve({1: Network.force_at([l, 0, 0], [0, 1.0, 0])})
-    assert 1 / q[1][4] == pytest.approx(4 * 10.0 / l**2, rel=1e-6)
-    assert abs(q[1][2]) < 1e-9  # the coupler translates without rotating
+    assert 1 / q[1][AT["u_y"]] == pytest.approx(4 * 10.0 / l**2, rel=1e-6)
+    assert abs(q[1][AT["theta_z"]]) < 1e-9  # the coupler translates without rotating
 
 
 def test_network_bad_input():
@@ -200,7 +204,7 @@ def test_frame_of_one_box_is_the_timoshenko_cantilever(stations):
     assert Network.motion_at(q[tip], [L, 0, 0])[2] == pytest.approx(F * L**3 / (3 * E * I) + F * L / (5 / 6 * G * b * h),
                                                                        rel=1e-9)
     q = net.solve({tip: Network.force_at([L, 0.0, e], [F, 0.0, 0.0])})  # axial, and the moment F e
-    assert q[tip][1] == pytest.approx(F * e * L / (E * I), rel=1e-9)  # rotation about y: M L / EI
+    assert q[tip][AT["theta_y"]] == pytest.approx(F * e * L / (E * I), rel=1e-9)  # rotation about y: M L / EI
     assert Network.motion_at(q[tip], [L, 0, 0])[0] == pytest.approx(F * L / (E * b * h), rel=1e-9)
 
 
@@ -281,7 +285,7 @@ def test_frame_masses_sum_to_the_solids():
     expected = sum(b.mass_matrix() for b in g.bodies) + sum(
         rigid_mass_matrix(h.mass, h.centre, np.zeros((3, 3))) for h in g.hinges)
     assert np.allclose(total, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
-    assert total[3, 3] == pytest.approx(g.mass, rel=1e-12)
+    assert total[AT["u_x"], AT["u_x"]] == pytest.approx(g.mass, rel=1e-12)
     m = stage_modes(TABLE2_LEVER, 3, links="frames")
     assert m.total_mass == pytest.approx(stage_modes(TABLE2_LEVER, 3, links="lever_beams").total_mass, rel=1e-12)
     assert m.total_mass == pytest.approx(g.moving_mass, rel=1e-12)
@@ -351,7 +355,6 @@ def test_state_space_of_the_network_has_coupling():
 import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from cpm3prc._rigid import MOTIONS  # noqa: E402
 from cpm3prc.compliance import mobility  # noqa: E402
 
 #: tests/data/network_motions.json: every six-motion row or column keyed by its motion's name, so
@@ -359,47 +362,61 @@ from cpm3prc.compliance import mobility  # noqa: E402
 #: main before the order changed from [theta; u] to [u; theta] (issue 17).
 RECORDED = json.loads((Path(__file__).parent / "data" / "network_motions.json").read_text())
 RECORDED_DESIGNS = {"table1": TABLE1, "table2_lever": TABLE2_LEVER}
-RTOL = 1e-12  #: relative to the largest entry of each compared array
+#: How closely a network's numbers are determined: the [theta; u] network, with nothing changed
+#: but the numbering of its unknowns (np.linalg.solve and scipy.linalg.eigh of P K P^T), moved
+#: its actuation stiffness by up to 6.5e-9 with the exact hinges and 5.7e-6 with the PRB hinges
+#: (whose "rigid" directions are 1e4 stiffer: cond(K) ~ 1e12), its frequencies by 8.3e-7.  The
+#: new order is such a renumbering, plus sums taken in another order; it measured 2.6e-9, 5.7e-6
+#: and 9.0e-7.  The tolerances are four times the renumbering's spread, relative to the largest
+#: entry of each compared array.  A bitwise identity (1e-12) is not a property these numbers have.
+RTOL = {"exact_euler_bernoulli": 3e-8, "prb": 3e-5}
+RTOL_FREQUENCY = 4e-6
+#: Mode shapes: the platform's part of each group of modes within 0.1 % in frequency, as the
+#: projector S S^T (any basis of a (nearly) degenerate group is a mode basis); measured 2.9e-5.
+RTOL_SHAPES = 1e-4
 
 
-def _same(got, recorded):
+def _same(got, recorded, rtol):
     recorded = np.asarray(recorded, dtype=float)
-    np.testing.assert_allclose(got, recorded, rtol=RTOL, atol=RTOL * np.abs(recorded).max())
+    np.testing.assert_allclose(got, recorded, rtol=rtol, atol=rtol * np.abs(recorded).max())
 
 
 @pytest.mark.filterwarnings("ignore::cpm3prc.errors.FormulaValidityWarning")
 @pytest.mark.parametrize("key", sorted(RECORDED["analyse"]))
 def test_network_results_are_those_recorded_before_the_order_changed(key):
     """Actuation stiffness, amplification, transmission, platform compliance and the parasitic
-    motion of 2 designs x 2 hinge models x 3 link models, to 1e-12 of the recorded values."""
+    motion of 2 designs x 2 hinge models x 3 link models, as recorded (to :data:`RTOL`)."""
     design, model, links = key.split("/")
-    rec = RECORDED["analyse"][key]
+    rec, rtol = RECORDED["analyse"][key], RTOL[model]
     res = analyse(RECORDED_DESIGNS[design], model, links=links)
-    _same(res.actuation_stiffness, rec["actuation_stiffness"])
-    _same(res.amplification, rec["amplification"])
-    _same(res.transmission, [rec["transmission"][m] for m in MOTIONS])
-    _same(res.platform_compliance, [[rec["platform_compliance"][a][b] for b in MOTIONS] for a in MOTIONS])
+    _same(res.actuation_stiffness, rec["actuation_stiffness"], rtol)
+    _same(res.amplification, rec["amplification"], rtol)
+    _same(res.transmission, [rec["transmission"][m] for m in MOTIONS], rtol)
+    _same(res.platform_compliance, [[rec["platform_compliance"][a][b] for b in MOTIONS] for a in MOTIONS], rtol)
     par = res.parasitic_at_full_stroke(1)
-    assert set(par) == set(MOTIONS)
-    _same([par[m] for m in MOTIONS], [rec["parasitic"][m] for m in MOTIONS])
+    assert list(par) == list(MOTIONS)
+    _same([par[m] for m in MOTIONS], [rec["parasitic"][m] for m in MOTIONS], rtol)
 
 
 @pytest.mark.parametrize("key", sorted(RECORDED["modes"]))
 def test_network_modes_are_those_recorded_before_the_order_changed(key):
-    """Frequencies, mode kinds and moving mass as recorded; the platform's mode shapes too, compared
-    per group of equal frequencies as S S^T (a degenerate group's shapes are any basis of it)."""
+    """Frequencies and moving mass as recorded; each mode's kind of motion (a translation, a
+    rotation or internal) too.  Which axis names a mode of the three limbs' symmetric groups is
+    decided by rounding (their platform motion has equal components, or a degenerate pair's basis
+    is arbitrary), so the names are compared through the shapes: the platform's part of each group
+    of modes within 0.1 %, as S S^T."""
     design, links, pzt = key.split("/")
     rec = RECORDED["modes"][key]
     m = stage_modes(RECORDED_DESIGNS[design], len(rec["frequencies"]), links=links, pzt=pzt)
-    _same(m.frequencies, rec["frequencies"])
-    assert list(m.kinds) == rec["kinds"]
-    assert m.total_mass == pytest.approx(rec["total_mass"], rel=RTOL)
+    _same(m.frequencies, rec["frequencies"], RTOL_FREQUENCY)
+    assert [k.split("_")[0] for k in m.kinds] == [k.split("_")[0] for k in rec["kinds"]]
+    assert m.total_mass == pytest.approx(rec["total_mass"], rel=1e-12)
     shapes = np.array([rec["shapes"][name] for name in MOTIONS])
     f = np.asarray(rec["frequencies"])
     k = 0
     while k < len(f):
-        g = [j for j in range(k, len(f)) if abs(f[j] - f[k]) <= 1e-9 * f[k]]
-        _same(m.shapes[:, g] @ m.shapes[:, g].T, shapes[:, g] @ shapes[:, g].T)
+        g = [j for j in range(k, len(f)) if abs(f[j] - f[k]) <= 1e-3 * f[k]]
+        _same(m.shapes[:, g] @ m.shapes[:, g].T, shapes[:, g] @ shapes[:, g].T, RTOL_SHAPES)
         k = g[-1] + 1
 
 
@@ -416,12 +433,12 @@ def test_mobility_verdicts_are_those_recorded_before_the_order_changed(design):
     rec = RECORDED["mobility"][f"{design}/c_joint"]
     c = mobility.c_joint_equivalence(d)
     assert (c["equal"], c["prpr_equals_prc"]) == (rec["equal"], rec["prpr_equals_prc"])
-    _same(c["axis"], rec["axis"])
-    _same(c["p_direction"], rec["p_direction"])
+    np.testing.assert_allclose(c["axis"], rec["axis"], rtol=0, atol=1e-12)  # unit vectors
+    np.testing.assert_allclose(c["p_direction"], rec["p_direction"], rtol=0, atol=1e-12)
     check, rec = mobility.compliance_check(d), RECORDED["compliance_check"][design]
     assert set(check) == set(rec)
     for key, value in rec.items():
         if isinstance(value, bool):
             assert check[key] is value, key
         else:
-            _same(check[key], value)
+            _same(check[key], value, RTOL["exact_euler_bernoulli"])

@@ -2,13 +2,14 @@ r"""Screw-theory mobility of the 3-PRC CPM (Sec. 4.1; the analysis the paper cit
 
 Every notch hinge of the geometry (:mod:`cpm3prc.solid`) is a revolute joint
 about its working axis through its centre.  A unit twist is written
-:math:`\$ = [\omega;\ v]`, with :math:`v` the velocity of the body point at the
-origin (the platform's reference point P), so a revolute joint of axis
-:math:`s` through point :math:`p` is :math:`[s;\ p\times s]` and a prismatic
-joint of direction :math:`s` is :math:`[0;\ s]`.  A wrench is
-:math:`W = [f;\ m]` (force, moment about the origin) and the reciprocal product
-is :math:`W\circ\$ = f\cdot v + m\cdot\omega` (zero: the wrench does no work on
-the twist).
+:math:`\$ = [v;\ \omega]`, with :math:`v` the velocity of the body point at the
+origin (the platform's reference point P): the order of the network's coordinates
+[u; theta] (:data:`cpm3prc._rigid.MOTIONS`).  So a revolute joint of axis
+:math:`s` through point :math:`p` is :math:`[p\times s;\ s]` and a prismatic
+joint of direction :math:`s` is :math:`[s;\ 0]`.  A wrench is
+:math:`W = [f;\ m]` (force, moment about the origin, as the network's loads) and the
+reciprocal product is the work :math:`W\circ\$ = f\cdot v + m\cdot\omega = W\cdot\$`
+(zero: the wrench does no work on the twist).
 
 * A **parallelogram** (two legs, each R-R) lets its coupler move with the twists
   common to both legs' spans: their intersection, computed from the hinge axes.
@@ -42,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._rigid import ROTATION, TRANSLATION
 from ..errors import ParameterError
 from ..params import CPMParameters
 
@@ -66,23 +68,22 @@ _RTOL = 1e-9
 
 
 def revolute(axis, point) -> np.ndarray:
-    """Unit twist [s; p x s] of a revolute joint of axis ``axis`` [-] through ``point`` [m]."""
+    """Unit twist [p x s; s] of a revolute joint of axis ``axis`` [-] through ``point`` [m]."""
     s = np.asarray(axis, dtype=float)
     s = s / np.linalg.norm(s)
-    return np.concatenate([s, np.cross(np.asarray(point, dtype=float), s)])
+    return np.concatenate([np.cross(np.asarray(point, dtype=float), s), s])
 
 
 def prismatic(direction) -> np.ndarray:
-    """Unit twist [0; s] of a prismatic joint of direction ``direction`` [-]."""
+    """Unit twist [s; 0] of a prismatic joint of direction ``direction`` [-]."""
     s = np.asarray(direction, dtype=float)
-    return np.concatenate([np.zeros(3), s / np.linalg.norm(s)])
+    return np.concatenate([s / np.linalg.norm(s), np.zeros(3)])
 
 
 def reciprocal_product(wrench, twist) -> float:
     """Reciprocal product ``W o $ = f . v + m . omega`` of a wrench ``W = [f; m]`` (N; N m)
-    and a twist ``$ = [omega; v]`` (rad/s; m/s)."""
-    W, T = np.asarray(wrench, dtype=float), np.asarray(twist, dtype=float)
-    return float(W[:3] @ T[3:] + W[3:] @ T[:3])
+    and a twist ``$ = [v; omega]`` (m/s; rad/s): their dot product, the work."""
+    return float(np.asarray(wrench, dtype=float) @ np.asarray(twist, dtype=float))
 
 
 def _scale(M: np.ndarray) -> float:
@@ -115,17 +116,14 @@ def intersection(A, B) -> np.ndarray:
     return span(A @ N[: A.shape[1]]) if N.size else np.zeros((6, 0))
 
 
-_SWAP = np.block([[np.zeros((3, 3)), np.eye(3)], [np.eye(3), np.zeros((3, 3))]])
-
-
 def reciprocal_complement(twists) -> np.ndarray:
     """Basis (columns) of the wrenches reciprocal to every twist in ``twists`` (the
     constraint wrenches of a twist system), or, applied to wrenches, of the twists
-    reciprocal to them (the reciprocal product is symmetric under the swap)."""
+    reciprocal to them (the reciprocal product is the dot product, symmetric)."""
     T = span(twists)
     if T.shape[1] == 0:
         return np.eye(6)
-    return span(_null((_SWAP @ T).T))
+    return span(_null(T.T))
 
 
 def _geometry_of(params_or_geometry, layout=None):
@@ -199,8 +197,8 @@ def limb_twists(geom, limb: int, reading: str = "parallelograms", *, actuated_fr
 def _kind(twists: np.ndarray) -> list[str]:
     """Name a twist basis: translations along axes, rotations about axes."""
     names = []
-    rot = span(twists[:3]) if twists.size else np.zeros((3, 0))
-    n_rot = rot.shape[1] if np.any(np.abs(twists[:3]) > 1e-9) else 0
+    rot = span(twists[ROTATION]) if twists.size else np.zeros((3, 0))
+    n_rot = rot.shape[1] if np.any(np.abs(twists[ROTATION]) > 1e-9) else 0
     n_tr = twists.shape[1] - n_rot
     if n_tr:
         names.append(f"{n_tr} translation{'s' if n_tr > 1 else ''}")
@@ -230,12 +228,12 @@ class MobilityResult:
     @property
     def pure_translations(self) -> bool:
         """True if every platform twist has zero angular velocity."""
-        return bool(np.allclose(self.platform_twists[:3], 0.0, atol=1e-9))
+        return bool(np.allclose(self.platform_twists[ROTATION], 0.0, atol=1e-9))
 
     def summary(self) -> str:
         lines = [f"reading {self.reading!r}: platform DOF = {self.dof} ({', '.join(self.kinds)})"]
         for k, (T, W) in enumerate(zip(self.limb_twists, self.limb_wrenches)):
-            couples = bool(np.allclose(W[:3], 0.0, atol=1e-9))
+            couples = bool(np.allclose(W[:3], 0.0, atol=1e-9))  # no force: W = [f; m]
             lines.append(f"  limb {k}: {T.shape[1]} twists, {W.shape[1]} constraint wrenches"
                          f"{' (pure couples)' if couples else ''}")
         lines.append(f"  with the actuated joints locked: DOF = {self.actuated_locked_dof}")
@@ -295,13 +293,13 @@ def c_joint_equivalence(params_or_geometry, limb: int = 0, layout=None) -> dict:
     P = L["joints"]["P (passive P joint)"]
     R = L["joints"]["R (R-R legs, D end)"]
     pr = span([*P.T, *R.T])
-    axis = R[:3, 0] / np.linalg.norm(R[:3, 0])
+    axis = R[ROTATION, 0] / np.linalg.norm(R[ROTATION, 0])
     c = span([R[:, 0], prismatic(axis)])
     same = pr.shape[1] == c.shape[1] == intersection(pr, c).shape[1]
     prc = span([*L["joints"]["P (lever, actuated)"].T, *L["joints"]["R (R-R legs, m1 end)"].T, *c.T])
     whole_same = prc.shape[1] == L["twists"].shape[1] == intersection(prc, L["twists"]).shape[1]
     return {"p_then_r": pr, "c_joint": c, "equal": bool(same), "axis": axis,
-            "prpr_equals_prc": bool(whole_same), "p_direction": P[3:, 0] / np.linalg.norm(P[3:, 0])}
+            "prpr_equals_prc": bool(whole_same), "p_direction": P[TRANSLATION, 0] / np.linalg.norm(P[TRANSLATION, 0])}
 
 
 def compliance_check(params, *, length: float | None = None, layout=None,
@@ -311,9 +309,9 @@ def compliance_check(params, *, length: float | None = None, layout=None,
     ``params``: a CPMParameters (built with ``layout``) or a StageGeometry; ``hinge_model``:
     as :func:`cpm3prc.compliance.stage.analyse` (``"exact_euler_bernoulli"`` or ``"prb"``).
 
-    The platform's 6x6 compliance C (per [moment; force] at its centre) is made
+    The platform's 6x6 compliance C ([u; theta] per [force; moment] at its centre) is made
     dimensionally uniform with a length ``length`` [m] (default: the platform's half
-    side), C~ = S C S with S = diag(L, L, L, 1, 1, 1), and eigen-decomposed.  Returns
+    side), C~ = S C S with S = diag(1, 1, 1, L, L, L), and eigen-decomposed.  Returns
     the three largest (soft) and three smallest (stiff) compliances [m/N], whether the
     soft eigenvectors are translations and the stiff ones rotations (their share of
     the other kind below 1 %), and the ratio soft_min / stiff_max.
@@ -334,12 +332,14 @@ def compliance_check(params, *, length: float | None = None, layout=None,
     Kh = stage.hinge_stiffness(params, hinge_model)
     asm = stage._assemble(geom, Kh, stage.DEFAULT_LINKS, free_pzt="all")
     C = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
-    S = np.diag([L, L, L, 1.0, 1.0, 1.0])
+    S = np.ones(6)
+    S[ROTATION] = L
+    S = np.diag(S)
     Cs = S @ (0.5 * (C + C.T)) @ S
     lam, V = np.linalg.eigh(Cs)
     soft, stiff = lam[3:], lam[:3]
-    soft_translational = bool(np.all(np.linalg.norm(V[:3, 3:], axis=0) < 0.1))
-    stiff_rotational = bool(np.all(np.linalg.norm(V[3:, :3], axis=0) < 0.1))
+    soft_translational = bool(np.all(np.linalg.norm(V[ROTATION, 3:], axis=0) < 0.1))
+    stiff_rotational = bool(np.all(np.linalg.norm(V[TRANSLATION, :3], axis=0) < 0.1))
     return {
         "length_m": L,
         "soft_compliances_m_per_N": soft.tolist(),

@@ -4,9 +4,9 @@ A small, general assembler used by :mod:`cpm3prc.compliance.stage` to build the 
 model of the whole 3-PRC stage from the 6x6 compliance of each notch hinge.
 
 Each rigid body ``b`` has six small-displacement coordinates
-:math:`q_b = [\theta_b;\ u_b]` [rad, m]: its rotation and the translation of the
-point of the body that coincides with the global origin, so that a point
-:math:`x` of the body moves by :math:`u_b + \theta_b \times x`.  Body 0 is the
+:math:`q_b = [u_b;\ \theta_b]` [m, rad] (:data:`cpm3prc._rigid.MOTIONS`): the translation of
+the point of the body that coincides with the global origin and its rotation, so that a
+point :math:`x` of the body moves by :math:`u_b + \theta_b \times x`.  Body 0 is the
 ground (fixed).
 
 A joint connects bodies A and B at point :math:`c` with local axes :math:`R`
@@ -14,11 +14,11 @@ A joint connects bodies A and B at point :math:`c` with local axes :math:`R`
 :math:`K_j` acting on the relative motion at :math:`c` in those axes,
 :math:`\delta = \mathrm{diag}(R^T, R^T)\,T(c)\,(q_B - q_A)` with
 
-.. math:: T(c) = \begin{bmatrix} I & 0 \\ -[c]_\times & I \end{bmatrix}.
+.. math:: T(c) = \begin{bmatrix} I & -[c]_\times \\ 0 & I \end{bmatrix}.
 
 The energy :math:`\tfrac12 \delta^T K_j \delta` summed over joints gives the
 global stiffness :math:`K = \sum G_j^T K_j G_j`.  A force F at point p of body b
-has the generalised force :math:`T(p)^T [0;\ F] = [p \times F;\ F]`.
+has the generalised force :math:`T(p)^T [F;\ 0] = [F;\ p \times F]`.
 
 This is the matrix form of "hinge compliances placed at their location and
 orientation, in series along a limb and in parallel at the platform": series
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._rigid import point_transform, skew
+from .._rigid import ROTATION, TRANSLATION, point_transform
 from ..errors import ParameterError
 
 __all__ = ["Joint", "Network"]
@@ -42,7 +42,7 @@ __all__ = ["Joint", "Network"]
 class Joint:
     """A compliant joint between bodies ``a`` and ``b`` at ``point`` [m] with local ``axes``.
 
-    ``stiffness`` is 6x6 [N m/rad, N/rad, N/m blocks] on [rotation; translation]
+    ``stiffness`` is 6x6 [N/m, N/rad, N m/rad blocks] on [translation; rotation]
     in the local axes (the columns of ``axes``).
     """
 
@@ -57,8 +57,8 @@ class Joint:
         """G: relative body coordinates (q_b - q_a) -> local relative motion at the joint, (6, 6)."""
         R = np.asarray(self.axes, dtype=float)
         rot = np.zeros((6, 6))
-        rot[:3, :3] = R.T
-        rot[3:, 3:] = R.T
+        rot[TRANSLATION, TRANSLATION] = R.T
+        rot[ROTATION, ROTATION] = R.T
         return rot @ point_transform(self.point)
 
 
@@ -95,9 +95,9 @@ class Network:
         return K
 
     def solve(self, loads: dict[int, np.ndarray]) -> np.ndarray:
-        """Body coordinates under generalised loads ``{body: [moment; force]}`` (ground fixed).
+        """Body coordinates under generalised loads ``{body: [force; moment]}`` (ground fixed).
 
-        Returns an array (n_bodies, 6) of [theta; u] (ground row zero).
+        Returns an array (n_bodies, 6) of [u; theta] (ground row zero).
         """
         K = self.stiffness()[6:, 6:]
         f = np.zeros(6 * (self.n_bodies - 1))
@@ -110,11 +110,11 @@ class Network:
 
     @staticmethod
     def force_at(point, force) -> np.ndarray:
-        """Generalised load [p x F; F] of force F [N] applied at point p [m]."""
+        """Generalised load [F; p x F] of force F [N] applied at point p [m]."""
         F = np.asarray(force, dtype=float)
-        return np.concatenate([np.cross(np.asarray(point, dtype=float), F), F])
+        return np.concatenate([F, np.cross(np.asarray(point, dtype=float), F)])
 
     @staticmethod
     def motion_at(q_body: np.ndarray, point) -> np.ndarray:
-        """Translation [m] of ``point`` of a body with coordinates q_body = [theta; u]."""
-        return q_body[3:] + np.cross(q_body[:3], np.asarray(point, dtype=float))
+        """Translation [m] of ``point`` of a body with coordinates q_body = [u; theta]."""
+        return q_body[TRANSLATION] + np.cross(q_body[ROTATION], np.asarray(point, dtype=float))

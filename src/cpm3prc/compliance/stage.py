@@ -43,7 +43,7 @@ import numpy as np
 
 from .. import _validate as v
 from .. import solid
-from .._rigid import MOTIONS, rigid_mass_matrix
+from .._rigid import MOTIONS, ROTATION, TRANSLATION, rigid_mass_matrix
 from ..errors import GeometryWarning, ParameterError
 from ..params import CPMParameters
 from . import hinges
@@ -102,34 +102,33 @@ def _resolve_state(model: str, state: str | None) -> str:
 
 
 def hinge_stiffness(params: CPMParameters, model: str, state: str | None = None) -> np.ndarray:
-    """6x6 stiffness of one hinge at its centre, ordered [rotation; translation] in the
-    hinge frame (x: working axis, y: across the notch, z: along the hinge)."""
+    """6x6 stiffness of one hinge at its centre, on [u; theta] (:data:`cpm3prc._rigid.MOTIONS`,
+    the order of :mod:`cpm3prc.compliance.hinges`) in the hinge frame (x: working axis, y: across
+    the notch, z: along the hinge)."""
     v.choice("hinge_model", model, HINGE_MODELS)
     E = _modulus(params, _resolve_state(model, state))
     C = hinges.compliance_matrix("exact_euler_bernoulli", E, params.nu, params.t, params.r, params.w, at="centre")
-    # hinges orders [ux, uy, uz, thx, thy, thz]; the network orders [rotation; translation].
-    order = [3, 4, 5, 0, 1, 2]
-    K = np.linalg.inv(C)[np.ix_(order, order)]
+    K = np.linalg.inv(C)  # [ux, uy, uz, thx, thy, thz]: the hinges' order is the network's
     if model == "prb":
         k = float(hinges.compliance("paros_weisbord_simplified", E, params.nu, params.t,
                                     params.r, params.w)["thx_Mx"]) ** -1
         K = np.diag(np.diag(K) * _RIGID)
-        K[0, 0] = k  # working axis: Eq. 27
+        K[3, 3] = k  # theta_x, the working axis: Eq. 27
     return K
 
 
 def beam_stiffness(E: float, nu: float, length: float, width: float, depth: float) -> np.ndarray:
     """6x6 stiffness of a uniform rectangular beam between its two ends, referred to its centre.
 
-    Frame and order as the hinges': [rotation x, y, z; translation x, y, z] with x along
+    Frame and order as the hinges': [translation x, y, z; rotation x, y, z] with x along
     ``width`` [m], y along ``depth`` [m], z along the beam of ``length`` [m]; E [Pa], nu [-].
     Euler-Bernoulli bending, Timoshenko shear (kappa = 5/6, the rectangle's shear coefficient;
     Timoshenko & Gere, *Mechanics of Materials*), torsion with Roark's J = (b c^3 / 3)(1 -
     0.63 c/b), b >= c (Young & Budynas, *Roark's Formulas for Stress and Strain*, 7th ed.,
     solid rectangular section; 12 % below the exact value for a square).  The two ends are
     clamped to the bodies they join (the network's nodes), so the 6x6 compliance at the
-    centre is diagonal: rotations L/(E I), L/(G J); translations L^3/(12 E I) + L/(kappa G A)
-    across, L/(E A) along.  Raises :class:`~cpm3prc.errors.ParameterError` unless every
+    centre is diagonal: translations L^3/(12 E I) + L/(kappa G A) across, L/(E A) along;
+    rotations L/(E I), L/(G J).  Raises :class:`~cpm3prc.errors.ParameterError` unless every
     length, E and 1 + nu are finite and > 0.
     """
     for name, value, unit in (("E", E, "Pa"), ("length", length, "m"), ("width", width, "m"),
@@ -143,12 +142,12 @@ def beam_stiffness(E: float, nu: float, length: float, width: float, depth: floa
     J = b * c**3 / 3.0 * (1.0 - 0.63 * c / b)
     kappa = 5.0 / 6.0
     C = np.diag([
-        length / (E * Ix),
-        length / (E * Iy),
-        length / (G * J),
         length**3 / (12.0 * E * Iy) + length / (kappa * G * A),
         length**3 / (12.0 * E * Ix) + length / (kappa * G * A),
         length / (E * A),
+        length / (E * Ix),
+        length / (E * Iy),
+        length / (G * J),
     ])
     return np.linalg.inv(C)
 
@@ -511,7 +510,7 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
         # axis: K_PZT; out of the lever's plane and in rotation: held by the preloaded stack's
         # end fixture (rigid); in the lever's plane, across the axis: free, because the input
         # hinge sits beside the arm and moves by theta (ad/2 + r) across the axis to first order
-        K_pzt = np.diag([rigid * arm2] * 3 + [k_axial, rigid, 0.0])
+        K_pzt = np.diag([k_axial, rigid, 0.0] + [rigid * arm2] * 3)
         m3 = asm.node_of(seat.input_body, f"pzt:{seat.limb}")
         net.add(Joint(0, m3, seat.contact, R, K_pzt, f"limb{seat.limb}.PZT"))
         asm.inputs.append(m3)
@@ -552,8 +551,8 @@ class StageResult:
     hinge_state: str
     links: str
     actuation_stiffness: np.ndarray  #: force / input displacement of each PZT [N/m], shape (3,)
-    transmission: np.ndarray  #: platform [theta (rad); u (m)] per unit input of each PZT [-], (6, 3)
-    platform_compliance: np.ndarray  #: platform [theta; u] per unit [moment; force] at its centre, (6, 6)
+    transmission: np.ndarray  #: platform [u; theta] (MOTIONS) per unit input of each PZT [-, rad/m], (6, 3)
+    platform_compliance: np.ndarray  #: platform [u; theta] per unit [force; moment] at its centre, (6, 6)
     stroke: float  #: PZT stroke Q [m]
 
     def actuation_force(self, limb: int, force: float, q: float) -> float:
@@ -565,7 +564,7 @@ class StageResult:
     @property
     def amplification(self) -> np.ndarray:
         """Output translation along each limb's axis per unit input [-], shape (3,)."""
-        return np.array([self.transmission[3 + k, k] for k in range(3)])
+        return np.array([self.transmission[k, k] for k in range(3)])  # u_x, u_y, u_z of PZT 1, 2, 3
 
     def parasitic_at_full_stroke(self, limb: int = 1) -> dict[str, float]:
         """Platform motion when PZT ``limb`` (0, 1, 2; default limb 2, the y axis) moves by Q.
@@ -664,7 +663,8 @@ def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
     Within a group of close frequencies (within 5 %) the names are given greedily without
     repetition, largest component first: the modes of a (nearly) degenerate group mix the
     axes arbitrarily, and any rotation of an exactly degenerate group is a mode too."""
-    scale = np.array([L, L, L, 1.0, 1.0, 1.0])
+    scale = np.ones(6)
+    scale[ROTATION] = L
     kinds = ["internal"] * len(freqs)
     k = 0
     while k < len(freqs):
@@ -687,7 +687,8 @@ def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
 class ModalResult:
     """Lowest natural frequencies [Hz] and mode shapes of the stage's network.
 
-    ``shapes`` (6, n): the platform's [theta (rad); u (m)] in each mass-normalised mode;
+    ``shapes`` (6, n): the platform's [u (m); theta (rad)] (:data:`cpm3prc._rigid.MOTIONS`) in each
+    mass-normalised mode;
     ``kinds`` names each mode by the platform's dominant motion (e.g. "u_y", "theta_z"; within
     a group of frequencies within 5 % each axis is named once), or "internal" when the platform
     carries less than 5 % of the mode's kinetic energy.
@@ -749,7 +750,7 @@ def modes(
     kinds = _mode_kinds(freqs, shapes, phi, M, geom.dims["s"])
     # the fixing blocks' frames (links="frames") move only on their clamps: not moving mass
     ground = set(asm.ground_nodes)
-    moving = float(sum(M[6 * i + 3, 6 * i + 3] for i in range(M.shape[0] // 6) if i + 1 not in ground))
+    moving = float(sum(M[6 * i, 6 * i] for i in range(M.shape[0] // 6) if i + 1 not in ground))  # u_x's mass
     return ModalResult(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
 
 
@@ -785,7 +786,7 @@ def state_space(params: CPMParameters, zeta: float | None = None, inputs: str = 
     res = analyse(params, **options)  # the geometry's warnings (e.g. l2 not used) reach the caller
     mass = float(solid.stage_effective_mass(params))
     if coupling:
-        T = res.transmission[3:6, :]
+        T = res.transmission[TRANSLATION, :]
         out = T * np.sign(np.diag(T))[None, :]
     else:
         out = np.diag(res.amplification)

@@ -127,9 +127,9 @@ class Body:
         return J
 
     def mass_matrix(self) -> np.ndarray:
-        """6x6 rigid-body mass matrix on the network coordinates [theta; u] of
-        :mod:`cpm3prc.compliance.network` (rotation, translation of the point at the origin):
-        M = T(c)^T diag(J_c, m I) T(c), c the centroid [kg, kg m, kg m^2 blocks]."""
+        """6x6 rigid-body mass matrix on the body coordinates [u; theta] of
+        :mod:`cpm3prc._rigid` (translation of the point at the origin, rotation):
+        M = T(c)^T diag(m I, J_c) T(c), c the centroid [kg, kg m, kg m^2 blocks]."""
         return rigid_mass_matrix(self.mass, self.centroid, self.inertia)
 
 
