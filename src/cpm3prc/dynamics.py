@@ -135,7 +135,9 @@ def mass_coefficients(amplification=2.0) -> tuple[float, float, float, float, fl
 
 def effective_mass(m: PartMasses, amplification=2.0) -> np.ndarray:
     """Effective mass M of Eq. 38 [kg] for the parts ``m`` [kg] and a lever ratio A_p [-]
-    (4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 for the paper's A_p = 2)."""
+    (4 m0 + 4 m1 + (8/3) m2 + m3 + (40/3) m4 for the paper's A_p = 2).  The design tool's
+    effective mass of every body of the parametric solid, with no identified constant, is
+    :func:`cpm3prc.solid.stage_effective_mass`."""
     ap = float(v.positive("amplification (lever ratio A_p)", amplification, ""))
     return _kernels.mass_sum(tuple(np.asarray(mi, dtype=float) for mi in m), ap)
 

@@ -49,7 +49,7 @@ from ..params import CPMParameters
 from . import hinges
 from .network import Joint, Network
 
-__all__ = ["StageResult", "ModalResult", "Assembly", "BodyFrame", "analyse", "modes", "state_space", "build_network", "ASSUMPTIONS",
+__all__ = ["StageResult", "StageModes", "Assembly", "BodyFrame", "analyse", "modes", "state_space", "build_network", "ASSUMPTIONS",
            "HINGE_MODELS", "LINKS", "DEFAULT_LINKS"]
 
 HingeModelName = Literal["exact_euler_bernoulli", "prb"]
@@ -684,7 +684,7 @@ def _mode_kinds(freqs, shapes, phi, M, L) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class ModalResult:
+class StageModes:
     """Lowest natural frequencies [Hz] and mode shapes of the stage's network.
 
     ``shapes`` (6, n): the platform's [u (m); theta (rad)] (:data:`cpm3prc._rigid.MOTIONS`) in each
@@ -715,7 +715,7 @@ def modes(
     pzt: str = "free",
     layout=None,
     geometry=None,
-) -> ModalResult:
+) -> StageModes:
     """The lowest ``n_modes`` natural frequencies [Hz] of the stage from its geometry.
 
     Stiffness: the compliance network (:func:`analyse`'s options, ``links`` one of
@@ -751,7 +751,7 @@ def modes(
     # the fixing blocks' frames (links="frames") move only on their clamps: not moving mass
     ground = set(asm.ground_nodes)
     moving = float(sum(M[6 * i, 6 * i] for i in range(M.shape[0] // 6) if i + 1 not in ground))  # u_x's mass
-    return ModalResult(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
+    return StageModes(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
 
 
 def state_space(params: CPMParameters, zeta: float | None = None, inputs: str = "pzt_displacement", *,
