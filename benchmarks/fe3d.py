@@ -1,11 +1,11 @@
-"""Cost and convergence of the 3D FE model (cpm3prc.fem.fe3d): measured numbers and their ratios
+"""Cost and convergence of the 3D FE model (cpm3prc.fem.hinge3d, cpm3prc.fem.stage3d): measured numbers and their ratios
 to the targets of issue 10 (Table 2 stage at the default level <= 5 min wall and <= 8 GB peak
 on 2 cores; one hinge <= 30 s), plus the mesh-convergence runs behind docs/fe3d.md.
 
     python benchmarks/fe3d.py hinge                 # the two paper hinges, 3D vs EB vs 2D FE
     python benchmarks/fe3d.py stage --levels 0 1 2  # Table 2 (l2 = l1/2) at each level, one process each
     python benchmarks/fe3d.py solvers               # direct vs AMG-CG on two sizes
-    python benchmarks/fe3d.py hingecheck            # the stage's structured hinge mesh vs fe3d.hinge
+    python benchmarks/fe3d.py hingecheck            # the stage's structured hinge mesh vs hinge3d.solve_hinge3d
 
 Each stage level runs in its own process (peak memory = that run's), one after the other.
 Results go to benchmarks/fe3d_results/*.json (docs/fe3d.md is written from them).
@@ -28,51 +28,54 @@ WALL_TARGET_S, MEM_TARGET_B, HINGE_TARGET_S = 300.0, 8 * 2**30, 30.0
 
 
 def _designs():
-    from cpm3prc import TABLE1, TABLE2
+    from cpm3prc import TABLE1
+    from cpm3prc.presets import TABLE2_LEVER
 
-    return {"table1": TABLE1, "table2": TABLE2.replace(l2=TABLE2.l1 / 2)}
+    return {"table1": TABLE1, "table2": TABLE2_LEVER}
 
 
 def hinge(levels):
-    from cpm3prc.fem import hinge2d as fe, fe3d
     from cpm3prc.compliance import hinges
+    from cpm3prc.fem import hinge2d, hinge3d
 
     rows = []
     for name, P in _designs().items():
         E, nu, t, r, w = P.E, P.nu, P.t, P.r, P.w
         eb = hinges.compliance_matrix("exact_euler_bernoulli", E, nu, t, r, w, at="centre")
-        two_d = {pl: fe.solve_hinge(E, nu, t, r, w, plane=pl, level=4) for pl in ("stress", "strain")}
+        two_d = {pl: hinge2d.solve_hinge2d(E, nu, t, r, w, plane=pl, level=4) for pl in hinge2d.PLANES}
         for L in levels:
-            res = fe3d.hinge(E, nu, t, r, w, level=L)
+            res = hinge3d.solve_hinge3d(E, nu, t, r, w, level=L)
             row = {"design": name, "w_over_t": w / t, "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
                    "seconds": res.seconds, "compliance": res.compliance.tolist(), "eb_compliance": eb.tolist(),
                    "k_rot_fe3d": res.k_rot, "k_rot_eb": 1 / eb[3, 3],
-                   "k_rot_2d_plane_stress": two_d["stress"].k_rot, "k_rot_2d_plane_strain": two_d["strain"].k_rot}
+                   "k_rot_2d_plane_stress": two_d["plane_stress"].k_rot,
+                   "k_rot_2d_plane_strain": two_d["plane_strain"].k_rot}
             rows.append(row)
             print(f"{name} level {L} (ny={res.ny}): {res.n_dofs} DOFs, {res.seconds:.1f} s "
                   f"(ratio to 30 s target {res.seconds / HINGE_TARGET_S:.2f}); k_rot 3D {res.k_rot:.4g}, "
-                  f"EB {1 / eb[3, 3]:.4g}, 2D stress {two_d['stress'].k_rot:.4g}, 2D strain {two_d['strain'].k_rot:.4g} "
+                  f"EB {1 / eb[3, 3]:.4g}, 2D stress {two_d['plane_stress'].k_rot:.4g}, "
+                  f"2D strain {two_d['plane_strain'].k_rot:.4g} "
                   "N m/rad", flush=True)
     OUT.mkdir(exist_ok=True)
     (OUT / "hinges.json").write_text(json.dumps(rows, indent=1))
 
 
 def hingecheck(levels, ref_levels):
-    """One hinge meshed as in the stage (fe3d.hinge_block, structured transfinite block) against
-    the structured single-hinge solver fe3d.hinge, for the Table 1 and Table 2 hinges; both with
-    end blocks of modulus E (block_stiffness_factor 1, as the stage's bodies)."""
-    from cpm3prc.fem import fe3d
+    """One hinge meshed as in the stage (hinge3d.hinge_block, structured transfinite block) against
+    the structured single-hinge solver hinge3d.solve_hinge3d, for the Table 1 and Table 2 hinges;
+    both with end blocks of modulus E (block_stiffness_factor 1, as the stage's bodies)."""
+    from cpm3prc.fem import hinge3d
 
     rows = []
     for name, P in _designs().items():
         E, nu, t, r, w = P.E, P.nu, P.t, P.r, P.w
         for L in ref_levels:
-            res = fe3d.hinge(E, nu, t, r, w, level=L, block_stiffness_factor=1.0)
+            res = hinge3d.solve_hinge3d(E, nu, t, r, w, level=L, block_stiffness_factor=1.0)
             rows.append({"design": name, "model": "hinge", "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
                          "seconds": res.seconds, "k_rot": res.k_rot, "diag_stiffness": [1 / res.compliance[i, i] for i in range(6)]})
             print(rows[-1], flush=True)
         for L in levels:
-            res = fe3d.hinge_block(E, nu, t, r, w, level=L)
+            res = hinge3d.hinge_block(E, nu, t, r, w, level=L)
             rows.append({"design": name, "model": "hinge_block", "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
                          "seconds": res.seconds, "k_rot": res.k_rot, "diag_stiffness": [1 / res.compliance[i, i] for i in range(6)]})
             print(rows[-1], flush=True)
@@ -84,10 +87,10 @@ def bodies(level):
     """Diagnostic: Table 2 at ``level`` with every body size halved (w/2 in the bodies, w/4 in
     the arms, d/4 at the holes; the hinge blocks and their end-face boxes unchanged), to
     measure the bodies' own discretisation error, which the levels do not refine."""
-    from cpm3prc.fem import fe3d
+    from cpm3prc.fem import mesh, stage3d
 
     warnings.simplefilter("ignore")
-    orig = fe3d._stage_sizes
+    orig = mesh._stage_sizes
 
     def halved(geom, lev):
         s_body, boxes = orig(geom, lev)
@@ -95,8 +98,8 @@ def bodies(level):
         return s_body / 2.0, ([(lo, hi, min(size, s_body / 2.0), s_body / 2.0) for lo, hi, size, _g in boxes[:nh]]
                               + [(lo, hi, size / 2.0, grading / 2.0) for lo, hi, size, grading in boxes[nh:]])
 
-    fe3d._stage_sizes = halved
-    res = fe3d.stage(_designs()["table2"], level)
+    mesh._stage_sizes = halved
+    res = stage3d.solve_stage3d(_designs()["table2"], level)
     OUT.mkdir(exist_ok=True)
     res.save(OUT / f"stage_table2_level{level}_bodies_halved.json")
     print(f"table2 level {level}, bodies halved: {res.n_dofs} DOFs, {res.mesh['tetrahedra']} tets, wall "
@@ -105,11 +108,11 @@ def bodies(level):
 
 
 def stage_one(design, level, solver):
-    from cpm3prc.fem import fe3d
+    from cpm3prc.fem import stage3d
 
     warnings.simplefilter("ignore")
     P = _designs()[design]
-    res = fe3d.stage(P, level, solver=solver)
+    res = stage3d.solve_stage3d(P, level, solver=solver)
     OUT.mkdir(exist_ok=True)
     res.save(OUT / f"stage_{design}_level{level}.json")
     print(f"{design} level {level}: {res.n_dofs} DOFs, {res.mesh['tetrahedra']} tets, wall {res.wall_seconds:.1f} s "
@@ -132,33 +135,35 @@ SPREAD = [  # a, t, r, w [mm]
 
 def _spread(k):
     from cpm3prc import TABLE2
+    from cpm3prc.units import MM
 
-    a, t, r, w = (x * 1e-3 for x in SPREAD[k])
+    a, t, r, w = (x * MM for x in SPREAD[k])
     return TABLE2.replace(a=a, l1=a, l2=a / 2, t=t, r=r, w=w)
 
 
 def consistency_one(name, level):
-    from cpm3prc.fem import fe3d
+    from cpm3prc.fem import checks, stage3d
+    from cpm3prc.plot import fe_mode_shapes
 
     warnings.simplefilter("ignore")
     P = _designs()[name] if name in _designs() else _spread(int(name.split("_")[1]))
     saved = OUT / f"stage_{name}_level{level}.json"
-    try:  # the network (its default bodies, frames) with the 3D hinges of fe3d.hinge, level 1
-        red = fe3d.reduced(P, 1)
+    try:  # the network (its default bodies, frames) with the 3D hinges of hinge3d.solve_hinge3d, level 1
+        red = stage3d.reduced(P, 1)
         reduced_row = {"stiffness_N_per_m": float(np.mean(red.actuation_stiffness)),
                        "amplification": float(np.mean(red.amplification))}
-    except fe3d.FESolveError as exc:  # recorded, not raised: the stage run below still counts
+    except checks.FESolveError as exc:  # recorded, not raised: the stage run below still counts
         reduced_row = {"error": str(exc)}
     try:
         if name == "table1" and saved.exists():  # the same run as `stage --design table1` (5 min): reuse it
-            res = fe3d.FE3DResult.load(saved)
+            res = stage3d.Stage3DResult.load(saved)
         else:
-            res = fe3d.stage(P, level, keep_fields=(name == "table2"))
+            res = stage3d.solve_stage3d(P, level, keep_fields=(name == "table2"))
     except Exception as exc:  # refusal (memory) or failure: record it
         row = {"name": name, "error": f"{type(exc).__name__}: {exc}"}
         print(row, flush=True)
     else:
-        row = {"name": name, **{f"{hs}": fe3d.compare_network(P, level, hinge_state=hs, fe=res)
+        row = {"name": name, **{f"{hs}": stage3d.compare_network(P, level, hinge_state=hs, fe=res)
                                for hs in ("plane_stress", "plane_strain")},
                "n_dofs": res.n_dofs, "wall_seconds": res.wall_seconds, "frequencies_Hz": res.frequencies.tolist()}
         row["reduced_fe3d_hinges"] = reduced_row
@@ -166,7 +171,7 @@ def consistency_one(name, level):
                      if k.startswith("plane")}, flush=True)
         if name == "table2":
             fig_dir = Path(__file__).resolve().parents[1] / "docs" / "figures"
-            fe3d.plot_modes(res, 3, fig_dir / "fe3d_modes_table2.png")
+            fe_mode_shapes(res, 3).savefig(fig_dir / "fe3d_modes_table2.png", dpi=130, bbox_inches="tight")
     OUT.mkdir(exist_ok=True)
     (OUT / f"consistency_{name}_level{level}.json").write_text(json.dumps(row, indent=1, default=float))
 
@@ -225,28 +230,29 @@ def docs():
 
 def solvers():
     """PARDISO (Cholesky) vs SuperLU on the same matrices: the reduced stiffness of Table 2's
-    stage at level 0 (three PZT loads) and of Table 2's hinge (fe3d.hinge, level 1, six loads);
-    factorisation + solves wall time and factor memory."""
+    stage at level 0 (three PZT loads) and of Table 2's hinge (hinge3d.solve_hinge3d, level 1, six
+    loads); factorisation + solves wall time and factor memory."""
     from cpm3prc import TABLE2
-    from cpm3prc.fem import fe3d
+    from cpm3prc import solid as _solid
+    from cpm3prc.fem import hinge3d, mesh, stage3d
 
     warnings.simplefilter("ignore")
     P = _designs()["table2"]
-    solid = fe3d.stage_mesh(P, 0)
-    geom = __import__("cpm3prc.solid", fromlist=["build"]).build(P)
-    model = fe3d._stage_model(geom, solid, mass=False)
+    solid = mesh.stage_mesh(P, 0)
+    geom = _solid.build(P)
+    model = stage3d._stage_model(geom, solid, mass=False)
     B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
     rows = []
     for s in ("pardiso", "superlu"):
         t0 = time.perf_counter()
         sol = model.solve(B, solver=s)
         rows.append({"problem": "table2 stage level 0", "n_q": model.n_q, "solver": s,
-                     "seconds": time.perf_counter() - t0, "factor_bytes": model._lu.factor_bytes,
+                     "seconds": time.perf_counter() - t0, "factor_bytes": model.factor_bytes,
                      "u_pzt0": float(sol.master["pzt:0"][0, 0])})
         print(rows[-1], flush=True)
     for s in ("pardiso", "superlu"):
         t0 = time.perf_counter()
-        res = fe3d.hinge(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r, TABLE2.w, level=1, solver=s)
+        res = hinge3d.solve_hinge3d(TABLE2.E, TABLE2.nu, TABLE2.t, TABLE2.r, TABLE2.w, level=1, solver=s)
         rows.append({"problem": "table2 hinge level 1", "n_q": res.n_dofs, "solver": s,
                      "seconds": time.perf_counter() - t0, "k_rot": res.k_rot})
         print(rows[-1], flush=True)

@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 from scipy.integrate import quad
 
-from cpm3prc.fem import hinge2d as fe
+from cpm3prc.fem import hinge2d
 from cpm3prc.compliance import hinges
 from cpm3prc.errors import FormulaValidityWarning
 
@@ -44,9 +44,9 @@ def quad_errors():
 def convergence():
     print("## FE mesh convergence (paper hinges)\n")
     for label, p in HINGES.items():
-        for plane in fe.PLANES:
-            res = fe.convergence_study(**p, plane=plane, levels=LEVELS)
-            print(f"### {label}, plane {plane}\n")
+        for plane in hinge2d.PLANES:
+            res = hinge2d.convergence_study(**p, plane=plane, levels=LEVELS)
+            print(f"### {label}, plane {plane.removeprefix('plane_')}\n")
             print("| level | ny | dofs | k_rot [N m/rad] | k_axial [N/um] | sigma_bend/rad [GPa/rad] | sigma_vm/rad [GPa/rad] |")
             print("|---|---|---|---|---|---|---|")
             for x in res:
@@ -72,8 +72,8 @@ def comparison():
                 warnings.simplefilter("ignore", FormulaValidityWarning)
                 s = hinges.stiffness_summary("paros_weisbord_simplified", **q)
             x = hinges.stiffness_summary("exact_euler_bernoulli", **q)
-            fs = fe.solve_hinge(**q, plane="stress", level=TABLE_LEVEL)
-            fn = fe.solve_hinge(**q, plane="strain", level=TABLE_LEVEL)
+            fs = hinge2d.solve_hinge2d(**q, plane="plane_stress", level=TABLE_LEVEL)
+            fn = hinge2d.solve_hinge2d(**q, plane="plane_strain", level=TABLE_LEVEL)
             print(f"| {beta:g} | {q['t']*1e3:.3f} | {float(s['k_rot']):.4g} | {float(x['k_rot']):.4g} | "
                   f"{fs.k_rot:.4g} | {fn.k_rot:.4g} | {float(s['k_axial'])/1e6:.4g} | {float(x['k_axial'])/1e6:.4g} | "
                   f"{fs.k_axial/1e6:.4g} | {fn.k_axial/1e6:.4g} | {float(s['sigma_per_rad'])/1e9:.4g} | "

@@ -98,7 +98,7 @@ def test_tolerance_json_is_strict_when_no_sample_is_valid(capsys):
 import warnings  # noqa: E402
 
 from cpm3prc import CPMParameters, CPMValueError, dynamics
-from cpm3prc.fem import hinge2d as fe
+from cpm3prc.fem import hinge2d
 from cpm3prc.compliance import hinges
 from cpm3prc.design import sweep, tolerance  # noqa: E402
 from cpm3prc.errors import UnitsWarning  # noqa: E402
@@ -253,9 +253,9 @@ CLASS3 = [
     ("c3-tolerance-1e10-refused-with-estimate", lambda: _cli(["tolerance", "--samples", "10000000000"]),
      (2, r"would take about .* samples/s\), more than --max-seconds")),
     ("c3-tolerance-estimate-states-size", lambda: tolerance.estimate(samples=10**10), None),
-    ("c3-fe-level-upper-limit", lambda: fe.estimate_size(1e-3, 3e-3, level=13),
+    ("c3-fe-level-upper-limit", lambda: hinge2d.estimate_size(1e-3, 3e-3, level=13),
      (ParameterError, r"level \(mesh refinement level\) = 13 is invalid: allowed range is 0 \.\. 12")),
-    ("c3-fe-memory-refused-with-numbers", lambda: fe.check_memory(1e-3, 3e-3, level=12),
+    ("c3-fe-memory-refused-with-numbers", lambda: hinge2d.check_memory(1e-3, 3e-3, level=12),
      (ParameterError, r"GiB estimated, .* GiB available")),
     ("c3-cli-fe-level-refused", lambda: _cli(["hinge", "--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7",
                                               "--nu", "0.33", "--fe", "--fe-level", "12"]),
@@ -295,12 +295,12 @@ CLASS4 = [
      (ParameterError, "must broadcast")),
     ("c4-problem-batch-shape", lambda: __import__("cpm3prc.design.problem").design.problem.Problem().evaluate(np.zeros((3, 4))),
      (ParameterError, r"expected \(\.\.\., 5\)")),
-    ("c4-fe-level-bool", lambda: fe.estimate_size(1e-3, 3e-3, level=True), (ParameterError, "level")),
+    ("c4-fe-level-bool", lambda: hinge2d.estimate_size(1e-3, 3e-3, level=True), (ParameterError, "level")),
     ("c4-flag-not-bool", lambda: kinematics.inverse(TABLE2, [0, 0, -1e-5], within_stroke="no"),
      (ParameterError, "within_stroke = 'no' is invalid: allowed values are True, False")),
     ("c4-problem-dict", lambda: tolerance.study(samples=10, problem={"f_ctrl": 25}),
      (ParameterError, "problem must be a cpm3prc.design.problem.Problem, not dict")),
-    ("c4-fe-levels-not-numbers", lambda: fe.convergence_study(70e9, 0.3, 1e-3, 3e-3, 1e-2, levels="ab"),
+    ("c4-fe-levels-not-numbers", lambda: hinge2d.convergence_study(70e9, 0.3, 1e-3, 3e-3, 1e-2, levels="ab"),
      (ParameterError, "levels")),
     ("c4-positional-params", lambda: CPMParameters(1), (ParameterError, "keyword arguments only")),
     ("c4-sweep-axes-not-mapping", lambda: sweep.grid([("t", [1e-3])]), (ParameterError, "axes must be a mapping")),

@@ -163,12 +163,12 @@ def test_tolerance_interrupted_before_the_first_block_raises(monkeypatch):
 
 
 def test_fe_interrupted(monkeypatch, capsys):
-    from cpm3prc.fem import hinge2d as fe
+    from cpm3prc.fem import hinge2d
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(fe, "solve_hinge", interrupted)
+    monkeypatch.setattr(hinge2d, "solve_hinge2d", interrupted)
     with pytest.raises(SystemExit) as exc:
         main(["hinge", "--t", "1.19", "--r", "2.97", "--w", "10", "--E", "71.7", "--nu", "0.33", "--fe", "--json"])
     out, err = capsys.readouterr()

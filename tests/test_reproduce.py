@@ -158,18 +158,26 @@ def test_identified_row_is_marked_in_the_table(table):
 
 
 def test_fe3d_rows_are_wired_into_the_table(monkeypatch, capsys):
-    """reproduce --fe3d: fe3d.reproduce_rows' dicts become rows of kind fe3d against the paper's FEA
-    (the FE itself is tested in tests/test_fe3d.py; here its output is stubbed to test the wiring,
-    including a design the FE refused, whose row has no value)."""
-    import cpm3prc.fem.fe3d as fe3d
+    """reproduce --fe3d: the 3D FE results of Tables 1 and 2 become rows of kind fe3d against the
+    paper's FEA (the FE itself is tested in tests/test_fem_stage3d.py; here its solve is stubbed to
+    test the wiring, including a design the FE refused, whose rows have no value)."""
+    from types import SimpleNamespace
 
-    fake = [
-        {"id": "fe3d_table1_actuation_stiffness", "quantity": "Actuation stiffness, Table 1 (3D FE)",
-         "value": None, "unit": "N/mm", "paper": 136.0, "kind": "fe3d", "level": 0, "note": "refused: memory"},
-        {"id": "fe3d_table2_actuation_stiffness", "quantity": "Actuation stiffness, Table 2 (3D FE)",
-         "value": 119.6, "unit": "N/mm", "paper": 128.6, "kind": "fe3d", "level": 0, "note": ""},
-    ]
-    monkeypatch.setattr(fe3d, "reproduce_rows", lambda level=None: fake)
+    import numpy as np
+
+    from cpm3prc.errors import ParameterError
+    from cpm3prc.fem import stage3d
+
+    table2 = SimpleNamespace(actuation_stiffness=np.full(3, 119.6e3), frequencies=np.array([300.0]),
+                             workspace_edge=100e-6,
+                             parasitic_at_full_stroke=lambda limb: {"u_x": 1e-6, "u_z": -2e-6})
+
+    def fake(params, level=None, **k):
+        if params.t < 1e-3:  # Table 1's 0.5 mm hinges
+            raise ParameterError("refused: memory")
+        return table2
+
+    monkeypatch.setattr(stage3d, "solve_stage3d", fake)
     from cpm3prc import reproduce
 
     got = {r.id: r for r in reproduce.rows((), with_fe3d=True, fe3d_level=0)}
@@ -184,7 +192,7 @@ def test_fe3d_rows_are_wired_into_the_table(monkeypatch, capsys):
     monkeypatch.setattr("cpm3prc.reproduce.BUILDERS", ())
     assert main(["reproduce", "--fe3d", "--fe3d-level", "0", "--json"]) == 0
     rows_out = json.loads(capsys.readouterr().out)["rows"]
-    assert [r["id"] for r in rows_out] == [f["id"] for f in fake]
+    assert [r["id"] for r in rows_out] == list(got)
 
 
 def test_fe3d_level_needs_fe3d(capsys):

@@ -8,7 +8,7 @@ library computes from the paper's inputs.  ``kind`` says what the paper's number
 * ``"fea"`` -- the paper's ANSYS result; the library's analytic value is shown
   beside it as a comparison, and the gap is the model's error, not a bug;
 * ``"fe3d"`` -- the paper's ANSYS result against the library's own 3D solid FE
-  (:mod:`cpm3prc.fem.fe3d`; only with ``rows(with_fe3d=True)`` / ``reproduce --fe3d``).
+  (:mod:`cpm3prc.fem.stage3d`; only with ``rows(with_fe3d=True)`` / ``reproduce --fe3d``).
   A row the FE could not run (a model larger than the memory) has no model value
   (NaN; ``null`` in JSON) and says why in its note.
 
@@ -361,19 +361,50 @@ BUILDERS: tuple[Callable[[], list[Row]], ...] = (
 
 
 def fe3d_rows(level: int | None = None) -> list[Row]:
-    """The paper's FEA numbers against the library's 3D solid FE (kind ``"fe3d"``; minutes of
-    work and several GB at the default level: see docs/fe3d.md), from
-    :func:`cpm3prc.fem.fe3d.reproduce_rows` (``level``: its mesh level, default its own)."""
-    from .fem import fe3d
+    """The paper's FEA numbers (Sec. 7.3) against the library's 3D solid FE of Tables 1 and 2
+    (kind ``"fe3d"``; minutes of work and several GB at the default level: see docs/fe3d.md).
 
-    out = []
-    for r in fe3d.reproduce_rows(level):
-        paper_id = {"fe3d_" + k[len("fea_"):]: k for k in _paper.PUBLISHED if k.startswith("fea_")}.get(r["id"])
-        number = _paper.get(paper_id) if paper_id else None
-        value = float("nan") if r["value"] is None else float(r["value"])
-        note = f"3D FE level {r['level']}" + (f"; {r['note']}" if r.get("note") else "")
-        out.append(_row(r["id"], r["quantity"], number.where if number else "Sec. 7.3",
-                        number.printed if number else None, value, r["unit"], "fe3d", note))
+    Table 1 as given; Table 2 with l2 = l1/2 (:data:`cpm3prc.presets.TABLE2_LEVER`, the lever
+    the paper's FEA evidently had), each by :func:`cpm3prc.fem.stage3d.solve_stage3d` at mesh
+    ``level`` (default its own).  A design whose estimated memory does not fit this machine
+    (Table 1's hinges are 32 t wide: docs/fe3d.md) is not run: its rows have no model value
+    (NaN) and the refusal in their note.
+    """
+    from . import _validate
+    from .errors import ParameterError
+    from .fem import mesh, stage3d
+
+    level = (mesh.STAGE_DEFAULT_LEVEL if level is None
+             else _validate.whole("level (stage mesh level)", level, 0, mesh.STAGE_MAX_LEVEL))
+    out: list[Row] = []
+
+    def row(id_: str, quantity: str, value: float | None, unit: str, note: str) -> None:
+        number = _paper.get("fea_" + id_[len("fe3d_"):])  # the paper's FEA number of this row
+        out.append(_row(id_, quantity, number.where, number.printed, float("nan") if value is None else value,
+                        unit, "fe3d", f"3D FE level {level}" + (f"; {note}" if note else "")))
+
+    for name, design in (("table1", TABLE1), ("table2", TABLE2_LEVER)):
+        title = f"Table {name[-1]}"
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = stage3d.solve_stage3d(design, level)
+            note = ""
+        except ParameterError as exc:  # refused before meshing: too large for this machine
+            res, note = None, str(exc)
+        row(f"fe3d_{name}_actuation_stiffness", f"Actuation stiffness, {title} (3D FE)",
+            None if res is None else from_si(float(np.mean(res.actuation_stiffness)), "N/mm"), "N/mm", note)
+        row(f"fe3d_{name}_natural_frequency", f"First natural frequency, {title} (3D FE)",
+            None if res is None else float(res.frequencies[0]), "Hz", note)
+        if name == "table2":
+            par = None if res is None else res.parasitic_at_full_stroke(1)
+            row("fe3d_table2_workspace_edge", "Workspace edge A Q, Table 2 (3D FE)",
+                None if res is None else from_si(res.workspace_edge, "um"), "um", note)
+            # the paper's u_x, u_z: cross-axis motion when the y-axis PZT drives (Sec. 7.3, Fig. 17)
+            row("fe3d_table2_parasitic_ux", "Parasitic u_x at full stroke of PZT 2, Table 2 (3D FE)",
+                None if par is None else from_si(abs(par["u_x"]), "um"), "um", note)
+            row("fe3d_table2_parasitic_uz", "Parasitic u_z at full stroke of PZT 2, Table 2 (3D FE)",
+                None if par is None else from_si(abs(par["u_z"]), "um"), "um", note)
     return out
 
 

@@ -1,7 +1,7 @@
 """``cpm3prc fe``: the 3D finite-element check of the whole stage (the paper's ANSYS run).
 
 Meshes the design's solid with gmsh (quadratic tetrahedra, refined at every notch) and
-solves it with scikit-fem (:func:`cpm3prc.fem.fe3d.stage`): the six fixing holes clamped,
+solves it with scikit-fem (:func:`cpm3prc.fem.stage3d.solve_stage3d`): the six fixing holes clamped,
 each PZT a spring of k_pzt.  Reports the actuation stiffness and amplification of each
 PZT, the workspace edge and resolution, the platform's parasitic motion at full stroke
 (least-squares rigid fit), the lowest six natural frequencies, the peak von Mises stress
@@ -28,6 +28,7 @@ import warnings
 import numpy as np
 
 from . import _common as C
+from ..units import TO_DISPLAY
 
 __all__ = ["configure_parser", "run"]
 
@@ -35,7 +36,7 @@ EXIT_SOLVE = C.EXIT_INVALID  # a failed mesh or solve is an invalid answer (docs
 
 
 def configure_parser(subparsers) -> argparse.ArgumentParser:
-    from ..fem.fe3d import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL
+    from ..fem.mesh import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL
 
     p = C.add_command(
         subparsers, "fe", run,
@@ -56,24 +57,24 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..fem import fe3d
+    from ..fem import checks, mesh, stage3d
     from .._io import write_json_atomic
 
     design, label = C.load_design(args)
     out = C.check_output_path(args.out, "--out")
-    est = fe3d.stage_size(design, args.level)
+    est = mesh.stage_size(design, args.level)
     C.announce(args, f"{label}: about {est['n_dofs']} unknowns ({est['tetrahedra']} tetrahedra) at level "
                f"{args.level}, ~{est['memory_bytes'] / 2**30:.2g} GiB")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            with C.progress(args, len(fe3d.STAGE_STEPS), "fe", unit="step") as bar:
+            with C.progress(args, len(stage3d.STAGE_STEPS), "fe", unit="step") as bar:
                 def step(name: str) -> None:
                     bar.set_postfix_str(name)
                     bar.update(1)
 
-                res = fe3d.stage(design, args.level, solver=args.solver, progress=step)
-        except fe3d.FESolveError as exc:
+                res = stage3d.solve_stage3d(design, args.level, solver=args.solver, progress=step)
+        except checks.FESolveError as exc:
             print(f"cpm3prc fe: error: {exc}", file=sys.stderr)
             if args.json:
                 C.emit_json({"error": {"type": "FESolveError", "message": str(exc), "field": None}})
@@ -85,20 +86,21 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         C.emit_json(data)
     else:
-        k = res.actuation_stiffness * 1e-3
-        par = res.parasitic_at_full_stroke(1)
-        deg = 180.0 / np.pi
+        k = res.actuation_stiffness * TO_DISPLAY["N/mm"]
+        par = {name: x * TO_DISPLAY["um" if name.startswith("u") else "deg"]
+               for name, x in res.parasitic_at_full_stroke(1).items()}
+        um, nm, mpa = TO_DISPLAY["um"], TO_DISPLAY["nm"], TO_DISPLAY["MPa"]
         print(f"{label}: 3D FE of the whole stage, level {res.level} ({res.across_t:g} elements across t), "
               f"{res.n_dofs} unknowns, {res.mesh['tetrahedra']} tetrahedra")
         print(f"  actuation stiffness   {', '.join(f'{x:.2f}' for x in k)} N/mm (PZT 1, 2, 3)")
         print(f"  amplification         {', '.join(f'{x:.4f}' for x in res.amplification)}")
-        print(f"  workspace edge        {res.workspace_edge * 1e6:.2f} um; resolution {res.resolution * 1e9:.3f} nm")
+        print(f"  workspace edge        {res.workspace_edge * um:.2f} um; resolution {res.resolution * nm:.3f} nm")
         print("  parasitic, PZT 2 at full stroke: "
-              f"u_x {par['u_x'] * 1e6:+.3f} um, u_z {par['u_z'] * 1e6:+.3f} um, theta_x {par['theta_x'] * deg:+.5f} "
-              f"deg, theta_y {par['theta_y'] * deg:+.5f} deg, theta_z {par['theta_z'] * deg:+.5f} deg")
+              f"u_x {par['u_x']:+.3f} um, u_z {par['u_z']:+.3f} um, theta_x {par['theta_x']:+.5f} "
+              f"deg, theta_y {par['theta_y']:+.5f} deg, theta_z {par['theta_z']:+.5f} deg")
         print(f"  modes                 {', '.join(f'{f:.2f}' for f in res.frequencies)} Hz (PZTs {res.pzt_modes})")
-        print(f"  peak von Mises        {np.max(res.von_mises_max) / 1e6:.1f} MPa at full stroke; allowed "
-              f"sigma_y/n_a = {res.sigma_allowed / 1e6:.1f} MPa ({'ok' if res.stress_ok else 'EXCEEDED'})")
+        print(f"  peak von Mises        {np.max(res.von_mises_max) * mpa:.1f} MPa at full stroke; allowed "
+              f"sigma_y/n_a = {res.sigma_allowed * mpa:.1f} MPa ({'ok' if res.stress_ok else 'EXCEEDED'})")
         print(f"  cost                  {res.wall_seconds:.1f} s wall, {res.peak_memory_bytes / 2**30:.2f} GiB peak")
     if out is not None and not C.write_output(out, lambda p: write_json_atomic(p, data)):
         return C.EXIT_WRITE

@@ -17,6 +17,7 @@ import warnings
 from typing import cast
 
 from . import _common as C
+from ..units import GPA, MM
 
 __all__ = ["configure_parser", "run", "OUTPUT_KEYS", "LIMITS"]
 
@@ -52,9 +53,9 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
                    help="FE refinement level (ny = 2 * 2**L elements across the neck; default 4); "
                    "levels whose estimated memory exceeds the available memory are refused")
     p.add_argument("--fe3d", action="store_true",
-                   help="add the 3D P2-tetrahedron FE hinge of cpm3prc.fem.fe3d (needs gmsh and scikit-fem; 2..30 s)")
+                   help="add the 3D P2-tetrahedron FE hinge of cpm3prc.fem.hinge3d (needs scikit-fem; 2..30 s)")
     p.add_argument("--fe3d-level", type=C.whole(0, 4), default=None, metavar="N",
-                   help="refinement level of --fe3d, 0 .. 4 (default: fe3d's own default)")
+                   help="refinement level of --fe3d, 0 .. 4 (default: the 3D FE hinge's own default)")
     return p
 
 
@@ -84,19 +85,20 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import CPMValueError, FormulaValidityWarning
 
     _check_inputs(args)
-    si = dict(E=args.E * 1e9, nu=args.nu, t=args.t * 1e-3, r=args.r * 1e-3, w=args.w * 1e-3)
+    si = dict(E=args.E * GPA, nu=args.nu, t=args.t * MM, r=args.r * MM, w=args.w * MM)
     if args.fe:
         try:
-            from ..fem import hinge2d as fe
+            from ..fem import hinge2d
+            from ..fem.resources import require_fe
 
-            fe.require_skfem()
+            require_fe()
         except ImportError as exc:
             raise C.UsageError(f"--fe: {exc}", "fe") from None
         try:
-            n_dofs, need = fe.check_memory(si["t"], si["r"], level=args.fe_level)
+            n_dofs, need = hinge2d.check_memory(si["t"], si["r"], level=args.fe_level)
         except CPMValueError as exc:
             raise C.UsageError(f"--fe-level: {exc}", "fe_level") from None
-        seconds = 2 * fe.estimate_seconds(n_dofs)  # plane stress and plane strain
+        seconds = 2 * hinge2d.estimate_seconds(n_dofs)  # plane stress and plane strain
         if seconds > 5:
             C.announce(args, f"FE level {args.fe_level}: 2 solves of {n_dofs} unknowns, ~{need / 2**30:.2g} GiB, "
                              f"about {C.human_seconds(seconds)}")
@@ -118,9 +120,9 @@ def run(args: argparse.Namespace) -> int:
             continue
         models[name] = cast("dict[str, float | None]", vals)
     if args.fe:
-        for plane in fe.PLANES:
-            res = fe.solve_hinge(**si, plane=plane, level=args.fe_level)
-            models[f"fe_plane_{plane}"] = {
+        for plane in hinge2d.PLANES:  # "plane_stress", "plane_strain": the entries fe_plane_stress ...
+            res = hinge2d.solve_hinge2d(**si, plane=plane, level=args.fe_level)
+            models[f"fe_{plane}"] = {
                 "k_rot": res.k_rot,
                 "k_axial": res.k_axial,
                 # bending about y is out of the FE plane: a 2D model cannot compute it, so
@@ -128,17 +130,20 @@ def run(args: argparse.Namespace) -> int:
                 "k_rot_out_of_plane": None,
                 "sigma_per_rad": res.sigma_bending_per_rad,
             }
-            notes.append(f"fe_plane_{plane}: level {res.level}, {res.n_dofs} dofs; "
+            notes.append(f"fe_{plane}: level {res.level}, {res.n_dofs} dofs; "
                          "k_rot_out_of_plane is null (a 2D model cannot compute it)")
     if args.fe3d_level is not None and not args.fe3d:
         raise C.UsageError("--fe3d-level needs --fe3d", "fe3d_level")
     if args.fe3d:
         name = "fe3d" if args.fe3d_level is None else f"fe3d_level{args.fe3d_level}"
         try:
-            from ..fem import fe3d  # the CLI joins the layers: hinges (models) does not import fe3d (studies)
+            from ..fem import hinge3d  # the CLI joins the layers: compliance.hinges does not import fem
+            from ..fem.resources import require_fe
+
+            require_fe()
         except ImportError as exc:
             raise C.UsageError(f"--fe3d: {exc}", "fe3d") from None
-        Cm = fe3d.hinge_compliance(name, **si, at="centre")  # 6x6 [ux, uy, uz, thx, thy, thz]
+        Cm = hinge3d.hinge_compliance(name, **si, at="centre")  # 6x6 [ux, uy, uz, thx, thy, thz]
         models[name] = {
             "k_rot": float(1.0 / Cm[3, 3]),
             "k_axial": float(1.0 / Cm[2, 2]),
@@ -146,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
             # nominal beam stress at the neck, 6 M/(w t^2) per rad, as the exact model reports it
             "sigma_per_rad": float(6.0 / (si["w"] * si["t"] ** 2 * Cm[3, 3])),
         }
-        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fem.fe3d), compliance at the hinge centre; "
+        notes.append(f"{name}: 3D P2 tetrahedra (cpm3prc.fem.hinge3d), compliance at the hinge centre; "
                      "sigma_per_rad is the nominal 6 M/(w t^2), not the FE peak")
     if args.json:
         C.emit_json({"models": models, "notes": notes})

@@ -15,7 +15,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
                       help="print the paper's numbers side by side with the library's",
                       json_help="print the table as JSON (errors too)")
     p.add_argument("--fe3d", action="store_true",
-                   help="also run the 3D solid FE of both designs (cpm3prc.fem.fe3d, the [fe] extra) and add its "
+                   help="also run the 3D solid FE of both designs (cpm3prc.fem.stage3d, the [fe] extra) and add its "
                    "rows, kind fe3d, against the paper's ANSYS results: minutes and several GB at the default "
                    "level (docs/fe3d.md)")
     p.add_argument("--fe3d-level", type=C.whole(0), default=None, metavar="N",
@@ -44,9 +44,9 @@ def run(args: argparse.Namespace) -> int:
         raise C.UsageError("--fe3d-level needs --fe3d", "fe3d_level")
     if args.fe3d:
         try:
-            from ..fem import fe3d  # noqa: F401
-            import gmsh  # noqa: F401
-            import skfem  # noqa: F401
+            from ..fem.resources import require_fe
+
+            require_fe(gmsh=True)
         except ImportError as exc:
             raise C.UsageError(f'--fe3d needs the [fe] extra: pip install "cpm3prc[fe]" ({exc})', "fe3d") from None
     from .optimize import _estimate

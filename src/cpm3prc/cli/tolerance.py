@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
             f"--samples {args.samples}: the study would take about {C.human_seconds(plan.seconds)} "
             f"({plan.seconds:.3g} s, measured at {plan.rate:.3g} samples/s), more than --max-seconds "
             f"{args.max_seconds:g}; give fewer samples or a larger --max-seconds", "samples")
-    from ..fem.hinge2d import available_memory
+    from ..fem.resources import available_memory
 
     avail = available_memory()
     if avail is not None and plan.memory_bytes > 0.8 * avail:

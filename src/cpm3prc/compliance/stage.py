@@ -56,7 +56,7 @@ HingeModelName = Literal["exact_euler_bernoulli", "prb"]
 HINGE_MODELS = ("exact_euler_bernoulli", "prb")
 HingeState = Literal["plane_stress", "plane_strain"]
 #: Default material state of the exact hinges: plane strain, E / (1 - nu^2).  The evidence is the
-#: 3D solid FE of one notch hinge (cpm3prc.fem.fe3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
+#: 3D solid FE of one notch hinge (cpm3prc.fem.hinge3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
 #: gives k_rot ~ 11.09 N m/rad against 11.25 (plane strain) and 9.94 (plane stress); for Table 2's
 #: (w/t = 8.4) ~ 47.0 against 48.37 and 42.98.  The PRB hinge ("prb", Eq. 27) keeps the paper's E.
 DEFAULT_HINGE_STATE = "plane_strain"
@@ -454,7 +454,7 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
     the ground at its fixing holes); each notch hinge is a joint of stiffness ``Kh`` (in the
     hinge frame) at its centre; each PZT is a spring of K_PZT along its axis at its contact
     point, rigid across it (the stack's guide), to the ground as in the 3D FE
-    (:func:`cpm3prc.fem.fe3d.stage`).  PZT ``free_pzt`` (an int, or ``"all"``) gets no axial
+    (:func:`cpm3prc.fem.stage3d.solve_stage3d`).  PZT ``free_pzt`` (an int, or ``"all"``) gets no axial
     stiffness; ``pzt="free"`` frees them all.  ``body_modulus`` [Pa] replaces E in the
     beams (default ``params.E``; a large value gives the rigid-body limit, for tests).
     """

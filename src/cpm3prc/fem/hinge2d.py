@@ -21,16 +21,17 @@ for a monolithic part whose links are as compliant as the hinge).
   solved honestly (no fitting), ``k_rot = 1/C_psi-psi`` [N m/rad] under a pure moment
   (the end free to translate) and ``k_axial = 1/C_Uz-Uz`` [N/m];
 * quadratic triangles (``ElementTriP2``), linear elasticity, plane stress or plane
-  strain, 2D stiffness multiplied by ``w``;
+  strain (``plane="plane_stress"`` or ``"plane_strain"``, the spelling of
+  :mod:`cpm3prc.compliance.stage`), 2D stiffness multiplied by ``w``;
 * the peak stress per unit rotation [Pa/rad] is read at the element vertices (the P2
   gradient is linear in each element), over the hinge elements, under the pure moment:
   the bending stress :math:`|\sigma_{zz}|` and the von Mises stress (plane strain
   includes :math:`\sigma_{xx} = \nu(\sigma_{yy} + \sigma_{zz})`).
 
-The mesh is structured: ``ny`` elements across the thickness, spacing along ``z``
-proportional to ``h(z)`` in the hinge (elements of aspect ratio ~ 1 at every section),
-each quadrilateral split into two triangles with alternating diagonals.  Refinement
-level ``L`` uses ``ny = base_ny * 2**L``.
+The mesh is structured (:func:`cpm3prc.fem.mesh.hinge_section`): ``ny`` elements across
+the thickness, spacing along ``z`` proportional to ``h(z)`` in the hinge (elements of aspect
+ratio ~ 1 at every section), each quadrilateral split into two triangles with alternating
+diagonals.  Refinement level ``L`` uses ``ny = base_ny * 2**L``.
 
 Plane stress (a thin plate, ``w << h``) and plane strain (``w >> h``) bracket the 3D
 hinge; for the paper's hinges ``w/t`` is 32 and 8.4, so plane strain is the closer
@@ -44,16 +45,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
-from ..errors import ParameterError
 from ..compliance.hinges import check_hinge
+from ..errors import ParameterError
+from .mesh import hinge_section
+from .resources import require_fe, require_memory
 
-__all__ = ["FEResult", "solve_hinge", "convergence_study", "PLANES", "require_skfem", "estimate_size",
-           "estimate_seconds",
-           "check_memory", "available_memory", "MAX_LEVEL"]
+__all__ = ["Hinge2DResult", "solve_hinge2d", "convergence_study", "PLANES", "estimate_size", "estimate_seconds",
+           "check_memory", "MAX_LEVEL"]
 
 #: Largest refinement level accepted: ny = base_ny * 2**level elements across the neck.
 MAX_LEVEL = 12
-#: Peak memory of :func:`solve_hinge` is about BYTES_PER_DOF_LOG2 * n * log2(n) bytes for n
+#: Peak memory of :func:`solve_hinge2d` is about BYTES_PER_DOF_LOG2 * n * log2(n) bytes for n
 #: unknowns (the sparse stiffness, the condensation and SuperLU's fill-in), an upper fit of
 #: the peak RSS measured at levels 4, 5, 6 of the Table 2 hinge (n = 29250, 115842, 459002:
 #: 154, 743, 3570 MiB above the interpreter, i.e. 372, 399, 436 B per n log2 n).
@@ -62,31 +64,18 @@ BYTES_PER_DOF_LOG2 = 450
 #: 81 s at level 6 of the Table 2 hinge); only an estimate, stated before a long solve.
 SECONDS_PER_DOF_1_5 = 2.7e-7
 
-#: The two 2D idealisations.
-PLANES = ("stress", "strain")
-
-
-def require_skfem():
-    """Import and return scikit-fem, or raise an ImportError that says how to install it."""
-    try:
-        import skfem  # noqa: F401
-        from skfem.models.elasticity import linear_elasticity  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - exercised only without scikit-fem
-        raise ImportError(
-            "cpm3prc.fem.hinge2d needs scikit-fem, an optional dependency: "
-            "pip install cpm3prc[fe]  (or: pip install scikit-fem)"
-        ) from exc
-    return skfem
+#: The two 2D idealisations (the spelling of :data:`cpm3prc.compliance.stage.HingeState`).
+PLANES = ("plane_stress", "plane_strain")
 
 
 @dataclass(frozen=True)
-class FEResult:
-    """One FE solution of a hinge (SI units).
+class Hinge2DResult:
+    """One 2D FE solution of a hinge (SI units).
 
     Attributes
     ----------
     plane : str
-        ``"stress"`` or ``"strain"``
+        ``"plane_stress"`` or ``"plane_strain"``
     level : int
         refinement level; ``ny`` elements across the thickness
     n_dofs : int
@@ -115,37 +104,6 @@ class FEResult:
     sigma_vm_per_rad: float
 
 
-def _mesh(t, r, ny, block_length):
-    """Structured triangle mesh of hinge + blocks; returns (points, triangles, n_hinge_cols)."""
-    H = t + 2.0 * r
-    # z-nodes in the hinge: uniform in s(z) = int_0^z dz/h, so that dz ~ h(z) / ny.
-    zf = np.linspace(-r, r, 4001)
-    hf = t + 2.0 * r - 2.0 * np.sqrt(np.maximum(r**2 - zf**2, 0.0))
-    s = np.concatenate([[0.0], np.cumsum(0.5 * (1 / hf[1:] + 1 / hf[:-1]) * np.diff(zf))])
-    n_hinge = max(2, int(np.ceil(ny * s[-1])))
-    n_hinge += n_hinge % 2  # even, so that z = 0 is a node column
-    z_h = np.interp(np.linspace(0.0, s[-1], n_hinge + 1), s, zf)
-    z_h[0], z_h[-1], z_h[n_hinge // 2] = -r, r, 0.0
-    n_block = max(1, int(np.ceil(ny * block_length / H)))
-    z_b = np.linspace(0.0, block_length, n_block + 1)[1:]
-    z = np.concatenate([-r - z_b[::-1], z_h, r + z_b])
-    h = np.where(np.abs(z) < r, t + 2.0 * r - 2.0 * np.sqrt(np.maximum(r**2 - z**2, 0.0)), H)
-    eta = np.linspace(-0.5, 0.5, ny + 1)
-    Z = np.repeat(z[:, None], ny + 1, axis=1)
-    Y = h[:, None] * eta[None, :]
-    points = np.vstack([Z.ravel(), Y.ravel()])
-    nz = z.size
-    idx = np.arange(nz * (ny + 1)).reshape(nz, ny + 1)
-    i, j = np.meshgrid(np.arange(nz - 1), np.arange(ny), indexing="ij")
-    a, b = idx[i, j], idx[i + 1, j]
-    c, d = idx[i + 1, j + 1], idx[i, j + 1]
-    flip = ((i + j) % 2).astype(bool)
-    t1 = np.where(flip, np.array([a, b, d]), np.array([a, b, c]))
-    t2 = np.where(flip, np.array([b, c, d]), np.array([a, c, d]))
-    tri = np.hstack([t1.reshape(3, -1), t2.reshape(3, -1)])
-    return points, tri
-
-
 def _n_hinge_columns(t, r, ny):
     zf = np.linspace(-r, r, 4001)
     hf = t + 2.0 * r - 2.0 * np.sqrt(np.maximum(r**2 - zf**2, 0.0))
@@ -154,18 +112,15 @@ def _n_hinge_columns(t, r, ny):
     return n + n % 2
 
 
-def _check_level(level, base_ny):
-    if isinstance(level, bool) or not (isinstance(level, (int, np.integer)) and 0 <= level <= MAX_LEVEL):
-        raise ParameterError(f"level (mesh refinement level) = {level!r} is invalid: "
-                             f"allowed range is an integer 0 .. {MAX_LEVEL}")
-    if isinstance(base_ny, bool) or not (isinstance(base_ny, (int, np.integer)) and 1 <= base_ny <= 4096):
-        raise ParameterError(f"base_ny (elements across the thickness) = {base_ny!r} is invalid: "
-                             "allowed range is an integer 1 .. 4096")
+def _check_level(level, base_ny) -> None:
+    v.whole("level (mesh refinement level)", level, 0, MAX_LEVEL)
+    v.whole("base_ny (elements across the thickness)", base_ny, 1, 4096)
 
 
 def estimate_size(t, r, *, level=2, base_ny=2, block_length=None) -> tuple[int, int]:
-    """(displacement unknowns, estimated peak memory [B]) of :func:`solve_hinge` at ``level``,
-    without building the mesh.  ``t``, ``r``, ``block_length`` in m."""
+    """(displacement unknowns, estimated peak memory [B]) of :func:`solve_hinge2d` at ``level``,
+    without building the mesh.  ``t``, ``r``, ``block_length`` (default r/2) in m; ``level``
+    and ``base_ny`` as :func:`solve_hinge2d`."""
     _check_level(level, base_ny)
     t = float(v.positive("t", t, "m"))
     r = float(v.positive("r", r, "m"))
@@ -178,48 +133,22 @@ def estimate_size(t, r, *, level=2, base_ny=2, block_length=None) -> tuple[int, 
 
 
 def estimate_seconds(n_dofs: int) -> float:
-    """Rough wall time [s] of one :func:`solve_hinge` with ``n_dofs`` unknowns (see :data:`SECONDS_PER_DOF_1_5`)."""
+    """Rough wall time [s] of one :func:`solve_hinge2d` with ``n_dofs`` unknowns [-] (see
+    :data:`SECONDS_PER_DOF_1_5`)."""
     return SECONDS_PER_DOF_1_5 * float(n_dofs) ** 1.5
 
 
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation (Linux MemAvailable), or None if unknown."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        import os
-
-        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def check_memory(t, r, *, level=2, base_ny=2, block_length=None, fraction=0.8) -> tuple[int, int]:
-    """Raise ParameterError, with the numbers, if :func:`solve_hinge` at ``level`` would need
-    more than ``fraction`` of the available memory; else return :func:`estimate_size`."""
+    """Raise ParameterError, with the numbers, if :func:`solve_hinge2d` at ``level`` would need
+    more than ``fraction`` [-] of the available memory; else return :func:`estimate_size`
+    (the arguments as there)."""
     n_dofs, need = estimate_size(t, r, level=level, base_ny=base_ny, block_length=block_length)
-    avail = available_memory()
-    if avail is not None and need > fraction * avail:
-        raise ParameterError(
-            f"level (mesh refinement level) = {level} is too large for this machine: about {n_dofs} unknowns, "
-            f"~{need / 2**30:.3g} GiB estimated, {avail / 2**30:.3g} GiB available "
-            f"(allowed: <= {fraction:.0%} of it); use a lower level"
-        )
+    require_memory("level (mesh refinement level)", level, n_dofs, need, fraction=fraction)
     return n_dofs, need
 
 
-def _check_plane(plane):
-    if plane not in PLANES:
-        raise ParameterError(f"plane = {plane!r} is invalid: allowed values are 'stress', 'strain'")
-
-
-def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
-                block_length=None, block_stiffness_factor=1000.0) -> FEResult:
+def solve_hinge2d(E, nu, t, r, w, *, plane="plane_stress", level=2, base_ny=2,
+                  block_length=None, block_stiffness_factor=1000.0) -> Hinge2DResult:
     """Solve the 2D FE hinge model once.
 
     Parameters
@@ -235,7 +164,7 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
     w : float or array_like
         hinge width [m] (multiplies the 2D stiffness)
     plane : str
-        ``"stress"`` or ``"strain"``
+        ``"plane_stress"`` or ``"plane_strain"``
     level : int
         refinement level 0 .. :data:`MAX_LEVEL` (``ny = base_ny * 2**level``); a level
         whose estimated memory (:func:`estimate_size`) exceeds 80 % of the available
@@ -249,14 +178,14 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
 
     Returns
     -------
-    FEResult
+    Hinge2DResult
     """
-    skfem = require_skfem()
+    skfem = require_fe()
     from scipy.sparse import coo_matrix
     from scipy.sparse.linalg import splu
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-    _check_plane(plane)
+    v.choice("plane", plane, PLANES)
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
     _check_level(level, base_ny)
     block_length = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))
@@ -264,7 +193,7 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
     check_memory(t, r, level=level, base_ny=base_ny, block_length=block_length)
     ny = int(base_ny) * 2 ** int(level)
 
-    points, tri = _mesh(t, r, ny, block_length)
+    points, tri = hinge_section(t, r, ny, block_length)
     mesh = skfem.MeshTri(points, tri)
     elem = skfem.ElementVector(skfem.ElementTriP2())
     centroid_z = mesh.p[0, mesh.t].mean(axis=0)
@@ -272,7 +201,7 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
     in_block = np.nonzero(np.abs(centroid_z) >= r)[0]
 
     lam, mu = lame_parameters(E, nu)
-    if plane == "stress":
+    if plane == "plane_stress":
         lam = 2.0 * lam * mu / (lam + 2.0 * mu)
     basis = skfem.Basis(mesh, elem, elements=in_hinge, intorder=4)
     bblock = skfem.Basis(mesh, elem, elements=in_block, intorder=4)
@@ -329,9 +258,9 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
     szz = lam * tr + 2 * mu * ezz
     syy = lam * tr + 2 * mu * eyy
     szy = 2 * mu * ezy
-    sxx = nu * (szz + syy) if plane == "strain" else 0.0 * szz
+    sxx = nu * (szz + syy) if plane == "plane_strain" else 0.0 * szz
     vm = np.sqrt(0.5 * ((szz - syy) ** 2 + (syy - sxx) ** 2 + (sxx - szz) ** 2) + 3 * szy**2)
-    return FEResult(
+    return Hinge2DResult(
         plane=plane,
         level=int(level),
         ny=ny,
@@ -344,12 +273,12 @@ def solve_hinge(E, nu, t, r, w, *, plane="stress", level=2, base_ny=2,
     )
 
 
-def convergence_study(E, nu, t, r, w, *, plane="stress", levels=(0, 1, 2, 3), base_ny=2,
-                      block_length=None, block_stiffness_factor=1000.0) -> list[FEResult]:
-    """Solve :func:`solve_hinge` on successively refined meshes.
+def convergence_study(E, nu, t, r, w, *, plane="plane_stress", levels=(0, 1, 2, 3), base_ny=2,
+                      block_length=None, block_stiffness_factor=1000.0) -> list[Hinge2DResult]:
+    """Solve :func:`solve_hinge2d` on successively refined meshes.
 
-    Parameters are those of :func:`solve_hinge`; ``levels`` is an increasing sequence
-    of refinement levels.  Returns one :class:`FEResult` per level, coarsest first; the
+    Parameters are those of :func:`solve_hinge2d` (SI); ``levels`` is an increasing sequence
+    of refinement levels.  Returns one :class:`Hinge2DResult` per level, coarsest first; the
     relative change between the two finest meshes is
     ``abs(res[-1].k_rot / res[-2].k_rot - 1)`` (and likewise for the other values).
     """
@@ -360,6 +289,6 @@ def convergence_study(E, nu, t, r, w, *, plane="stress", levels=(0, 1, 2, 3), ba
                              f"integers 0 .. {MAX_LEVEL}") from None
     if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:])):
         raise ParameterError(f"levels = {levels!r} is invalid: allowed is an increasing sequence of >= 2 integers >= 0")
-    return [solve_hinge(E, nu, t, r, w, plane=plane, level=L, base_ny=base_ny,
-                        block_length=block_length, block_stiffness_factor=block_stiffness_factor)
+    return [solve_hinge2d(E, nu, t, r, w, plane=plane, level=L, base_ny=base_ny,
+                          block_length=block_length, block_stiffness_factor=block_stiffness_factor)
             for L in levels]

@@ -5,7 +5,8 @@ r"""Figures computed from the library's models, one module per subject.
 * :mod:`cpm3prc.plot.design` -- the design tool's: :func:`design_space` (Section 7),
   :func:`convergence` (Fig. 15), :func:`swarm_spread`, :func:`tolerance_study` and
   :func:`margins` (the design report's constraint margins);
-* :mod:`cpm3prc.plot.solid` -- the solid's drawing: :func:`geometry`.
+* :mod:`cpm3prc.plot.solid` -- the solid's drawing: :func:`geometry`;
+* :mod:`cpm3prc.plot.fe` -- the 3D finite-element model's: :func:`fe_mode_shapes`.
 
 This face re-exports every public figure function, so one import draws them all
 (``from cpm3prc import plot; plot.geometry(geom)``): the functions live in their subject's
@@ -32,6 +33,7 @@ from .. import _validate
 from ..errors import ParameterError
 from ..paper import FEA_PARASITIC_TABLE2
 from .design import convergence, design_space, margins, swarm_spread, tolerance_study
+from .fe import fe_mode_shapes
 from .paper import paper_vs_model, parasitic_motion
 from .solid import geometry
 
@@ -48,6 +50,7 @@ __all__ = [
     "tolerance_study",
     "margins",
     "geometry",
+    "fe_mode_shapes",
     "write_figures",
     "FIGURE_FILES",
 ]

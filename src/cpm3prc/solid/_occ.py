@@ -8,7 +8,7 @@ solids of different bodies and hinges touch only at faces (their interiors are
 disjoint, :meth:`StageGeometry.check`), so they are *fragmented*, not fused:
 each stays a separate volume entity and shared faces are conforming, which is
 what a 3D finite-element mesh of the monolithic stage needs
-(:mod:`cpm3prc.fem.fe3d`).  The union's volume equals ``geom.volume``.
+(:mod:`cpm3prc.fem.mesh`).  The union's volume equals ``geom.volume``.
 
 Use inside :func:`gmsh_session`::
 
@@ -205,7 +205,7 @@ def build_occ(geom: Any, *, fragment: bool = True, scale: float = 1.0,
         before fragmenting, so that no seam between two boxes of a body splits a hinge's
         end face: every hinge volume is then a topological hexahedron (2 end faces, 2 notch
         faces, 2 side faces; 12 curves, 8 corners) that a transfinite mesh accepts
-        (:mod:`cpm3prc.fem.fe3d`).  ``body_volumes`` then holds one tag per body.  Default
+        (:mod:`cpm3prc.fem.mesh`).  ``body_volumes`` then holds one tag per body.  Default
         False: one volume per box, as a STEP file lists them.  The notch cylinders' seams
         always point away from the neck (so a notch surface is one face).
 

@@ -1,0 +1,452 @@
+"""The 3D solid FE of the whole stage: the paper's ANSYS check (Li & Xu 2009, Secs. 3.2, 5.2,
+7.3) with gmsh and scikit-fem, SI throughout.
+
+* :func:`solve_stage3d`: mesh the stage's solid (:func:`cpm3prc.fem.mesh.stage_mesh`),
+  clamp the six fixing holes, tie each PZT's contact face to a master, and solve for the
+  actuation stiffness, the platform's motion per unit input, the peak stress at full stroke
+  and the lowest natural frequencies: a :class:`Stage3DResult`;
+* :func:`check_many`: many designs, one after the other or on a dask cluster;
+* :func:`compare_network`: the compliance network of :mod:`cpm3prc.compliance.stage` against
+  the 3D FE on the same geometry;
+* :func:`reduced`: the network with every hinge's 6x6 from the 3D solid of one hinge
+  (:func:`cpm3prc.fem.hinge3d.solve_hinge3d`), the superelement reduction at the hinges.
+
+The platform's motion is its least-squares rigid motion :math:`\\min_{U,\\Theta} \\sum_i
+|u_i - U - \\Theta \\times (x_i - c)|^2` over its nodes, ordered [u (m); theta (rad)].
+
+Optional extra ``[fe]`` (scikit-fem, gmsh, pyamg); every import of those happens inside the
+functions, so ``import cpm3prc.fem.stage3d`` works without them.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Sequence
+
+import numpy as np
+
+from .. import _validate as v
+from .. import solid as _solid
+from ..errors import ParameterError
+from ..paper import SAFETY_FACTOR
+from .checks import MOTION_NAMES
+from .elasticity import Model, Solid, rigid_fit
+from .hinge3d import solve_hinge3d
+from .mesh import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL, stage_mesh, stage_size
+from .resources import require_fe, require_memory
+from .solvers import SOLVERS
+
+if TYPE_CHECKING:
+    from ..compliance.stage import HingeState
+
+__all__ = ["Stage3DResult", "solve_stage3d", "check_many", "compare_network", "reduced", "STAGE_STEPS"]
+
+#: The steps of :func:`solve_stage3d`, in order, as reported to its ``progress`` callback.
+STAGE_STEPS = ("mesh", "assembly", "static", "modes")
+#: The regions of the stage's mesh whose modulus ``body_stiffness_factor`` may scale.
+BODY_REGIONS = ("platform", "body", "ground")
+#: The hinges' [u; theta] (6x6 of :func:`cpm3prc.fem.hinge3d.solve_hinge3d`) in the order of the
+#: network's coordinates [theta; u] (:func:`cpm3prc.compliance.stage.solve`): written here once.
+_HINGE_TO_NETWORK = [3, 4, 5, 0, 1, 2]
+
+
+@dataclass(frozen=True)
+class Stage3DResult:
+    """3D FE results of the whole stage (SI; frozen).  Build with :func:`solve_stage3d`.
+
+    ``actuation_stiffness`` (3,) [N/m]: force over input displacement of each PZT, the
+    other two PZTs springs of k_pzt; ``transmission`` (6, 3): the platform's rigid-fit
+    [u (m); theta (rad)] per unit input of each PZT; ``frequencies`` (n,) [Hz] and
+    ``mode_platform`` (6, n): the platform's rigid-fit motion in each mass-normalised mode;
+    ``von_mises_max`` (3,) [Pa] at full stroke of each PZT, in the notch necks (hinge
+    elements within r/2 of the thinnest section; the peak anywhere, at re-entrant corners
+    and coupled-face edges, is in ``mesh["von_mises_max_anywhere_Pa"]``); ``mesh``: statistics.
+    """
+
+    design: dict[str, float]
+    level: int
+    across_t: float
+    solver: str
+    pzt_modes: str
+    actuation_stiffness: np.ndarray
+    transmission: np.ndarray
+    frequencies: np.ndarray
+    mode_platform: np.ndarray
+    von_mises_max: np.ndarray
+    sigma_allowed: float
+    stroke: float
+    pzt_resolution: float
+    mesh: dict[str, Any]
+    n_dofs: int
+    wall_seconds: float
+    peak_memory_bytes: int
+    timings: dict[str, float]
+    #: with ``solve_stage3d(..., keep_fields=True)``: the solid, the DOF locations and the mode shapes
+    #: (not saved to JSON)
+    fields: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def amplification(self) -> np.ndarray:
+        """Output translation along each limb's axis per unit input [-], (3,)."""
+        return np.array([self.transmission[k, k] for k in range(3)])
+
+    @property
+    def workspace_edge(self) -> float:
+        """Edge of the workspace cube at full stroke [m]: A Q (mean over the limbs)."""
+        return float(np.mean(self.amplification) * self.stroke)
+
+    @property
+    def resolution(self) -> float:
+        """Platform resolution [m]: A times the PZT resolution."""
+        return float(np.mean(self.amplification) * self.pzt_resolution)
+
+    def parasitic_at_full_stroke(self, limb: int = 1) -> dict[str, float]:
+        """Platform motion when PZT ``limb`` (0, 1, 2; default 1, the y axis) moves by its
+        full stroke: translations u_x, u_y, u_z [m], rotations theta_x.. [rad]."""
+        limb = v.whole("limb", limb, 0, 2)
+        q = self.transmission[:, limb] * self.stroke
+        return dict(zip(MOTION_NAMES, (float(x) for x in q)))
+
+    @property
+    def stress_ok(self) -> bool:
+        """True when the largest von Mises stress at full stroke is below sigma_y / n_a."""
+        return bool(np.max(self.von_mises_max) <= self.sigma_allowed)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict; keys carry their units."""
+        return {
+            "design": self.design, "level": self.level, "elements_across_t": self.across_t,
+            "solver": self.solver, "pzt_in_modes": self.pzt_modes,
+            "actuation_stiffness_N_per_m": self.actuation_stiffness.tolist(),
+            "amplification": self.amplification.tolist(),
+            "transmission_platform_u_m_theta_rad_per_m_input": self.transmission.tolist(),
+            "workspace_edge_m": self.workspace_edge, "resolution_m": self.resolution,
+            "parasitic_at_full_stroke": {f"limb{k}": {(n + ("_m" if n.startswith("u") else "_rad")): val
+                                                      for n, val in self.parasitic_at_full_stroke(k).items()}
+                                         for k in range(3)},
+            "frequencies_Hz": self.frequencies.tolist(),
+            "mode_platform_u_m_theta_rad": self.mode_platform.tolist(),
+            "von_mises_max_at_full_stroke_Pa": self.von_mises_max.tolist(),
+            "sigma_allowed_Pa": self.sigma_allowed, "stroke_m": self.stroke,
+            "pzt_resolution_m": self.pzt_resolution, "mesh": self.mesh, "n_dofs": self.n_dofs,
+            "wall_seconds": self.wall_seconds, "peak_memory_bytes": self.peak_memory_bytes,
+            "timings_s": self.timings,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Stage3DResult":
+        return cls(design=dict(d["design"]), level=int(d["level"]), across_t=float(d["elements_across_t"]),
+                   solver=d["solver"], pzt_modes=d["pzt_in_modes"],
+                   actuation_stiffness=np.array(d["actuation_stiffness_N_per_m"]),
+                   transmission=np.array(d["transmission_platform_u_m_theta_rad_per_m_input"]),
+                   frequencies=np.array(d["frequencies_Hz"]),
+                   mode_platform=np.array(d["mode_platform_u_m_theta_rad"]),
+                   von_mises_max=np.array(d["von_mises_max_at_full_stroke_Pa"]),
+                   sigma_allowed=float(d["sigma_allowed_Pa"]), stroke=float(d["stroke_m"]),
+                   pzt_resolution=float(d["pzt_resolution_m"]), mesh=dict(d["mesh"]),
+                   n_dofs=int(d["n_dofs"]), wall_seconds=float(d["wall_seconds"]),
+                   peak_memory_bytes=int(d["peak_memory_bytes"]), timings=dict(d["timings_s"]))
+
+    def save(self, path) -> None:
+        """Write :meth:`to_dict` as JSON atomically (no partial file on failure)."""
+        from .._io import write_json_atomic
+
+        write_json_atomic(path, self.to_dict())
+
+    @classmethod
+    def load(cls, path) -> "Stage3DResult":
+        """Read a result written by :meth:`save` (ParameterError for any other file)."""
+        from .._io import read_json_result
+
+        return read_json_result(path, "an Stage3DResult written by save()", cls.from_dict)
+
+    def to_pandas(self):
+        """One row per limb (stiffness, amplification, parasitic motion at full stroke,
+        peak stress) as a pandas DataFrame (needs pandas)."""
+        import pandas as pd
+
+        rows = []
+        for k in range(3):
+            row = {"limb": k, "actuation_stiffness_N_per_m": self.actuation_stiffness[k],
+                   "amplification": self.amplification[k], "von_mises_max_Pa": self.von_mises_max[k]}
+            row.update({(n + ("_m" if n.startswith("u") else "_rad")): val
+                        for n, val in self.parasitic_at_full_stroke(k).items()})
+            rows.append(row)
+        return pd.DataFrame(rows).set_index("limb")
+
+
+def _peak_rss() -> int:
+    import resource
+
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+def _design_dict(p) -> dict[str, float]:
+    return {k: float(getattr(p, k)) for k in ("a", "b", "l", "l1", "l2", "l3", "t", "r", "w", "E", "nu", "rho",
+                                               "k_pzt", "stroke", "amplification")}
+
+
+def _stage_model(geom, solid: Solid, *, mass: bool = True) -> Model:
+    """The stage's boundary conditions on its mesh (:func:`solve_stage3d`, Notes): the six fixing holes'
+    walls clamped; each PZT's contact face tied to a master at the contact point, its axes x
+    along the PZT (free: the spring k_pzt is added by the caller), y out of the lever's plane
+    and the rotations held, z across the axis in the plane free."""
+    clamps = [f"hole:{h.name}" for h in geom.holes]
+    couplings = [(f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]),
+                  np.linalg.matrix_power(_solid.CYCLE, seat.limb)) for seat in geom.pzt]
+    return Model(solid, clamps, couplings, mass=mass)
+
+
+def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=None, solver: str = "direct",
+                  n_modes: int = 6, pzt_modes: str = "free", n_a: float = SAFETY_FACTOR,
+                  memory_fraction: float = 0.8, keep_fields: bool = False,
+                  body_stiffness_factor: float | dict[str, float] = 1.0,
+                  progress: Callable[[str], None] | None = None) -> Stage3DResult:
+    """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI); its solid is :func:`cpm3prc.solid.build` ``(params, layout)``.
+    level : int, optional
+        Mesh level 0 .. :data:`cpm3prc.fem.mesh.STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]``
+        elements across t); default :data:`cpm3prc.fem.mesh.STAGE_DEFAULT_LEVEL`.
+    layout : Layout, optional
+        The dimensions the paper does not give (:class:`cpm3prc.solid.Layout`; default its own).
+    geometry : StageGeometry, optional
+        The solid already built (instead of ``params`` and ``layout``).
+    solver : str
+        ``"direct"`` (default: PARDISO when ``pypardiso`` is installed, else SuperLU),
+        ``"pardiso"``, ``"superlu"`` or ``"amg"``; the result records the one used.
+    n_modes : int
+        number of natural frequencies [-], 1 .. 20.
+    pzt_modes : str
+        ``"free"`` (the mechanism alone, as :func:`cpm3prc.compliance.stage.modes` and the
+        paper's modal results) or ``"spring"`` (each PZT a spring of k_pzt).
+    n_a : float
+        safety factor of Eq. 24 [-] for the allowed stress sigma_y / n_a.
+    memory_fraction : float
+        refuse (before meshing) a model whose estimated memory exceeds this
+        fraction of the available memory [-], 0 < memory_fraction <= 1.
+    keep_fields : bool
+        keep the mesh and the full mode shapes in ``result.fields`` (for pictures).
+    body_stiffness_factor : float or dict
+        multiply E of every body but the hinges [-] (a diagnostic: 100 makes the links nearly
+        rigid, as the compliance network assumes), or of the regions named in a dict
+        (``"platform"``, ``"body"``: links and blocks, ``"ground"``: the fixing blocks); default 1.
+    progress : callable, optional
+        Called with the name of each of the :data:`STAGE_STEPS` as it finishes (``"mesh"``,
+        ``"assembly"``, ``"static"``, ``"modes"``): the CLI's progress bar.
+
+    Returns
+    -------
+    Stage3DResult
+
+    Raises
+    ------
+    ParameterError
+        Invalid input, or a model estimated larger than ``memory_fraction`` of the available
+        memory (before meshing).
+    FESolveError
+        The mesh or a solve failed.
+
+    Notes
+    -----
+    Boundary conditions: the walls of the six fixing holes clamped; each PZT's contact
+    face on its input block tied to a rigid master at the contact point: along the PZT
+    axis a spring of k_pzt to ground (free for the PZT that is driven), held out of the
+    lever's plane and in rotation, free across the axis in the lever's plane -- the
+    stack's guide as in :mod:`cpm3prc.compliance.stage` (ASSUMPTIONS["PZT"]); the platform free.
+
+    One factorisation serves everything: with K0 the stiffness with all PZTs free
+    axially and B the three axial master DOFs, the response with springs k on the others
+    is Phi (I + k C)^-1 e_i, Phi = K0^-1 B, C = B^T Phi (Woodbury identity).
+    """
+    t_start = time.perf_counter()
+    require_fe(gmsh=True)
+    level = STAGE_DEFAULT_LEVEL if level is None else level
+    level = v.whole("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    v.choice("solver", solver, SOLVERS)
+    v.choice("pzt_modes", pzt_modes, ("free", "spring"))
+    n_modes = v.whole("n_modes", n_modes, 1, 20)
+    n_a = float(v.positive("n_a (safety factor)", n_a, ""))
+    geom = _solid.resolve(params, layout, geometry, stacklevel=3)
+    p = geom.params
+    est = stage_size(p, level, geometry=geom)
+    require_memory("level (stage mesh level)", level, est["n_dofs"], est["memory_bytes"], fraction=memory_fraction,
+                   detail=f" ({est['tetrahedra']} tetrahedra)")
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    factors = (dict(body_stiffness_factor) if isinstance(body_stiffness_factor, dict)
+               else {k: body_stiffness_factor for k in BODY_REGIONS})
+    for k, f in factors.items():
+        v.choice("body_stiffness_factor key", k, BODY_REGIONS)
+        v.positive(f"body_stiffness_factor[{k}]", f, "")
+    solid = stage_mesh(p, level, geometry=geom)
+    for k, f in factors.items():
+        solid.E[solid.region_names.index(k)] *= float(f)
+    timings["mesh"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("mesh")
+    t0 = time.perf_counter()
+    model = _stage_model(geom, solid, mass=True)
+    timings["assembly"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("assembly")
+    t0 = time.perf_counter()
+    B = np.column_stack([model.master_load(f"pzt:{k}", np.r_[geom.pzt[k].axis, 0, 0, 0]) for k in range(3)])
+    sol = model.solve(B, solver=solver)
+    Phi = sol.u  # full fields for a unit force along each PZT axis, all PZTs free
+    C = np.array([[float(geom.pzt[i].axis @ sol.master[f"pzt:{i}"][:3, j]) for j in range(3)] for i in range(3)])
+    timings["static"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("static")
+    # platform nodes
+    pdofs = model.region_dofs("platform")
+    loc = model.doflocs
+    comp_dofs = [pdofs[model.comp[pdofs] == c] for c in range(3)]
+    order = [np.lexsort(np.round(loc[:, cd] * 1e9)) for cd in comp_dofs]
+    cd = [c[o] for c, o in zip(comp_dofs, order)]
+    xp = loc[:, cd[0]]
+
+    def platform_motion(u):
+        U = np.vstack([u[cd[0]], u[cd[1]], u[cd[2]]])
+        return rigid_fit(xp, U, geom.reference_point)
+
+    # the necks: hinge elements within r/2 of their hinge's centre along its link (the notch
+    # root stress of Eq. 24); the peak over the whole mesh also sits at re-entrant corners
+    # (blank meets block) and at the coupled PZT faces' edges, where it is mesh-dependent
+    hinge_els = solid.elements_of("hinge")
+    cent = solid.mesh.p[:, solid.mesh.t[:, hinge_els]].mean(axis=1)
+    hc = np.array([h.centre for h in geom.hinges])
+    near = np.argmin(((cent.T[:, None, :] - hc[None]) ** 2).sum(axis=2), axis=1)
+    along = np.array([h.along for h in geom.hinges])[near]
+    neck_els = hinge_els[np.abs(np.einsum("ij,ij->i", cent.T - hc[near], along)) < 0.5 * p.r]
+    stiffness = np.empty(3)
+    transmission = np.empty((6, 3))
+    vm = np.empty(3)
+    vm_all = np.empty(3)
+    for i in range(3):
+        k_springs = np.full(3, p.k_pzt)
+        k_springs[i] = 0.0
+        coef = np.linalg.solve(np.eye(3) + np.diag(k_springs) @ C, np.eye(3)[:, i])
+        u = Phi @ coef
+        delta = float(C[i] @ coef)
+        stiffness[i] = 1.0 / delta
+        transmission[:, i] = platform_motion(u) / delta
+        vm[i] = model.von_mises_max(u * (p.stroke / delta), neck_els)
+        vm_all[i] = model.von_mises_max(u * (p.stroke / delta))
+    timings["post"] = time.perf_counter() - t0 - timings["static"]
+    t0 = time.perf_counter()
+    if pzt_modes == "spring":  # each PZT a spring of k_pzt along its axis (the master's local x)
+        model.add_springs({f"pzt:{k}": [p.k_pzt, 0.0, 0.0, 0.0, 0.0, 0.0] for k in range(3)})
+    modal = model.modes(n_modes, solver=solver)
+    mode_platform = np.column_stack([platform_motion(modal.shapes[:, j]) for j in range(n_modes)])
+    timings["modes"] = time.perf_counter() - t0
+    if progress is not None:
+        progress("modes")
+    mesh_stats = {"tetrahedra": solid.n_elements, "vertices": int(solid.mesh.nvertices),
+                  "tetrahedra_in_hinges": int(np.sum(solid.region == 1)),
+                  "tetrahedra_in_platform": int(np.sum(solid.region == 0)),
+                  "elements_across_t": STAGE_ACROSS_T[level], "body_size_m": solid.info["body_size_m"],
+                  "curved": bool(solid.info["curved"]), "estimated_n_dofs": est["n_dofs"],
+                  "estimated_memory_bytes": est["memory_bytes"],
+                  "factor_bytes": model.factor_bytes,
+                  "von_mises_max_anywhere_Pa": vm_all.tolist()}
+    return Stage3DResult(design=_design_dict(p), level=level, across_t=STAGE_ACROSS_T[level], solver=modal.solver,
+                      pzt_modes=pzt_modes, actuation_stiffness=stiffness, transmission=transmission,
+                      frequencies=modal.frequencies, mode_platform=mode_platform, von_mises_max=vm,
+                      sigma_allowed=p.sigma_y / n_a, stroke=p.stroke, pzt_resolution=p.pzt_resolution,
+                      mesh=mesh_stats, n_dofs=model.n_dofs, wall_seconds=time.perf_counter() - t_start,
+                      peak_memory_bytes=_peak_rss(), timings=timings,
+                      fields=({"solid": solid, "doflocs": model.doflocs, "comp": model.comp,
+                               "mode_shapes": modal.shapes, "vertex_dofs": model.basis.nodal_dofs}
+                              if keep_fields else None))
+
+
+def _stage_summary(params, level: int, solver: str = "direct") -> dict[str, Any]:
+    """One design's FE result as a plain dict (what check_many returns per design)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the lever warning of designs with l1/l2 != A_p
+        res = solve_stage3d(params, level, solver=solver)
+    return res.to_dict()
+
+
+def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_LEVEL,
+               solver: str = "direct") -> list[dict[str, Any]]:
+    """3D FE check of many designs (e.g. an optimiser's output or a Pareto front).
+
+    Parameters
+    ----------
+    designs : sequence of CPMParameters
+    client : distributed.Client, optional
+        When given, each design runs as one task on the cluster (``client.map``; results
+        gathered in order); otherwise one after the other in this process.
+    level : int
+        mesh level of :func:`solve_stage3d` (checked before anything runs).
+    solver : str
+        one of :data:`cpm3prc.fem.solvers.SOLVERS` (as :func:`solve_stage3d`).
+
+    Returns
+    -------
+    list of dict
+        :meth:`Stage3DResult.to_dict` of each design, in the order given.
+    """
+    from ..params import CPMParameters
+
+    level = v.whole("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
+    designs = list(designs)
+    for k, d in enumerate(designs):
+        if not isinstance(d, CPMParameters):
+            raise ParameterError(f"designs[{k}] must be a CPMParameters, got {type(d).__name__}")
+    if client is None:
+        return [_stage_summary(d, level, solver) for d in designs]
+    futures = client.map(_stage_summary, designs, level=level, solver=solver, pure=False)
+    return client.gather(futures)
+
+
+def compare_network(params, level: int | None = None, *, hinge_state: HingeState | None = None,
+                    fe: Stage3DResult | None = None) -> dict[str, Any]:
+    """Network (:func:`cpm3prc.compliance.stage.analyse`) against the 3D FE on the same geometry:
+    actuation stiffness [N/m] and amplification [-] (means over the three limbs), and
+    their relative gaps network/FE - 1.  ``hinge_state``: the network's (default: its own
+    default, plane strain for the exact hinges)."""
+    from ..compliance import stage as _stage
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        net = _stage.analyse(params, hinge_state=hinge_state)
+        fe = solve_stage3d(params, level) if fe is None else fe
+    k_n, k_f = float(np.mean(net.actuation_stiffness)), float(np.mean(fe.actuation_stiffness))
+    a_n, a_f = float(np.mean(net.amplification)), float(np.mean(fe.amplification))
+    return {"design": _design_dict(params), "level": fe.level, "hinge_state": net.hinge_state,
+            "stiffness_network_N_per_m": k_n, "stiffness_fe3d_N_per_m": k_f, "stiffness_gap": k_n / k_f - 1.0,
+            "amplification_network": a_n, "amplification_fe3d": a_f, "amplification_gap": a_n / a_f - 1.0}
+
+
+def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str | None = None):
+    """Reduced model: the compliance network of :mod:`cpm3prc.compliance.stage` with every notch hinge's
+    6x6 stiffness taken from the 3D solid (:func:`cpm3prc.fem.hinge3d.solve_hinge3d`) instead of beam theory.
+
+    All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39; the
+    bodies are the network's (``links``, one of :data:`cpm3prc.compliance.stage.LINKS`; default
+    :data:`cpm3prc.compliance.stage.DEFAULT_LINKS`, as :func:`cpm3prc.compliance.stage.analyse`).  This is the superelement reduction of
+    the 3D model at the hinges (each hinge condensed to its two faces, the bodies to beam
+    frames); docs/fe3d.md compares it with the full 3D model.  ``hinge_level`` as
+    :func:`hinge`.  Returns a :class:`cpm3prc.compliance.stage.StageResult` (hinge_model "fe3d_level<k>").
+    """
+    from ..compliance import stage as _stage
+
+    links = _stage.DEFAULT_LINKS if links is None else links
+    v.choice("links", links, _stage.LINKS)
+    geom = _solid.resolve(params, layout, geometry, stacklevel=3)
+    p = geom.params
+    h = solve_hinge3d(p.E, p.nu, p.t, p.r, p.w, level=hinge_level)
+    Kh = np.linalg.inv(h.compliance)[np.ix_(_HINGE_TO_NETWORK, _HINGE_TO_NETWORK)]
+    Kh = 0.5 * (Kh + Kh.T)
+    stiffness, transmission, compliance = _stage.solve(geom, Kh, links)
+    return _stage.StageResult(hinge_model=f"fe3d_level{hinge_level}", hinge_state="3d", links=links,
+                              actuation_stiffness=stiffness, transmission=transmission,
+                              platform_compliance=compliance, stroke=p.stroke)
