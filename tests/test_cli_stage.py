@@ -25,7 +25,7 @@ def test_stage_json_matches_the_api(capsys):
 
 
 def test_stage_text_and_options(capsys):
-    assert main(["stage", "--design", "table1", "--hinge-model", "prb", "--links", "rigid"]) == 0
+    assert main(["stage", "--design", "table1", "--hinge-model", "paros_weisbord_simplified", "--links", "rigid"]) == 0
     text = capsys.readouterr().out
     from cpm3prc import statics
 
@@ -74,3 +74,9 @@ def test_stage_links_choices_are_the_models():
     sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction)).choices["stage"]
     links = next(a for a in sub._actions if a.dest == "links")
     assert set(links.choices) == set(stage.LINKS) and links.default == "frames"
+    # the hinge models are the names of the one hinge catalogue
+    from cpm3prc.compliance import hinges
+
+    model = next(a for a in sub._actions if a.dest == "hinge_model")
+    assert set(model.choices) == set(stage.HINGE_MODELS) == set(hinges.MODELS)
+    assert model.default == "exact_euler_bernoulli"

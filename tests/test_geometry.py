@@ -179,8 +179,8 @@ def test_effective_mass_uses_the_lever_as_built():
     layout = Layout(lever="params")
     with pytest.warns(GeometryWarning):
         M = stage_effective_mass(TABLE2, layout)
-        K = stage.analyse(TABLE2, "prb", links="rigid", layout=layout).actuation_stiffness[1]
-        f_net = stage.modes(TABLE2, 1, hinge_model="prb", links="rigid", layout=layout).frequencies[0]
+        K = stage.analyse(TABLE2, "paros_weisbord_simplified", links="rigid", layout=layout).actuation_stiffness[1]
+        f_net = stage.modes(TABLE2, 1, hinge_model="paros_weisbord_simplified", links="rigid", layout=layout).frequencies[0]
     assert np.sqrt(K / M) / (2 * np.pi) == pytest.approx(f_net, rel=5e-3)
     with pytest.raises(ParameterError, match="stage_effective_mass needs a CPMParameters"):
         stage_effective_mass({"a": 1.0})
@@ -236,7 +236,7 @@ def test_profiles_areas_are_rectangles_minus_notches(geom):
 def test_network_built_from_the_geometry_reproduces_eq39_in_the_prb_limit():
     """The issue's limiting case: rigid links and the paper's hinge formula give Eq. 39 to 0.1 %."""
     for design in DESIGNS:
-        res = stage.analyse(design, "prb", links="rigid")
+        res = stage.analyse(design, "paros_weisbord_simplified", links="rigid")
         assert np.allclose(res.actuation_stiffness, statics.actuation_stiffness(design, "eq39"), rtol=1e-3)
 
 
@@ -246,7 +246,7 @@ def test_vectorised_effective_mass_matches_the_network_modes_in_the_prb_limit():
     for design in DESIGNS:
         M = stage_effective_mass(design)
         f = np.sqrt(statics.actuation_stiffness(design, "eq39") / M) / (2 * np.pi)
-        modes = stage.modes(design, 3, hinge_model="prb", links="rigid")
+        modes = stage.modes(design, 3, hinge_model="paros_weisbord_simplified", links="rigid")
         assert modes.frequencies == pytest.approx(np.full(3, f), rel=5e-3)
 
 

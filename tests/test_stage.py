@@ -12,6 +12,8 @@ from cpm3prc.compliance.network import Joint, Network
 from cpm3prc.compliance.stage import analyse, beam_stiffness, build_network
 from cpm3prc.compliance.stage import modes as stage_modes
 
+#: The paper's pseudo-rigid-body hinge in the network: Eq. 27 alone, every other direction rigid.
+PRB = "paros_weisbord_simplified"
 #: Where each of the six motions sits in the network's coordinates.
 AT = {name: k for k, name in enumerate(MOTIONS)}
 #: A hinge: compliant about its local x only.
@@ -58,7 +60,7 @@ def test_network_bad_input():
 def test_prb_limit_reproduces_eq39(design):
     """With only Eq. 27's working-axis compliance and rigid links, the network is the PRB model:
     actuation stiffness = Eq. 39 (with l2 = l1 / A_p) and output/input = A_p, no parasitic motion."""
-    res = analyse(design, "prb", links="rigid")
+    res = analyse(design, PRB, links="rigid")
     assert np.allclose(res.actuation_stiffness, statics.actuation_stiffness(design, "eq39"), rtol=1e-3)
     assert np.allclose(res.amplification, design.amplification, rtol=1e-6)
     par = res.parasitic_at_full_stroke()
@@ -78,7 +80,7 @@ def test_lever_follows_amplification_and_warns_when_params_l2_disagrees():
     """The geometry builds the lever with l2 = l1/A_p; TABLE2's held l2 = 24 mm is not used, and
     a GeometryWarning says so, once, at the caller's line."""
     with pytest.warns(GeometryWarning, match=r"l1/l2 = 5 != A_p = 2") as caught:
-        res = analyse(TABLE2, "prb", links="rigid")
+        res = analyse(TABLE2, PRB, links="rigid")
     geometry = [w for w in caught if issubclass(w.category, GeometryWarning)]
     assert len(geometry) == 1 and geometry[0].filename == __file__
     assert np.allclose(res.amplification, 2.0, rtol=1e-6)
@@ -91,7 +93,7 @@ def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
     from cpm3prc.solid import Layout
 
     with pytest.warns(GeometryWarning, match=r"amplifies by l1/l2 = 5, not by A_p = 2"):
-        res = analyse(TABLE2, "prb", links="rigid", layout=Layout(lever="params"))
+        res = analyse(TABLE2, PRB, links="rigid", layout=Layout(lever="params"))
     # PRB "rigid" directions are stage._RIGID times stiffer than the working axis: the limit holds to
     # about 1 / _RIGID (3e-6 measured at 1e4 for this long lever)
     from cpm3prc.compliance.stage import _RIGID
@@ -102,7 +104,7 @@ def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
 
 
 def test_exact_hinges_and_flexible_levers_soften_the_stage():
-    prb = analyse(TABLE2_LEVER, "prb", links="rigid").actuation_stiffness[1]
+    prb = analyse(TABLE2_LEVER, PRB, links="rigid").actuation_stiffness[1]
     stress = dict(hinge_state="plane_stress")
     exact_rigid = analyse(TABLE2_LEVER, links="rigid", **stress).actuation_stiffness[1]
     exact_beams = analyse(TABLE2_LEVER, **stress).actuation_stiffness[1]
@@ -114,7 +116,7 @@ def test_exact_hinges_and_flexible_levers_soften_the_stage():
 def test_default_hinge_state_is_plane_strain_for_exact_hinges_and_stress_for_prb():
     """The 3D solid FE of one hinge is closer to plane strain (docs/fe3d.md); Eq. 27 keeps E."""
     assert analyse(TABLE1).hinge_state == "plane_strain"
-    assert analyse(TABLE1, "prb").hinge_state == "plane_stress"
+    assert analyse(TABLE1, PRB).hinge_state == "plane_stress"
     assert analyse(TABLE1).actuation_stiffness[1] == pytest.approx(
         analyse(TABLE1, hinge_state="plane_strain").actuation_stiffness[1], rel=1e-12)
 
@@ -176,7 +178,7 @@ def test_compliance_model_workspace_near_fea():
 
 from cpm3prc import solid  # noqa: E402
 from cpm3prc.solid import Body, Box  # noqa: E402
-from cpm3prc.compliance.stage import LINKS, _assemble, _body_frame, hinge_stiffness, solve  # noqa: E402
+from cpm3prc.compliance.stage import LINKS, assemble, _body_frame, hinge_stiffness, solve  # noqa: E402
 
 
 def _bar(lo, hi):
@@ -213,7 +215,7 @@ def test_frame_nodes_sit_at_hinge_projections_and_box_junctions():
     R-R hinges and at the junction with the top bar; the top bar at the two lever tips and the
     junction, which both boxes share; a lever arm keeps the three nodes of links='lever_beams'."""
     g = solid.build(TABLE2_LEVER)
-    asm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
+    asm = assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
     d = g.dims
     m1 = asm.frames["limb0.m1"]
     assert m1.axes == (2, 0)  # the bar facing D along z, the top bar along x
@@ -223,7 +225,7 @@ def test_frame_nodes_sit_at_hinge_projections_and_box_junctions():
     assert m1.nodes[0][2] == m1.nodes[1][2] and len(m1.node_ids) == 5
     assert m1.attach["hinge:limb0.rr_hinge_upper_m1"] == m1.nodes[0][1]
     assert m1.attach["hinge:limb0.lever_tip_outer"] == m1.nodes[1][0]
-    arm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "lever_beams", None).frames
+    arm = assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "lever_beams", None).frames
     assert set(arm) == {f"limb{k}.arm_{s}" for k in range(3) for s in ("outer", "inner")}
     r = TABLE2_LEVER.r
     assert np.allclose(arm["limb0.arm_outer"].stations, [[d["zpiv"] + r, d["zin"]], [d["zin"], d["ztip"] - r]])
@@ -277,7 +279,7 @@ def test_frame_masses_sum_to_the_solids():
     from cpm3prc._rigid import rigid_mass_matrix
 
     g = solid.build(TABLE2_LEVER)
-    asm = _assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
+    asm = assemble(g, hinge_stiffness(TABLE2_LEVER, "exact_euler_bernoulli"), "frames", None)
     M = asm.mass_matrix()
     n = asm.network.n_bodies
     S = np.vstack([np.eye(6)] * n)[6:]  # every node (not the ground, node 0) moving alike
@@ -369,7 +371,9 @@ RECORDED_DESIGNS = {"table1": TABLE1, "table2_lever": TABLE2_LEVER}
 #: new order is such a renumbering, plus sums taken in another order; it measured 2.6e-9, 5.7e-6
 #: and 9.0e-7.  The tolerances are four times the renumbering's spread, relative to the largest
 #: entry of each compared array.  A bitwise identity (1e-12) is not a property these numbers have.
-RTOL = {"exact_euler_bernoulli": 3e-8, "prb": 3e-5}
+RTOL = {"exact_euler_bernoulli": 3e-8, PRB: 3e-5}
+#: The recorded file names the PRB hinge "prb", the stage's own name before the one hinge catalogue.
+RECORDED_MODELS = {"exact_euler_bernoulli": "exact_euler_bernoulli", "prb": PRB}
 RTOL_FREQUENCY = 4e-6
 #: Mode shapes: the platform's part of each group of modes within 0.1 % in frequency, as the
 #: projector S S^T (any basis of a (nearly) degenerate group is a mode basis); measured 2.9e-5.
@@ -387,8 +391,10 @@ def test_network_results_are_those_recorded_before_the_order_changed(key):
     """Actuation stiffness, amplification, transmission, platform compliance and the parasitic
     motion of 2 designs x 2 hinge models x 3 link models, as recorded (to :data:`RTOL`)."""
     design, model, links = key.split("/")
+    model = RECORDED_MODELS[model]
     rec, rtol = RECORDED["analyse"][key], RTOL[model]
     res = analyse(RECORDED_DESIGNS[design], model, links=links)
+    assert res.hinge_model == model
     _same(res.actuation_stiffness, rec["actuation_stiffness"], rtol)
     _same(res.amplification, rec["amplification"], rtol)
     _same(res.transmission, [rec["transmission"][m] for m in MOTIONS], rtol)

@@ -24,7 +24,7 @@ import numpy as np
 from .errors import FormulaDomainError, ParameterError
 
 __all__ = [
-    "as_float", "positive", "nonnegative", "finite", "in_open_interval", "in_range", "whole", "seed",
+    "as_float", "positive", "nonnegative", "finite", "in_open_interval", "in_range", "whole", "seed", "first_bad",
     "probability", "flag", "choice", "chunk_size", "backend", "shape", "params", "takes_params", "finite_result",
 ]
 
@@ -43,7 +43,8 @@ def _where(arr: np.ndarray, idx) -> str:
     return f" at row {int(idx[0])} (index {tuple(int(i) for i in idx)})"
 
 
-def _first_bad(arr: np.ndarray, bad: np.ndarray, unit: str = "") -> str:
+def first_bad(arr: np.ndarray, bad: np.ndarray, unit: str = "") -> str:
+    """The first value of ``arr`` where ``bad`` holds, with its unit and index, for a message."""
     idx = np.argwhere(bad)[0]
     return f"{float(arr[tuple(idx)])!r}{_u(unit)}{_where(arr, idx)}"
 
@@ -106,7 +107,7 @@ def positive(name: str, value, unit: str) -> np.ndarray:
     bad = ~(np.isfinite(arr) & (arr > 0))
     if bad.any():
         raise ParameterError(
-            f"{name} = {_first_bad(arr, bad, unit)} is invalid: allowed range is finite and > 0{_u(unit)}"
+            f"{name} = {first_bad(arr, bad, unit)} is invalid: allowed range is finite and > 0{_u(unit)}"
         )
     return arr
 
@@ -117,7 +118,7 @@ def nonnegative(name: str, value, unit: str) -> np.ndarray:
     bad = ~(np.isfinite(arr) & (arr >= 0))
     if bad.any():
         raise ParameterError(
-            f"{name} = {_first_bad(arr, bad, unit)} is invalid: allowed range is finite and >= 0{_u(unit)}"
+            f"{name} = {first_bad(arr, bad, unit)} is invalid: allowed range is finite and >= 0{_u(unit)}"
         )
     return arr
 
@@ -143,7 +144,7 @@ def finite(name: str, value, unit: str, *, shape_last: int | None = None) -> np.
         shape(name, arr, shape_last, unit)
     bad = ~np.isfinite(arr)
     if bad.any():
-        raise ParameterError(f"{name} = {_first_bad(arr, bad, unit)} is not finite: allowed is a finite number")
+        raise ParameterError(f"{name} = {first_bad(arr, bad, unit)} is not finite: allowed is a finite number")
     return arr
 
 
@@ -153,7 +154,7 @@ def in_open_interval(name: str, value, low: float, high: float, unit: str, why: 
     bad = ~((arr > low) & (arr < high))
     if bad.any():
         raise FormulaDomainError(
-            f"{name} = {_first_bad(arr, bad, unit)} is outside the domain of {why}: "
+            f"{name} = {first_bad(arr, bad, unit)} is outside the domain of {why}: "
             f"allowed range is {low:g} < {name} < {high:g}{_u(unit)}"
         )
     return arr
@@ -171,7 +172,7 @@ def in_range(name: str, value, low: float | None, high: float | None, unit: str 
     if not ok.all():
         lo = f"{low:g}{_u(unit)} {'<' if low_open else '<='} " if low is not None else ""
         hi = f" {'<' if high_open else '<='} {high:g}{_u(unit)}" if high is not None else ""
-        raise ParameterError(f"{name} = {_first_bad(arr, ~ok, unit)} is invalid: allowed range is "
+        raise ParameterError(f"{name} = {first_bad(arr, ~ok, unit)} is invalid: allowed range is "
                              f"finite and {lo}{name.split()[0]}{hi}{'; ' + why if why else ''}")
     return arr
 

@@ -40,11 +40,14 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
         json_help="print the results as JSON (SI; keys carry their units)",
     )
     C.add_design_arguments(p)
-    p.add_argument("--hinge-model", choices=("exact_euler_bernoulli", "prb"), default="exact_euler_bernoulli",
-                   help="hinge compliance: the full 6x6 exact Euler-Bernoulli (default) or Eq. 27 alone")
+    p.add_argument("--hinge-model", choices=("exact_euler_bernoulli", "paros_weisbord_simplified"),  # stage.HINGE_MODELS (a test)
+                   default="exact_euler_bernoulli",
+                   help="hinge compliance, a model of the hinge catalogue (cpm3prc hinge): the full 6x6 exact "
+                   "Euler-Bernoulli (default) or the simplified Paros-Weisbord's Eq. 27 alone, every other "
+                   "direction rigid (the PRB hinge)")
     p.add_argument("--hinge-state", choices=("plane_strain", "plane_stress"), default=None,
                    help="E/(1 - nu^2) or E in the hinges (default: plane strain for the exact hinges, the 3D "
-                   "FE's evidence; plane stress for prb, Eq. 27 as printed)")
+                   "FE's evidence; plane stress for paros_weisbord_simplified, Eq. 27 as printed)")
     p.add_argument("--links", choices=("frames", "lever_beams", "rigid"), default="frames",  # stage.LINKS (a test)
                    help="every body but the platform a frame of beams, the fixing blocks clamped at their "
                    "holes (default; against the 3D FE of seven designs +4.5 .. +22.3 %% in stiffness, within "

@@ -4,7 +4,10 @@ The paper (Li & Xu 2009) uses the *simplified* Paros--Weisbord formulas (Eqs. 18
 and 27, accurate for thin hinges).  This module puts them beside the *exact*
 Euler--Bernoulli integrals over the right-circular profile, in closed form, so that
 the error of the simplified model can be quantified; :mod:`cpm3prc.fem.hinge2d` adds a
-plane-stress / plane-strain finite-element reference.
+plane-stress / plane-strain finite-element reference.  :data:`MODELS` is the package's one
+catalogue of hinge-model names: the compliance network of the stage takes its names
+(``hinge_model=``), and the finite-element hinges of :mod:`cpm3prc.fem` are named apart
+(``"fe3d"``, ``"fe3d_level<k>"``, ``"fe_plane_stress"`` ...).
 
 Frame (the paper's, Fig. 6 and Eqs. 16--17)
 -------------------------------------------
@@ -26,13 +29,16 @@ because the profile is symmetric.
 Models (:data:`MODELS`)
 -----------------------
 ``"paros_weisbord_simplified"``
-    Eq. 27 (rotation about ``x``) and the axial and out-of-plane compliances implied by
-    the reading of Eqs. 18--19; stress per rotation from Eq. 22 (Smith 2000), as the
-    paper uses it.  Defines only ``thx_Mx``, ``uz_Fz``, ``thy_My``:
-    :func:`compliance_matrix` raises :class:`UndefinedEntryError` for it.
+    Eq. 27 (rotation about ``x``, :func:`cpm3prc.flexure.k_rot`) and the axial and
+    out-of-plane compliances implied by the reading of Eqs. 18--19; stress per rotation
+    from Eq. 22 (Smith 2000), as the paper uses it.  Defines only ``thx_Mx``, ``uz_Fz``,
+    ``thy_My``: :func:`compliance_matrix` raises :class:`UndefinedEntryError` for it.  In
+    the compliance network of the stage (:mod:`cpm3prc.compliance.stage`) it is the paper's
+    pseudo-rigid-body (PRB) hinge: its working-axis compliance alone, every other
+    direction rigid.
 ``"exact_euler_bernoulli"``
     Closed forms of the Euler--Bernoulli / Timoshenko-shear / thin-strip-torsion
-    integrals over the exact profile; full 6x6 matrix.
+    integrals over the exact profile; full 6x6 matrix (the stage's network inverts it).
 
 Other published right-circular formulas (Wu & Zhou 2002, Tseytlin 2002, the empirical
 fits of Yong, Lu & Handley 2008) are *not* included: their coefficients could not be
@@ -176,7 +182,7 @@ def check_hinge(E, nu, t, r, w):
     bad = ~((nu > -1.0) & (nu < 0.5))
     if bad.any():
         raise ParameterError(
-            f"nu (Poisson's ratio) = {v._first_bad(nu, bad)} is invalid: "
+            f"nu (Poisson's ratio) = {v.first_bad(nu, bad)} is invalid: "
             "allowed range is -1 < nu < 0.5"
         )
     t = _in_domain("t (hinge thinnest thickness)", "t", t, "m")
@@ -186,7 +192,7 @@ def check_hinge(E, nu, t, r, w):
     if bad.any():
         tt, rr = np.broadcast_arrays(t, r)
         raise ParameterError(
-            f"t (hinge thinnest thickness) = {v._first_bad(tt, bad)} m is invalid for "
+            f"t (hinge thinnest thickness) = {v.first_bad(tt, bad)} m is invalid for "
             f"r = {float(rr[bad][0])!r} m: allowed range is 0 < t < 2r "
             "(t/(2r) < 1, else the notch removes no material)"
         )
@@ -345,7 +351,7 @@ def _simplified(E, nu, t, r, w) -> dict[str, np.ndarray]:
         )
     axial = (np.pi * np.sqrt(r / t) - _PW_AXIAL) / (E * w)  # = eps1 * C_thx (Eq. 18)
     return {
-        "thx_Mx": 9.0 * np.pi * np.sqrt(r) / (2.0 * E * w * t**2.5),  # 1 / Eq. 27
+        "thx_Mx": 1.0 / flexure.k_rot(E, w, t, r),  # 1 / Eq. 27
         "uz_Fz": axial,
         "thy_My": 12.0 / w**2 * axial,  # = eps2 * C_thx (Eq. 19)
     }
@@ -517,7 +523,7 @@ def stiffness_summary(name: str, E, nu, t, r, w) -> dict[str, np.ndarray]:
     c = compliance(name, E, nu, t, r, w)
     E, nu, t, r, w = check_hinge(E, nu, t, r, w)
     if name == "paros_weisbord_simplified":
-        sigma = flexure._stress_per_rad(E, t, r)  # Eq. 22 (Smith 2000)
+        sigma = flexure.sigma_max(E, t, r, 1.0)  # Eq. 22 (Smith 2000), per unit rotation
     else:
         sigma = 6.0 / (w * t**2 * c["thx_Mx"])
     return {

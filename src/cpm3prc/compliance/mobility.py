@@ -307,7 +307,7 @@ def compliance_check(params, *, length: float | None = None, layout=None,
     """Cross-check with the compliance network (:mod:`cpm3prc.compliance.stage`), PZTs free.
 
     ``params``: a CPMParameters (built with ``layout``) or a StageGeometry; ``hinge_model``:
-    as :func:`cpm3prc.compliance.stage.analyse` (``"exact_euler_bernoulli"`` or ``"prb"``).
+    as :func:`cpm3prc.compliance.stage.analyse` (a name of :data:`cpm3prc.compliance.stage.HINGE_MODELS`).
 
     The platform's 6x6 compliance C ([u; theta] per [force; moment] at its centre) is made
     dimensionally uniform with a length ``length`` [m] (default: the platform's half
@@ -330,7 +330,7 @@ def compliance_check(params, *, length: float | None = None, layout=None,
         if not (np.isfinite(L) and L > 0):
             raise ParameterError(f"length = {length!r} m is invalid: allowed range is finite and > 0 m")
     Kh = stage.hinge_stiffness(params, hinge_model)
-    asm = stage._assemble(geom, Kh, stage.DEFAULT_LINKS, free_pzt="all")
+    asm = stage.assemble(geom, Kh, stage.DEFAULT_LINKS, free_pzt="all")
     C = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
     S = np.ones(6)
     S[ROTATION] = L

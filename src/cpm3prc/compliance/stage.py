@@ -24,9 +24,11 @@ each body but the platform is a frame of Timoshenko beams along its boxes
 by ``params.amplification`` (l2 = l1/A_p) unless ``Layout(lever="params")`` is
 asked for; :data:`ASSUMPTIONS` lists the modelling assumptions.
 
-With only the working-axis compliance of Eq. 27 (``hinge_model="prb"``) this
-network reproduces the PRB stiffness of Eq. 39 exactly (a test checks it), so
-every difference from Eq. 39 comes from the hinges' other compliances.
+The hinge models are the names of the hinge catalogue (:data:`HINGE_MODELS`). With the
+simplified Paros-Weisbord hinge (``hinge_model="paros_weisbord_simplified"``: the working-axis
+compliance of Eq. 27 alone, every other direction rigid, the paper's pseudo-rigid-body hinge)
+this network reproduces the PRB stiffness of Eq. 39 exactly (a test checks it), so every
+difference from Eq. 39 comes from the hinges' other compliances.
 
 The model is linear: it gives no second-order shortening (the 1 - cos terms of
 Eqs. 9-14); its parasitic motions are the linear cross-couplings.
@@ -49,16 +51,19 @@ from ..params import CPMParameters
 from . import hinges
 from .network import Joint, Network
 
-__all__ = ["StageResult", "StageModes", "Assembly", "BodyFrame", "analyse", "modes", "state_space", "build_network", "ASSUMPTIONS",
-           "HINGE_MODELS", "LINKS", "DEFAULT_LINKS"]
+__all__ = ["StageResult", "StageModes", "Assembly", "BodyFrame", "analyse", "modes", "state_space", "build_network",
+           "assemble", "solve", "hinge_stiffness", "beam_stiffness", "ASSUMPTIONS", "HINGE_MODELS",
+           "LINKS", "DEFAULT_LINKS", "DEFAULT_HINGE_STATE"]
 
-HingeModelName = Literal["exact_euler_bernoulli", "prb"]
-HINGE_MODELS = ("exact_euler_bernoulli", "prb")
+#: The network's hinge models: the names of the one hinge catalogue (cpm3prc.compliance.hinges.MODELS).
+#: A model with the full 6x6 compliance is inverted; one that defines only some entries is a
+#: pseudo-rigid-body hinge: its working-axis compliance alone, every other direction rigid.
+HINGE_MODELS = tuple(hinges.MODELS)
 HingeState = Literal["plane_stress", "plane_strain"]
 #: Default material state of the exact hinges: plane strain, E / (1 - nu^2).  The evidence is the
 #: 3D solid FE of one notch hinge (cpm3prc.fem.hinge3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
 #: gives k_rot ~ 11.09 N m/rad against 11.25 (plane strain) and 9.94 (plane stress); for Table 2's
-#: (w/t = 8.4) ~ 47.0 against 48.37 and 42.98.  The PRB hinge ("prb", Eq. 27) keeps the paper's E.
+#: (w/t = 8.4) ~ 47.0 against 48.37 and 42.98.  The PRB hinge (Eq. 27) keeps the paper's E.
 DEFAULT_HINGE_STATE = "plane_strain"
 Links = Literal["rigid", "lever_beams", "frames"]
 #: The link models: every body rigid; the lever arms as beams; every body but the platform a frame of beams.
@@ -70,7 +75,8 @@ DEFAULT_LINKS: Links = "frames"
 #: Modelling assumptions of the network (the dimensions are the geometry's: docs/theory/geometry.md).
 ASSUMPTIONS = {
     "geometry": "every hinge position, axis and link section from cpm3prc.solid.build(params, layout)",
-    "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.compliance.hinges), or Eq. 27 alone ('prb')",
+    "hinges": "each notch hinge a 6x6 compliance at its centre (cpm3prc.compliance.hinges), or Eq. 27 alone "
+    "('paros_weisbord_simplified', the PRB hinge)",
     "links": "rigid bodies (links='rigid'); the lever arms as beams of the arm section ('lever_beams'); or "
     "every body but the platform as a frame of beams along its boxes, nodes at the hinges' projections and "
     "the boxes' junctions, the fixing blocks clamped at their holes ('frames'); Euler-Bernoulli bending, "
@@ -94,24 +100,32 @@ def _modulus(params: CPMParameters, state: str) -> float:
 
 
 def _resolve_state(model: str, state: str | None) -> str:
-    """The hinge state to use: as given, else plane stress for the PRB hinge (Eq. 27 uses E) and
-    :data:`DEFAULT_HINGE_STATE` for the exact one."""
+    """The hinge state to use: as given, else plane stress for a PRB hinge (Eq. 27 uses E) and
+    :data:`DEFAULT_HINGE_STATE` for a full 6x6 one."""
     if state is not None:
         return state
-    return "plane_stress" if model == "prb" else DEFAULT_HINGE_STATE
+    return DEFAULT_HINGE_STATE if hinges.MODELS[model].full_matrix else "plane_stress"
 
 
 def hinge_stiffness(params: CPMParameters, model: str, state: str | None = None) -> np.ndarray:
     """6x6 stiffness of one hinge at its centre, on [u; theta] (:data:`cpm3prc._rigid.MOTIONS`,
     the order of :mod:`cpm3prc.compliance.hinges`) in the hinge frame (x: working axis, y: across
-    the notch, z: along the hinge)."""
+    the notch, z: along the hinge).
+
+    ``params``: the design (SI: E [Pa], nu [-], t, r, w [m]); ``model``: one of
+    :data:`HINGE_MODELS`; ``state``: ``"plane_strain"``, ``"plane_stress"`` or None (plane strain
+    for a full 6x6 model, plane stress for the PRB hinge).  A model with the full matrix gives
+    the inverse of its compliance; a PRB hinge (``"paros_weisbord_simplified"``) gives Eq. 27 about the working
+    axis and, in every other direction, ``_RIGID`` times the exact hinge's stiffness.
+    """
     v.choice("hinge_model", model, HINGE_MODELS)
     E = _modulus(params, _resolve_state(model, state))
-    C = hinges.compliance_matrix("exact_euler_bernoulli", E, params.nu, params.t, params.r, params.w, at="centre")
+    full = hinges.MODELS[model].full_matrix
+    C = hinges.compliance_matrix(model if full else "exact_euler_bernoulli", E, params.nu, params.t, params.r,
+                                 params.w, at="centre")
     K = np.linalg.inv(C)  # [ux, uy, uz, thx, thy, thz]: the hinges' order is the network's
-    if model == "prb":
-        k = float(hinges.compliance("paros_weisbord_simplified", E, params.nu, params.t,
-                                    params.r, params.w)["thx_Mx"]) ** -1
+    if not full:
+        k = float(hinges.compliance(model, E, params.nu, params.t, params.r, params.w)["thx_Mx"]) ** -1
         K = np.diag(np.diag(K) * _RIGID)
         K[3, 3] = k  # theta_x, the working axis: Eq. 27
     return K
@@ -444,9 +458,11 @@ class Assembly:
         return M
 
 
-def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring",
-              body_modulus: float | None = None) -> Assembly:
-    """Assemble the network of a geometry.
+def assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring",
+             body_modulus: float | None = None) -> Assembly:
+    """Assemble the network of a built solid ``geom`` (a :class:`~cpm3prc.solid.StageGeometry`),
+    with the hinge stiffness ``Kh`` (6x6 on [u; theta] in the hinge frame, [N/m, N/rad, N m/rad]:
+    :func:`hinge_stiffness`) and ``links`` (one of :data:`LINKS`).
 
     Each rigid body of the geometry is one network body (the fixing blocks are the ground,
     0, unless they are frames; the platform is 1); the bodies of :func:`_framed_bodies`
@@ -521,7 +537,7 @@ def _assemble(geom, Kh: np.ndarray, links: str, free_pzt, *, pzt: str = "spring"
 
 def build_network(
     params: CPMParameters,
-    hinge_model: HingeModelName = "exact_euler_bernoulli",
+    hinge_model: str = "exact_euler_bernoulli",
     *,
     hinge_state: HingeState | None = None,
     links: Links = DEFAULT_LINKS,
@@ -539,7 +555,7 @@ def build_network(
     """
     v.choice("links", links, LINKS)
     geom = solid.build(params, layout)
-    asm = _assemble(geom, hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
+    asm = assemble(geom, hinge_stiffness(params, hinge_model, hinge_state), links, free_pzt)
     return asm.network, asm.inputs, asm.contacts
 
 
@@ -577,7 +593,7 @@ class StageResult:
 
 def analyse(
     params: CPMParameters,
-    hinge_model: HingeModelName = "exact_euler_bernoulli",
+    hinge_model: str = "exact_euler_bernoulli",
     *,
     hinge_state: HingeState | None = None,
     links: Links = DEFAULT_LINKS,
@@ -594,14 +610,15 @@ def analyse(
         :func:`cpm3prc.solid.build` ``(params, layout)``.
     hinge_model : str
         ``"exact_euler_bernoulli"`` (default; full 6x6 compliance of
-        :mod:`cpm3prc.compliance.hinges`) or ``"prb"`` (only the working-axis compliance of
-        Eq. 27, every other direction rigid: the PRB model of the paper).
+        :mod:`cpm3prc.compliance.hinges`) or ``"paros_weisbord_simplified"`` (only the
+        working-axis compliance of Eq. 27, every other direction rigid: the PRB model of the
+        paper); the names of :data:`HINGE_MODELS`, the hinge catalogue's.
     hinge_state : str
         ``"plane_strain"`` (E / (1 - nu^2): a wide hinge bends as a plate) or
         ``"plane_stress"`` (E, as the paper's formulas).  Default None: plane strain for
         the exact hinges (:data:`DEFAULT_HINGE_STATE`; the 3D solid FE of one hinge is
         closer to it for both Table 1's and Table 2's hinges, docs/fe3d.md) and plane
-        stress for ``"prb"`` (Eq. 27 as printed).
+        stress for ``"paros_weisbord_simplified"`` (Eq. 27 as printed).
     links : str
         One of :data:`LINKS`: ``"frames"`` (default: every body but the platform a frame
         of Euler-Bernoulli / Timoshenko beams along its boxes, the fixing blocks clamped
@@ -620,7 +637,7 @@ def analyse(
     --------
     >>> from cpm3prc import TABLE1
     >>> from cpm3prc.statics import actuation_stiffness
-    >>> prb = analyse(TABLE1, "prb", links="rigid")
+    >>> prb = analyse(TABLE1, "paros_weisbord_simplified", links="rigid")
     >>> round(float(prb.actuation_stiffness[1] / actuation_stiffness(TABLE1, "eq39")), 3)
     1.0
     """
@@ -642,17 +659,17 @@ def analyse(
 def solve(geom, Kh: np.ndarray, links: str, *, body_modulus: float | None = None):
     """The network of a built stage: actuation stiffness [N/m] (3,), transmission (6, 3) [-] and platform compliance (6, 6) of
     the network of ``geom`` (hinge stiffness ``Kh``, ``links``; ``body_modulus`` [Pa] as
-    :func:`_assemble`): each PZT in turn free and pushed by a unit force, the others springs."""
+    :func:`assemble`): each PZT in turn free and pushed by a unit force, the others springs."""
     stiffness = np.empty(3)
     transmission = np.empty((6, 3))
     for limb in range(3):
-        asm = _assemble(geom, Kh, links, free_pzt=limb, body_modulus=body_modulus)
+        asm = assemble(geom, Kh, links, free_pzt=limb, body_modulus=body_modulus)
         axis = asm.axes[limb]
         q = asm.network.solve({asm.inputs[limb]: Network.force_at(asm.contacts[limb], axis)})
         delta = float(Network.motion_at(q[asm.inputs[limb]], asm.contacts[limb]) @ axis)
         stiffness[limb] = 1.0 / delta
         transmission[:, limb] = q[1] / delta
-    asm = _assemble(geom, Kh, links, free_pzt=None, body_modulus=body_modulus)
+    asm = assemble(geom, Kh, links, free_pzt=None, body_modulus=body_modulus)
     compliance = np.column_stack([asm.network.solve({1: col})[1] for col in np.eye(6)])
     return stiffness, transmission, compliance
 
@@ -709,7 +726,7 @@ def modes(
     params: CPMParameters,
     n_modes: int = 6,
     *,
-    hinge_model: HingeModelName = "exact_euler_bernoulli",
+    hinge_model: str = "exact_euler_bernoulli",
     hinge_state: HingeState | None = None,
     links: Links = DEFAULT_LINKS,
     pzt: str = "free",
@@ -733,7 +750,7 @@ def modes(
         raise ParameterError(f"n_modes = {n_modes!r} is invalid: allowed range is a whole number >= 1")
     geom = solid.resolve(params, layout, geometry, stacklevel=3)
     Kh = hinge_stiffness(geom.params, hinge_model, hinge_state)
-    asm = _assemble(geom, Kh, links, free_pzt=None, pzt=pzt)
+    asm = assemble(geom, Kh, links, free_pzt=None, pzt=pzt)
     K = asm.network.stiffness()[6:, 6:]
     M = asm.mass_matrix()[6:, 6:]
     # a node with no mass (e.g. a massless beam node) would make M singular: it has none here,
