@@ -19,7 +19,8 @@ import numpy as np
 
 from cpm3prc import TABLE2
 from cpm3prc.design import tolerance as T
-from cpm3prc.design.optimize import PSOSettings, _pso_loop, optimize, optimize_many  # noqa: I001
+from cpm3prc.design.adapters import quiet_pyswarms
+from cpm3prc.design.optimize import PSOSettings, _swarms, optimize, optimize_many  # noqa: I001
 from cpm3prc.design.problem import Problem
 
 
@@ -82,13 +83,11 @@ def main(argv=None) -> int:
     iters = 300 if q else 1000
     fixed = PSOSettings(max_iter=iters, window=iters)  # window = max_iter: the stop rule never fires
     sphere = lambda u: np.sum((u - 0.5) ** 2, axis=1)  # noqa: E731
-    from cpm3prc.design.optimize import _quiet_pyswarms
-
-    with _quiet_pyswarms():
+    with quiet_pyswarms():
         from pyswarms.single import GlobalBestPSO
 
     def gbest_run():
-        with _quiet_pyswarms():
+        with quiet_pyswarms():
             opt = GlobalBestPSO(40, 5, options={"c1": 2.0, "c2": 2.0, "w": 0.9}, bounds=(np.zeros(5), np.ones(5)))
         t0 = time.perf_counter()
         opt.optimize(sphere, iters, verbose=False)
@@ -103,18 +102,13 @@ def main(argv=None) -> int:
     t_gb, t_pso = np.inf, np.inf
     for _ in range(3 if q else 7):
         t_gb, t_pso = min(t_gb, gbest_run()), min(t_pso, ours_run())
-    t_sph, (_, hist, _) = best_of(lambda: _pso_loop(sphere, 5, fixed, 0), 3)
-    from cpm3prc.design.optimize import _lean_loop
-
-    t_lean, _ = best_of(lambda: _lean_loop(sphere, 5, fixed, 0), 3)
+    t_engine, _ = best_of(lambda: _swarms(sphere, 5, fixed, [0]), 3)
     row(f"one PSO iteration, Section 7 problem (numpy, {iters} it.)", f"{t_pso / iters * 1e6:.0f} us", "",
-        "optimize(): lean loop + Problem.unit_fitness, whole run incl. setup / iterations")
+        "optimize(): the PSO engine + Problem.unit_fitness, whole run incl. setup / iterations")
     row("pyswarms GlobalBestPSO iteration, 5-D sphere, 40 particles", f"{t_gb / iters * 1e6:.0f} us", "")
     row("PSO iteration / GlobalBestPSO iteration", f"{t_pso / t_gb:.2f}x", "<= 1.5x", "numpy backend")
-    row("cpm3prc's pyswarms-backend loop on the sphere (reference)", f"{t_sph / iters * 1e6:.0f} us", "",
-        "_pso_loop: pyswarms' operators, as before the lean loop")
-    row("cpm3prc's lean loop on the sphere", f"{t_lean / iters * 1e6:.0f} us", "",
-        "_lean_loop: the same operators written out (bit-identical); what optimize() runs")
+    row("cpm3prc's PSO engine on the sphere, one swarm", f"{t_engine / iters * 1e6:.0f} us", "",
+        "optimize._swarms: pyswarms' operators written out (bit-identical), the loop's own cost")
     try:
         from cpm3prc.design import _fast
 

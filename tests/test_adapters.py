@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cpm3prc.design import adapters
-from cpm3prc.design.optimize import FEASIBILITY_TOL, _quiet_pyswarms, solve_slsqp
+from cpm3prc.design.optimize import FEASIBILITY_TOL, solve_slsqp
 from cpm3prc.design.problem import Problem
 
 # pymoo is in the [moo] and [test] extras: a missing install must fail, not skip
@@ -97,7 +97,7 @@ def test_pyswarms_global_best(problem, optimum):
     state = np.random.get_state()
     np.random.seed(0)  # pyswarms draws from numpy's global RNG, also when it makes the swarm
     try:
-        with _quiet_pyswarms():
+        with adapters.quiet_pyswarms():
             from pyswarms.single import GlobalBestPSO
 
             pso = GlobalBestPSO(40, obj.dimensions, options={"c1": 1.49445, "c2": 1.49445, "w": 0.729}, bounds=obj.bounds)
@@ -111,7 +111,8 @@ def test_pyswarms_global_best(problem, optimum):
 
 def test_nan_constraint_is_infeasible_in_every_ranking(problem):
     """w = 1e306 mm overflows Eq. 19 (w^2 = inf) and the stiffness to NaN: never feasible."""
-    from cpm3prc.design.optimize import INFEASIBLE_OFFSET, fitness
+    from cpm3prc.design.optimize import fitness
+    from cpm3prc.design.problem import INFEASIBLE_OFFSET
 
     x = np.array([120.0, 120.0, 1.19, 2.975, 1e306])
     with np.errstate(all="ignore"):

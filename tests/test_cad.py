@@ -1,6 +1,6 @@
 """CAD export (optional extra [cad]: gmsh + ezdxf; both belong in [test] too).
 
-The OCC solid (cpm3prc.solid._occ), the STEP and DXF round trips (cpm3prc.solid.cad), the
+The OCC solid (cpm3prc.solid.occ), the STEP and DXF round trips (cpm3prc.solid.cad), the
 drawing (plot.geometry) and the ``cpm3prc cad`` command.
 """
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cpm3prc import TABLE1, TABLE2_LEVER, solid
-from cpm3prc.solid._occ import build_occ, gmsh_session
+from cpm3prc.solid.occ import build_occ, gmsh_session
 
 DESIGNS = {"table1": TABLE1, "table2_lever": TABLE2_LEVER}
 
@@ -103,7 +103,7 @@ def test_step_bad_path_is_refused_before_work(tmp_path, monkeypatch, case):
     (tmp_path / "afile").write_text("x")
     path = {"missing_parent": tmp_path / "nope" / "s.step", "parent_is_file": tmp_path / "afile" / "s.step",
             "is_directory": tmp_path, "empty": ""}[case]
-    import cpm3prc.solid._occ as occ_mod
+    import cpm3prc.solid.occ as occ_mod
 
     def no_work(*a, **k):
         raise AssertionError("the path must be checked before the solid is built")
@@ -299,7 +299,8 @@ _cli = run_cli  # conftest: (code, stdout, stderr) of cpm3prc argv
 
 @pytest.fixture(scope="module")
 def design_file(tmp_path_factory):
-    from cpm3prc.design.optimize import PSOSettings, optimize_many, save_design_file
+    from cpm3prc.design.designfile import save_design_file
+    from cpm3prc.design.optimize import PSOSettings, optimize_many
     from cpm3prc.design.problem import Problem
 
     problem = Problem()
@@ -360,7 +361,7 @@ def test_cli_cad_interfering_geometry_is_a_geometry_error(design_file, tmp_path,
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
     from cpm3prc.errors import GeometryWarning
-    from cpm3prc.design.optimize import read_design
+    from cpm3prc.design.designfile import read_design
 
     with pytest.raises(GeometryError) as exc_info, pytest.warns(GeometryWarning, match="l1/l2"):
         solid.build(read_design(bad, run=0))

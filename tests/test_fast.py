@@ -36,13 +36,14 @@ def test_numba_pso_reaches_the_same_optimum():
 
 
 def test_unknown_backend():
-    with pytest.raises(ParameterError, match="backend = 'cuda' is not known"):
+    with pytest.raises(ParameterError, match="backend = 'cuda' is invalid: allowed values are 'numpy', 'numba'"):
         optimize(seed=0, backend="cuda")
 
 
 def test_compiled_unit_fitness_equals_numpy_fitness(rng):
     """The whole PSO cost (unit cube -> repaired design -> Deb's rule), compiled vs numpy."""
-    from cpm3prc.design.optimize import INFEASIBLE_OFFSET, _unit_cost
+    from cpm3prc.design.optimize import _unit_cost
+    from cpm3prc.design.problem import INFEASIBLE_OFFSET
 
     problem = Problem()
     U = rng.random((400, 5))

@@ -36,5 +36,5 @@ def test_sample_frame_and_tolerance_frames():
     assert study.to_pandas("sensitivities").shape[0] == len(study.sensitivities)
     assert len(repr(study)) < 200 and "P(any violation)" in repr(study)
     assert "P(g &gt; 0)" in study._repr_html_()
-    with pytest.raises(ParameterError, match="what = 'all' is not known"):
+    with pytest.raises(ParameterError, match="what = 'all' is invalid: allowed values are 'stats'"):
         study.to_pandas("all")

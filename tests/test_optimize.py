@@ -7,8 +7,9 @@ import pytest
 
 from cpm3prc import ParameterError
 from cpm3prc.cli import main
-from cpm3prc.design.optimize import INFEASIBLE_OFFSET, OptimizationResult, PSOSettings, fitness, optimize, solve_slsqp
-from cpm3prc.design.problem import CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from cpm3prc.design.optimize import PSOSettings, fitness, optimize, solve_slsqp
+from cpm3prc.design.problem import CONSTRAINTS, INFEASIBLE_OFFSET, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from cpm3prc.design.results import OptimizationResult
 from cpm3prc.reproduce import COST_RTOL, OPTIMUM_RTOL, OPTIMUM_W_ATOL, protocol_runs
 
 TABLE2_X = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
@@ -250,14 +251,59 @@ def test_stop_rule_is_psot_consecutive_epochs():
 # --- issue 11: the lean loop, results, the design file ----------------------------------------
 
 
-def test_lean_loop_is_bit_identical_to_the_pyswarms_loop():
-    from cpm3prc.design.optimize import _lean_loop, _pso_loop, _unit_cost
+def _pyswarms_loop(cost, ndim: int, settings: PSOSettings, seed: int):
+    """The paper's PSO written with pyswarms' own objects (its documented custom-loop pattern):
+    the reference the engine is held to.  Returns (best position, history, stop reason)."""
+    from cpm3prc.design.adapters import quiet_pyswarms
+    from cpm3prc.design.optimize import _StopRule, _global_seed
+
+    with quiet_pyswarms():
+        import pyswarms.backend as P
+        from pyswarms.backend.handlers import BoundaryHandler, VelocityHandler
+        from pyswarms.backend.topology import Star
+
+    unit_bounds = (np.zeros(ndim), np.ones(ndim))
+    clamp = (-settings.velocity_clamp, settings.velocity_clamp)
+    saved_state = np.random.get_state()
+    np.random.seed(_global_seed(seed))
+    try:
+        swarm = P.create_swarm(n_particles=settings.n_particles, dimensions=ndim,
+                               options={"c1": settings.c1, "c2": settings.c2, "w": settings.w_start},
+                               bounds=unit_bounds, clamp=clamp)
+        with quiet_pyswarms():
+            topology = Star()
+            bh = BoundaryHandler(strategy="nearest")
+            vh = VelocityHandler(strategy="unmodified")
+        history, stop, rule = [], "max_iter", _StopRule(settings)
+        swarm.pbest_cost = np.full(settings.n_particles, np.inf)
+        for it in range(settings.max_iter):
+            swarm.options["w"] = settings.inertia(it)
+            swarm.current_cost = cost(swarm.position)
+            swarm.pbest_pos, swarm.pbest_cost = P.compute_pbest(swarm)
+            swarm.best_pos, swarm.best_cost = topology.compute_gbest(swarm)
+            history.append(float(swarm.best_cost))
+            reason = rule.update(history[-1])
+            if reason is not None:
+                stop = reason
+                break
+            swarm.velocity = topology.compute_velocity(swarm, clamp, vh, unit_bounds)
+            swarm.position = topology.compute_position(swarm, unit_bounds, bh)
+        return np.asarray(swarm.best_pos), history, stop
+    finally:
+        np.random.set_state(saved_state)
+
+
+def test_the_engine_is_bit_identical_to_pyswarms_objects():
+    """The one PSO loop (one swarm, or several in lockstep) returns what pyswarms' operators return."""
+    from cpm3prc.design.optimize import _swarms, _unit_cost
 
     cost = _unit_cost(Problem(), "numpy")
     s = PSOSettings(max_iter=300, window=50)
-    for seed in (0, 7):
-        a, b = _pso_loop(cost, 5, s, seed), _lean_loop(cost, 5, s, seed)
-        assert np.array_equal(a[0], b[0]) and a[1] == b[1] and a[2] == b[2]
+    together = _swarms(cost, 5, s, [0, 7])
+    for seed, many in zip((0, 7), together):
+        ref, one = _pyswarms_loop(cost, 5, s, seed), _swarms(cost, 5, s, [seed])[0]
+        for got in (one, many):
+            assert np.array_equal(ref[0], got[0]) and ref[1] == got[1] and ref[2] == got[2]
 
 
 def test_numpy_integer_seed_saves_and_loads(tmp_path):
@@ -290,14 +336,15 @@ def test_to_pandas_on_a_result_and_on_runs():
 
 
 def test_design_file_round_trip_and_missing_run(tmp_path):
-    from cpm3prc.design.optimize import DESIGN_FILE_VERSION, load_design_file, optimize_many, save_design_file
+    from cpm3prc.design.designfile import VERSION, load_design_file, save_design_file
+    from cpm3prc.design.optimize import optimize_many
 
     problem = Problem(f_ctrl=25.0)
     runs = optimize_many(problem, seeds=[2, 3], settings=PSOSettings(max_iter=40))
     path = tmp_path / "design.json"
     save_design_file(path, runs, problem)
     data = json.loads(path.read_text())
-    assert data["schema"] == "cpm3prc.design-file" and data["schema_version"] == DESIGN_FILE_VERSION
+    assert data["schema"] == "cpm3prc.design-file" and data["schema_version"] == VERSION
     assert data["units"]["a"] == "mm" and data["problem"]["f_ctrl"] == 25.0
     assert [r["run"] for r in data["runs"]] == [0, 1] and data["runs"][1]["design"]["a"] == runs[1].x[0] * 1e-3
     df = load_design_file(path)
@@ -308,7 +355,7 @@ def test_design_file_round_trip_and_missing_run(tmp_path):
     (tmp_path / "other.json").write_text('{"schema": "x", "runs": []}')
     with pytest.raises(ParameterError, match="not a cpm3prc design file"):
         load_design_file(tmp_path / "other.json")
-    (tmp_path / "new.json").write_text(json.dumps({**data, "schema_version": DESIGN_FILE_VERSION + 1}))
+    (tmp_path / "new.json").write_text(json.dumps({**data, "schema_version": VERSION + 1}))
     with pytest.raises(ParameterError, match="upgrade cpm3prc"):
         load_design_file(tmp_path / "new.json")
 
@@ -322,7 +369,7 @@ def test_problem_holds_no_actuator_and_knows_its_models():
     assert soft.evaluate(x)[1][0] > Problem().evaluate(x)[1][0]  # K_PZT of the design counts
     with pytest.raises(ParameterError, match="k_pzt .* not a field of Problem.*base=TABLE2.replace"):
         Problem(k_pzt=1e6)
-    with pytest.raises(ParameterError, match="model = 'fea' is not known: the models are 'paper', 'geometric'"):
+    with pytest.raises(ParameterError, match="model = 'fea' is invalid: allowed values are 'paper', 'geometric'"):
         Problem(model="fea")
     with pytest.raises(ParameterError, match="l2_rule = 'fixed' with model='geometric'"):
         Problem(model="geometric", l2_rule="fixed")
@@ -341,7 +388,7 @@ def test_evaluate_contract_single_design_and_h():
 
 
 def test_cli_optimize_model_and_infeasible_exit_3(capsys, tmp_path):
-    from cpm3prc.design.optimize import load_design_file
+    from cpm3prc.design.designfile import load_design_file
 
     out = tmp_path / "d.json"
     assert main(["optimize", "--model", "geometric", "--json", "--out", str(out)]) == 0

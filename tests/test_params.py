@@ -87,3 +87,38 @@ def test_rich_display_has_units():
     html = TABLE2._repr_html_()
     assert "| a | 120 | mm |" in md and "| E | 71.7 | GPa |" in md
     assert "<table>" in html and "<td>mm</td>" in html and "g/cm^3" in html
+
+
+# --- the frozen-model base (cpm3prc._frozen), shared by every parameter class ---------------
+
+
+def _frozen_models():
+    from cpm3prc.design.optimize import PSOSettings
+    from cpm3prc.design.problem import Problem
+    from cpm3prc.solid.layout import Layout
+
+    return {"CPMParameters": (TABLE2, "w"), "Problem": (Problem(), "f_ctrl"),
+            "PSOSettings": (PSOSettings(), "max_iter"), "Layout": (Layout(), "clearance")}
+
+
+@pytest.mark.parametrize("name", ["CPMParameters", "Problem", "PSOSettings", "Layout"])
+def test_every_parameter_class_has_the_one_frozen_base(name):
+    from pydantic import ValidationError
+
+    from cpm3prc._frozen import FrozenModel
+
+    model, field = _frozen_models()[name]
+    cls = type(model)
+    assert issubclass(cls, FrozenModel) and cls.model_config["frozen"] and cls.model_config["extra"] == "forbid"
+    with pytest.raises(ValidationError):  # frozen
+        setattr(model, field, getattr(model, field))
+    with pytest.raises(ParameterError, match=rf"invalid {name}: unknown field\(s\) 'nope' for {name}; valid fields"):
+        model.replace(nope=1.0)
+    with pytest.raises(ParameterError, match=rf"invalid {name}: {field}( \(.*\))? = True is (a bool|not a length)"):
+        model.replace(**{field: True})  # True is not a number (Layout's own check says so first)
+    with pytest.raises(ParameterError, match=rf"invalid {name}: {field} \(.*\) = nan.* is invalid: allowed range"):
+        model.replace(**{field: math.nan})
+    with pytest.raises(ParameterError, match=rf"{name} takes keyword arguments only"):
+        cls(1)
+    again = model.replace()
+    assert again == model and again is not model

@@ -54,7 +54,7 @@ def test_geometric_optimum_by_slsqp_and_its_active_set():
 
 
 def test_model_errors_and_backend():
-    with pytest.raises(ParameterError, match="models are 'paper', 'geometric'"):
+    with pytest.raises(ParameterError, match="model = 'network' is invalid: allowed values are 'paper', 'geometric'"):
         Problem(model="network")
     from cpm3prc.design import _fast
 
@@ -63,3 +63,17 @@ def test_model_errors_and_backend():
     p = Problem(model="geometric").replace(f_ctrl=25.0)
     assert p.model == "geometric" and p.f_ctrl == 25.0
     assert Problem().replace(model="geometric").l2_rule == "lever"
+
+
+def test_one_constraint_table_names_the_kernels_columns_and_every_label():
+    """The constraints are stated once (problem.CONSTRAINT_TABLE); the kernels, which import
+    nothing of the package, keep the order they return G in, and it is the table's."""
+    from cpm3prc import _kernels
+    from cpm3prc.design import problem
+
+    assert problem.INEQUALITIES == _kernels.INEQUALITIES == problem.CONSTRAINTS
+    names = [c.name for c in problem.CONSTRAINT_TABLE]
+    assert names == [*problem.INEQUALITIES, "l1_equals_a", "bounds"] and len(set(names)) == len(names)
+    assert sorted({c.number for c in problem.CONSTRAINT_TABLE}) == [1, 2, 3, 4, 5, 6]  # (1)-(6) of Sec. 7
+    for c in problem.CONSTRAINT_TABLE:
+        assert problem.CONSTRAINT_LABELS[c.name] == f"({c.number}) {c.label}" and c.latex.count("$") % 2 == 0

@@ -163,7 +163,8 @@ def test_cli_report_presets_side_by_side(tmp_path, capsys):
 
 def test_cli_report_catalogue_and_design_file(tmp_path, capsys):
     from cpm3prc.cli import main
-    from cpm3prc.design.optimize import PSOSettings, load_design_file, optimize, save_design_file
+    from cpm3prc.design.designfile import load_design_file, save_design_file
+    from cpm3prc.design.optimize import PSOSettings, optimize
 
     runs = [optimize(Problem(), seed=s, settings=PSOSettings(max_iter=40), progress=False) for s in (0, 1)]
     f = tmp_path / "runs.json"
@@ -203,7 +204,7 @@ def test_a_design_file_is_judged_by_its_own_problem(tmp_path, capsys):
     import json
 
     from cpm3prc.cli import main
-    from cpm3prc.design.optimize import load_design_file
+    from cpm3prc.design.designfile import load_design_file
 
     runs = tmp_path / "geo.json"
     assert main(["optimize", "--model", "geometric", "--runs", "1", "--seed", "2", "--out", str(runs),

@@ -132,7 +132,7 @@ def test_negative_spread_is_rejected():
                  lambda: T.Normal(float("nan"))):
         with pytest.raises(ParameterError, match="spread must be a finite number >= 0"):
             make()
-    with pytest.raises(ParameterError, match="'uniform' or '3sigma'"):
+    with pytest.raises(ParameterError, match="interpretation = 'gauss' is invalid: allowed values are 'uniform', '3sigma'"):
         T.plus_minus(1e-5, "gauss")
 
 

@@ -174,7 +174,9 @@ def objective(l, l1, a, t, r, w, d):
     return e1 + e2 + e3 + p1 + p2
 
 
-#: Names of the inequality constraints G <= 0, in the order :func:`assemble` returns them.
+#: Names of the inequality constraints G <= 0, in the order :func:`assemble` returns them (this
+#: module imports nothing of the package: the constraints are stated in
+#: :data:`cpm3prc.design.problem.CONSTRAINT_TABLE`, whose order a test holds to this one).
 INEQUALITIES = ("stiffness", "freq_low", "freq_high", "elastic", "validity")
 
 
@@ -183,17 +185,8 @@ def assemble(a, l1, t, r, w, l, l2, ap, stroke, E, sigma_y, k, M, k_pzt, eta, f_
 
     Returns ``(f, g_stiffness, g_freq_low, g_freq_high, g_elastic, g_validity, K39, K33, f_mech,
     alpha_allow, L_min, L_short)``: the objective of Eq. 45, the five normalised inequalities
-    (feasible where <= 0, :data:`INEQUALITIES`) and the intermediates they are made of.
-
-    ========================  =======================================  =======
-    g                         constraint                               paper
-    ========================  =======================================  =======
-    stiffness                 K_q (Eq. 33) / eta <= K_PZT               (1)
-    freq_low                  2 f_ctrl <= eta f_mech (Eqs. 39, 38, 44)  (2)
-    freq_high                 eta f_mech <= f_max / 15                  (2)
-    elastic                   min(l, l1, a) >= L_min (Eq. 24)           (4)
-    validity                  t / (2 r) <= 0.2 (Eq. 20)                 (5)
-    ========================  =======================================  =======
+    (feasible where <= 0, in the order of :data:`INEQUALITIES`; each is stated in
+    :data:`cpm3prc.design.problem.CONSTRAINT_TABLE`) and the intermediates they are made of.
     """
     K39 = stiffness_eq39(k, l, l2, a, ap)
     K33 = stiffness_eq33(k, l, l1, a, ap)

@@ -14,12 +14,13 @@ and reports convert back with :meth:`CPMParameters.to_display_units`.
 from __future__ import annotations
 
 import warnings
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from . import _validate
+from ._frozen import FrozenModel, describe as _describe, field_extra as _extra, unknown_fields_message
 from .errors import ParameterError, UnitsWarning
 from .units import DISPLAY_UNITS, MM, TO_DISPLAY, UM
 
@@ -47,18 +48,6 @@ DOMAIN: dict[str, tuple[float, float, str]] = {
 }
 
 
-def _extra(info: Any, key: str, default: str | None = None) -> str:
-    """The string ``key`` of a field's ``json_schema_extra`` (``extra[key]``, or
-    ``extra.get(key, default)`` when a default is given).
-
-    pydantic types ``json_schema_extra`` as any JSON value or a callable; the
-    fields of cpm3prc's models always carry a dict of strings."""
-    extra = info.json_schema_extra
-    if not isinstance(extra, dict):
-        extra = {}
-    return cast(str, extra[key] if default is None else extra.get(key, default))
-
-
 def _field(description: str, unit: str, *, display: str | None = None, **limits: str) -> Any:
     """A required float field with its SI unit and display-unit family recorded.
 
@@ -74,7 +63,7 @@ def _field(description: str, unit: str, *, display: str | None = None, **limits:
     )
 
 
-class CPMParameters(BaseModel):
+class CPMParameters(FrozenModel):
     """A complete 3-PRC CPM design, in SI units.
 
     Geometry follows Table 1 and Figs. 4, 6 and 11 of Li & Xu (2009): the
@@ -91,7 +80,7 @@ class CPMParameters(BaseModel):
     0.012
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+    _keyword_example = "e.g. t=1.19e-3, in SI"
 
     # --- geometry (Table 1, Figs. 4, 6, 11) -----------------------------------------
     a: float = _field("limb distance: length of the parallel R-R leg (Fig. 4)", "m", key="a")
@@ -123,15 +112,6 @@ class CPMParameters(BaseModel):
     platform_ratio: float = _field(
         "platform cube side over hinge width w (identified)", "1", key="platform_ratio"
     )
-
-    def __init__(self, /, *args: Any, **data: Any) -> None:
-        if args:
-            raise ParameterError(f"{type(self).__name__} takes keyword arguments only (e.g. t=1.19e-3, in SI); "
-                                 f"got {len(args)} positional argument(s)")
-        try:
-            super().__init__(**data)
-        except ValidationError as exc:
-            raise ParameterError(_format_validation_error(type(self), exc)) from None
 
     @field_validator("*", mode="before")
     @classmethod
@@ -173,17 +153,7 @@ class CPMParameters(BaseModel):
         """Geometric lever ratio l1/l2 [-] (equals ``amplification`` for Table 1)."""
         return self.l1 / self.l2
 
-    # --- variants and unit conversion ------------------------------------------------
-    def replace(self, **changes: float) -> "CPMParameters":
-        """Return a new, re-validated design with some fields changed (SI units).
-
-        Raises
-        ------
-        ParameterError
-            For an unknown field name or an invalid value.
-        """
-        return type(self)(**{**self.model_dump(), **changes})
-
+    # --- variants (replace, of the frozen base) and unit conversion -----------------
     def with_material(self, name: str) -> "CPMParameters":
         """This design made of catalogue material ``name`` (sets E, nu, rho, sigma_y).
 
@@ -242,7 +212,7 @@ class CPMParameters(BaseModel):
         """
         unknown = sorted(set(values) - set(cls.model_fields))
         if unknown:
-            raise ParameterError(_unknown_message(cls, unknown))
+            raise ParameterError(unknown_fields_message(cls, unknown))
         si = {}
         for k, value in values.items():
             unit, factor = cls.display_unit(k)
@@ -323,56 +293,3 @@ def _example(text: str) -> str:
 
 
 _validate.register_params_class(CPMParameters)
-
-
-def _describe(info: Any) -> str:
-    return (info.description or "").split(" [", 1)[0]
-
-
-def _range_text(info: Any, unit: str) -> str:
-    parts = []
-    for meta in info.metadata:
-        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
-            bound = getattr(meta, attr, None)
-            if bound is not None:
-                parts.append(f"{sym} {bound:g}")
-    return ("finite and " + " and ".join(parts) + (f" {unit}" if unit else "")).strip()
-
-
-def _unknown_message(cls: type[BaseModel], names: list[str]) -> str:
-    return (
-        f"unknown field(s) {', '.join(map(repr, names))} for {cls.__name__}; "
-        f"valid fields: {', '.join(cls.model_fields)}"
-    )
-
-
-def _format_validation_error(cls: type[BaseModel], exc: ValidationError) -> str:
-    msgs = []
-    unknown = []
-    for err in exc.errors():
-        loc = err.get("loc") or ()
-        name = str(loc[0]) if loc else ""
-        if err["type"] == "extra_forbidden":
-            unknown.append(name)
-            continue
-        info = cls.model_fields.get(name)
-        if info is None or err["type"] == "value_error":  # our own checks: their message says it all
-            msgs.append(str(err["msg"]).removeprefix("Value error, "))
-            continue
-        unit = _extra(info, "unit", "")
-        unit = "" if unit == "1" else unit
-        if err["type"] == "missing":
-            msgs.append(f"{name} ({_describe(info)}) is missing: give a value" + (f" in {unit}" if unit else ""))
-        else:
-            why = _extra(info, "domain_reason", "")
-            reason = f" ({why})" if why else ""
-            if err["type"] in ("literal_error", "enum"):
-                msgs.append(f"{name} ({_describe(info)}) = {err.get('input')!r} is invalid: {err['msg']}")
-                continue
-            msgs.append(
-                f"{name} ({_describe(info)}) = {err.get('input')!r}{' ' + unit if unit else ''} is invalid: "
-                f"allowed range is {_range_text(info, unit)}{reason}"
-            )
-    if unknown:
-        msgs.append(_unknown_message(cls, unknown))
-    return f"invalid {cls.__name__}: " + "; ".join(msgs)

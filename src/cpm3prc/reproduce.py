@@ -196,7 +196,7 @@ def protocol_runs(runs: int = PROTOCOL_RUNS, *, polish: bool = False) -> tuple:
     Run together by :func:`~cpm3prc.design.optimize.optimize_many` (each seed's result is
     bit-identical to its own :func:`~cpm3prc.design.optimize.optimize` run).  Deterministic,
     so cached: the table and the figures share one set of runs.  Returns a tuple of
-    :class:`~cpm3prc.design.optimize.OptimizationResult`.
+    :class:`~cpm3prc.design.results.OptimizationResult`.
     """
     from .design.optimize import optimize_many
 

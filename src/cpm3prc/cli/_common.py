@@ -358,17 +358,10 @@ def load_design(args: argparse.Namespace):
         return (TABLE1 if name == "table1" else TABLE2), name.upper()
     if not Path(path).is_file():
         raise UsageError(f"--design-file {path!r}: no such file", "design_file")
-    try:
-        from ..design import optimize as _opt
+    from ..design.designfile import read_design
 
-        reader = getattr(_opt, "read_design", None) or getattr(_opt, "load_design", None)
-    except ImportError:  # pragma: no cover
-        reader = None
-    if reader is None:
-        raise UsageError("--design-file is not available in this version: use --design table1|table2",
-                         "design_file")
     try:
-        design = reader(path, run=args.run)
+        design = read_design(path, run=args.run)
     except (OSError, ValueError, KeyError) as exc:
         raise UsageError(f"--design-file {path!r}: {exc}", "design_file") from None
     return design, f"{path}" + (f" run {args.run}" if args.run is not None else "")

@@ -82,14 +82,11 @@ def _estimate(problem, backend: str) -> tuple[int, float]:
 
 
 def _summary(results):
-    from ..design.optimize import _num
     from ..design.problem import VARIABLES
 
+    keys = ("seed", *VARIABLES, "cost", "stop_reason", "active", "feasible", "max_violation", "n_iter", "method")
     return {"model": results[0].problem.model,
-            "runs": [{"seed": r.seed, **{n: x for n, x in zip(VARIABLES, r.x)}, "cost": _num(r.cost),
-                      "stop_reason": r.stop_reason, "active": list(r.active), "feasible": r.feasible,
-                      "max_violation": _num(r.max_violation), "n_iter": r.n_iter, "method": r.method}
-                     for r in results]}
+            "runs": [{k: d[k] for k in keys} for d in (r.as_dict() for r in results)]}
 
 
 def _print(args, results) -> None:
@@ -105,7 +102,7 @@ def _print(args, results) -> None:
               f"{str(r.feasible):<8} {r.stop_reason:<11} {', '.join(r.active)}")
         if not r.feasible:
             print(f"      infeasible: smallest violation found {r.max_violation:.4g}")
-    from ..design.optimize import RunList
+    from ..design.results import RunList
 
     best = RunList(results).best()
     if not best.feasible:
@@ -151,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
     _print(args, results)
     code = C.EXIT_OK
     if out is not None:
-        from ..design.optimize import save_design_file
+        from ..design.designfile import save_design_file
 
         if not C.write_output(out, lambda p: save_design_file(p, results, problem), what="runs"):
             code = C.EXIT_WRITE

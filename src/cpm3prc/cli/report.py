@@ -96,7 +96,7 @@ def _designs(args) -> tuple[dict, dict]:
         else:
             if not Path(value).is_file():
                 raise C.UsageError(f"--design-file {value!r}: no such file", "design_file")
-            from ..design.optimize import load_design_file
+            from ..design.designfile import load_design_file
 
             file = load_design_file(value)
             design = file.design(run=run_k)

@@ -45,6 +45,19 @@ def check_fields(names, what: str) -> None:
         )
 
 
+def check_outputs(outputs, known: dict[str, str]) -> tuple[str, ...]:
+    """``outputs`` as a tuple of names of ``known`` (name -> SI unit); raise ParameterError
+    listing every known output [unit] if one is unknown or none is given."""
+    names = tuple(outputs)
+    unknown = [n for n in names if n not in known]
+    if unknown or not names:
+        raise ParameterError(
+            f"unknown output(s) {', '.join(map(repr, unknown)) or '(none given)'}; valid outputs: "
+            + ", ".join(f"{n} [{u}]" for n, u in known.items())
+        )
+    return names
+
+
 #: Reasons a design leaves the domain of the model, in the order they are tested.
 #: The last one is found after evaluation: a design inside every declared domain
 #: whose formulas still give a non-finite number (e.g. an arm shorter than the

@@ -20,6 +20,8 @@ import types
 import numpy as np
 
 from .. import _kernels as K
+from ..errors import ParameterError
+from ..units import MM
 
 _COMPILED = None
 
@@ -63,7 +65,7 @@ def _compile():
         f = np.empty(n)
         g = np.empty((n, 5))
         for i in range(n):
-            out = outputs(X[i, 0] * 1e-3, X[i, 1] * 1e-3, X[i, 2] * 1e-3, X[i, 3] * 1e-3, X[i, 4] * 1e-3, c)
+            out = outputs(X[i, 0] * MM, X[i, 1] * MM, X[i, 2] * MM, X[i, 3] * MM, X[i, 4] * MM, c)  # mm -> m
             f[i] = out[0]
             g[i, 0], g[i, 1], g[i, 2], g[i, 3], g[i, 4] = out[1], out[2], out[3], out[4], out[5]
         return f, g
@@ -80,8 +82,6 @@ def _compile():
 
 def _paper_only(problem) -> None:
     if problem.model != "paper":
-        from ..errors import ParameterError
-
         raise ParameterError(
             f"backend='numba' compiles model='paper' only, not model={problem.model!r}: use backend='numpy'"
         )

@@ -16,7 +16,8 @@ Variables are the problem's, ``x = [a, l1, t, r, w]`` in mm.
   maps back to mm), and ``de_objective``, a vectorised Deb-rule
   objective over ``[a, t, r, w]`` for ``differential_evolution(..., vectorized=True)``.
 * :func:`pyswarms_objective` -- a cost for pyswarms' ``GlobalBestPSO`` over positions
-  (n, 5) [mm] with the repair built in, and the ``bounds`` to give it.
+  (n, 5) [mm] with the repair built in, and the ``bounds`` to give it; make pyswarms'
+  objects inside :func:`quiet_pyswarms`, which keeps its logging from writing ./report.log.
 
 A NaN in any constraint is infeasible everywhere: +inf in G for pymoo, +inf in the
 Deb-rule objectives.
@@ -24,22 +25,18 @@ Deb-rule objectives.
 
 from __future__ import annotations
 
+import contextlib
+import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 import numpy as np
 
 from .. import _kernels as K
-from .._kernels import INEQUALITIES
-
-if TYPE_CHECKING:  # Problem's methods (to_pymoo, ...) import this module: no import back at run time
-    from .problem import Problem
+from .problem import INEQUALITIES, INFEASIBLE_OFFSET, Problem
 
 __all__ = ["to_pymoo", "pymoo_repair", "to_scipy", "ScipyProblem", "pyswarms_objective", "PyswarmsObjective",
-           "expand", "INFEASIBLE_OFFSET"]
-
-#: Offset of infeasible designs in the Deb-rule objectives (as :data:`cpm3prc.design.optimize.INFEASIBLE_OFFSET`).
-INFEASIBLE_OFFSET = 1e3
+           "expand", "quiet_pyswarms"]
 
 
 def expand(x4) -> np.ndarray:
@@ -221,3 +218,30 @@ class PyswarmsObjective:
 def pyswarms_objective(problem: Problem) -> PyswarmsObjective:
     """A :class:`PyswarmsObjective` for ``problem``."""
     return PyswarmsObjective(problem)
+
+
+@contextlib.contextmanager
+def quiet_pyswarms():
+    """Point pyswarms' logging at a quiet configuration while its objects are made.
+
+    pyswarms creates a Reporter at import time and in every topology and handler
+    constructor; its default logging configuration writes ./report.log in the
+    working directory and adds handlers to the root logger.  Its documented
+    ``LOG_CFG`` hook points it at a quiet configuration instead (a user's own
+    LOG_CFG wins)::
+
+        with quiet_pyswarms():
+            from pyswarms.single import GlobalBestPSO
+            pso = GlobalBestPSO(40, 5, options={"c1": 1.49445, "c2": 1.49445, "w": 0.729}, bounds=obj.bounds)
+    """
+    from importlib.resources import files
+
+    key = "LOG_CFG"
+    previous = os.environ.get(key)
+    if previous is None:
+        os.environ[key] = str(files("cpm3prc") / "_pyswarms_logging.yaml")
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop(key, None)

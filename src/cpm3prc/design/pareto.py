@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _validate as v
 from .._io import write_json_atomic
 from ..errors import ParameterError
 from ..params import CPMParameters
@@ -155,7 +156,7 @@ class ParetoResult:
         if data.get("schema") != "cpm3prc.design.pareto" or data.get("schema_version", 0) > SCHEMA_VERSION:
             raise ParameterError("the file is not a cpm3prc Pareto front this version can read "
                                  f"(schema {data.get('schema')!r}, version {data.get('schema_version')!r})")
-        problem = Problem(**{**data["problem"], "base": CPMParameters(**data["problem"]["base"])})
+        problem = Problem.from_dict(data["problem"])
         k = len(data["objectives"])
         return cls(objectives=tuple(data["objectives"]), X=np.reshape(data["X"], (-1, 5)),
                    F=np.reshape(data["F"], (-1, k)), G=np.reshape(data["G"], (-1, len(INEQUALITIES))),
@@ -218,14 +219,10 @@ def front(
         The non-dominated feasible designs of the final population (can be empty if no
         feasible design was found).
     """
-    from .optimize import _check_seed
-
     problem = Problem() if problem is None else problem
     objectives = _check_objectives(objectives)
-    for name, val in (("pop_size", pop_size), ("n_gen", n_gen)):
-        if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 2 - (name == "n_gen"):
-            raise ParameterError(f"{name} = {val!r} is invalid: give a whole number >= {2 - (name == 'n_gen')}")
-    seed = _check_seed(seed)
+    pop_size, n_gen = v.whole("pop_size", pop_size, 2), v.whole("n_gen", n_gen, 1)
+    seed = v.seed(seed)
     try:
         from pymoo.algorithms.moo.nsga2 import NSGA2
         from pymoo.core.problem import Problem as PymooProblem

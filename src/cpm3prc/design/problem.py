@@ -14,20 +14,14 @@ The contract is pymoo's (:meth:`Problem.evaluate_all`):
   .. math:: f = e_1^2 + e_2^2 + e_3^2 + \varepsilon_1^2 + \varepsilon_2^2,\quad
             e_i = L_i\,(1 - \cos(A_p Q / L_i)),\ L = (l, l_1, a)
 
-* **G <= 0** -- the inequalities only, each normalised (:data:`INEQUALITIES`):
-
-  ==================  ==================================================  =======
-  name                constraint                                          paper
-  ==================  ==================================================  =======
-  ``stiffness``       K_q / eta <= K_PZT  (K_q of Eq. 33)                  (1)
-  ``freq_low``        2 f_ctrl <= eta f_mech  (f_mech of Eq. 44)           (2)
-  ``freq_high``       eta f_mech <= f_max / 15                             (2)
-  ``elastic``         min(l, l1, a) >= L_min of Eq. 24                     (4)
-  ``validity``        t / (2r) <= 0.2                                      (5), Eq. 20
-  ==================  ==================================================  =======
-
+* **G <= 0** -- the inequalities only, each normalised (:data:`INEQUALITIES`: stiffness,
+  freq_low, freq_high, elastic, validity);
 * **H = 0** -- the equality l1 - a [mm] (constraint (3), Eq. 15);
 * **bounds** -- ``xl <= x <= xu`` [mm] (constraint (6)), given separately.
+
+Each constraint is stated once, in :data:`CONSTRAINT_TABLE` (its name, the paper's number,
+a plain statement and its LaTeX); the names of G, the report's labels and the figures'
+legends are read from it.
 
 The outputs are assembled once, by :func:`cpm3prc._kernels.assemble`; a *model*
 supplies l2, the hinge stiffness and the effective mass (:data:`MODELS`).
@@ -35,18 +29,21 @@ supplies l2, the hinge stiffness and the effective mass (:data:`MODELS`).
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
+from pydantic import Field, PrivateAttr
 
 from .. import _kernels as K
 from .. import _validate as v
 from .. import dynamics, flexure, statics
+from .._frozen import FrozenModel
 from ..errors import ParameterError
 from ..paper import FIG15_COST, SAFETY_FACTOR, TABLE2_OPTIMUM
 from ..params import CPMParameters
-from ..units import FACTOR, MM
+from ..presets import TABLE2
+from ..units import DISPLAY_UNITS, MM, TO_DISPLAY
 
 __all__ = [
     "Problem",
@@ -54,7 +51,10 @@ __all__ = [
     "INEQUALITIES",
     "EQUALITIES",
     "CONSTRAINTS",
+    "Constraint",
+    "CONSTRAINT_TABLE",
     "CONSTRAINT_LABELS",
+    "INFEASIBLE_OFFSET",
     "MODELS",
     "PUBLISHED_OPTIMUM",
     "PUBLISHED_COST",
@@ -62,21 +62,44 @@ __all__ = [
 
 #: Names of the design variables, in the column order of X.
 VARIABLES = ("a", "l1", "t", "r", "w")
-#: Names of the inequality constraints, the columns of G.
-INEQUALITIES = K.INEQUALITIES
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One constraint of Section 7, as the paper numbers it."""
+
+    name: str  #: its name: a column of G (an inequality), "l1_equals_a" or "bounds"
+    number: int  #: the paper's number, (1) .. (6)
+    label: str  #: the statement in plain text
+    latex: str  #: the statement in LaTeX (matplotlib's mathtext)
+    kind: Literal["inequality", "equality", "bounds"] = "inequality"
+
+    @property
+    def text(self) -> str:
+        """The numbered statement, e.g. ``"(1) K_q / eta <= K_PZT"``."""
+        return f"({self.number}) {self.label}"
+
+
+#: Every constraint of Section 7, stated once: the inequalities G <= 0 in the column order of
+#: G (the order :func:`cpm3prc._kernels.assemble` returns them), the equality H (l1 = a) and the
+#: bounds.  K_q is Eq. 33's, f_mech Eq. 44's (with the mass of Eq. 38), L_min Eq. 24's.
+CONSTRAINT_TABLE: tuple[Constraint, ...] = (
+    Constraint("stiffness", 1, "K_q / eta <= K_PZT", r"$K_q/\eta \leq K_{PZT}$"),
+    Constraint("freq_low", 2, "2 f_ctrl <= eta f_mech", r"$2 f_{ctrl} \leq \eta f_{mech}$"),
+    Constraint("freq_high", 2, "eta f_mech <= f_max / 15", r"$\eta f_{mech} \leq f_{max}/15$"),
+    Constraint("elastic", 4, "min(l, l1, a) >= L_min, Eq. 24", r"$\min(l, l_1, a) \geq L_{min}$, Eq. 24"),
+    Constraint("validity", 5, "t / (2r) <= 0.2, Eq. 20", r"$t/(2r) \leq 0.2$, Eq. 20"),
+    Constraint("l1_equals_a", 3, "l1 = a, Eq. 15", r"$l_1 = a$, Eq. 15", "equality"),
+    Constraint("bounds", 6, "bounds of a, l1, t, r, w", r"bounds of $a, l_1, t, r, w$", "bounds"),
+)
+#: Names of the inequality constraints, the columns of G (from :data:`CONSTRAINT_TABLE`; equal
+#: to :data:`cpm3prc._kernels.INEQUALITIES`, the order the kernels return them: a test checks it).
+INEQUALITIES: tuple[str, ...] = tuple(c.name for c in CONSTRAINT_TABLE if c.kind == "inequality")
 #: Names of the equality constraints, the columns of H (l1 - a [mm]).
 EQUALITIES = ("l1_minus_a",)
-#: One-line statement of every constraint of Section 7, with the paper's number: the
+#: The numbered statement of every constraint (:attr:`Constraint.text`), by name: the
 #: inequalities (the columns of G), the equality (H) and the bounds (the report's labels).
-CONSTRAINT_LABELS = {
-    "stiffness": "(1) K_q / eta <= K_PZT",
-    "freq_low": "(2) 2 f_ctrl <= eta f_mech",
-    "freq_high": "(2) eta f_mech <= f_max / 15",
-    "elastic": "(4) min(l, l1, a) >= L_min, Eq. 24",
-    "validity": "(5) t / (2r) <= 0.2, Eq. 20",
-    "l1_equals_a": "(3) l1 = a, Eq. 15",
-    "bounds": "(6) bounds of a, l1, t, r, w",
-}
+CONSTRAINT_LABELS: dict[str, str] = {c.name: c.text for c in CONSTRAINT_TABLE}
 #: The columns of g returned by :meth:`Problem.evaluate`: the inequalities (kept under its old
 #: name; it no longer holds the equality l1 = a nor the bounds, which are given separately).
 CONSTRAINTS = INEQUALITIES
@@ -86,8 +109,11 @@ MODELS = ("paper", "geometric")
 PUBLISHED_OPTIMUM = TABLE2_OPTIMUM
 #: The final global-best cost of Fig. 15 (:data:`cpm3prc.paper.FIG15_COST`).
 PUBLISHED_COST = FIG15_COST
-
-_MM = MM  # mm -> m
+#: Fitness offset of infeasible designs in Deb's rules (the PSO's and the adapters' costs,
+#: :func:`cpm3prc._kernels.deb_fitness`).  Eq. 45 is below 2 everywhere inside the bounds
+#: (each term is at most ~0.2 there: tests/test_optimize.py samples it), so 1e3 puts every
+#: infeasible design behind every feasible one.
+INFEASIBLE_OFFSET = 1e3
 #: Rows per block in :meth:`Problem.evaluate` (temporaries of 8192 floats stay in L2 cache).
 EVAL_BLOCK = 8192
 
@@ -101,7 +127,7 @@ def _f(description: str, unit: str, default: float, display: str | None = None, 
     )
 
 
-class Problem(BaseModel):
+class Problem(FrozenModel):
     """The constrained design problem of Section 7 (frozen; fields in SI).
 
     The defaults are the paper's.  ``base`` supplies every non-optimised
@@ -127,16 +153,6 @@ class Problem(BaseModel):
     ``model="geometric"`` always uses ``"lever"``.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-
-    @field_validator("*", mode="before")
-    @classmethod
-    def _no_bools(cls, value: Any, info: Any) -> Any:
-        """True is not a number here (a frequency, a factor): refuse it, as CPMParameters does."""
-        if isinstance(value, (bool, np.bool_)) and info.field_name not in ("base", "model", "l2_rule"):
-            raise ValueError(f"{info.field_name} = {value!r} is a bool, not a number")
-        return value
-
     base: CPMParameters = Field(description="non-optimised parameters, material and actuator (default: TABLE2)")
     model: str = Field("paper", description="model of l2, hinge stiffness and mass: " + " | ".join(MODELS))
     eta: float = _f("compensation factor on the analytic stiffness and frequency", "1", 0.85, gt=0, le=1)
@@ -160,37 +176,26 @@ class Problem(BaseModel):
 
     _c: tuple = PrivateAttr(default=())
 
-    def __init__(self, /, **data):
+    def __init__(self, /, *args, **data):
         if "k_pzt" in data:
             raise ParameterError(
                 f"k_pzt = {data['k_pzt']!r} N/m is not a field of Problem: the actuator lives in the "
                 "design, e.g. Problem(base=TABLE2.replace(k_pzt=...)) (one home for each field)"
             )
-        model = data.get("model", "paper")
-        if model not in MODELS:
-            raise ParameterError(f"model = {model!r} is not known: the models are {', '.join(map(repr, MODELS))}")
-        if model == "geometric":
+        if v.choice("model", data.get("model", "paper"), MODELS) == "geometric":
             if data.get("l2_rule", "lever") != "lever":
                 raise ParameterError(
                     f"l2_rule = {data['l2_rule']!r} with model='geometric': the geometric model "
                     "always has l2 = l1 / A_p (l2_rule='lever')"
                 )
             data["l2_rule"] = "lever"
-        if "base" not in data:
-            from ..presets import TABLE2  # presets sit above this module
-
-            data["base"] = TABLE2
-        try:
-            super().__init__(**data)
-        except ValidationError as exc:
-            from ..params import _format_validation_error  # the one formatter of the package
-
-            raise ParameterError(_format_validation_error(type(self), exc)) from None
+        data.setdefault("base", TABLE2)
+        super().__init__(*args, **data)
         for name in VARIABLES:
             lo, hi = getattr(self, f"{name}_min"), getattr(self, f"{name}_max")
             if not lo < hi:
                 raise ParameterError(
-                    f"bounds of {name}: lower {lo / _MM:g} mm must be below upper {hi / _MM:g} mm"
+                    f"bounds of {name}: lower {lo / MM:g} mm must be below upper {hi / MM:g} mm"
                 )
         b = self.base
         self._c = tuple(float(x) for x in (
@@ -201,11 +206,16 @@ class Problem(BaseModel):
 
     # --- variants ----------------------------------------------------------------------
     def replace(self, **changes) -> "Problem":
-        """A new, validated problem with some fields changed (SI units)."""
-        data = {k: getattr(self, k) for k in type(self).model_fields}
+        """A new, validated problem with some fields changed (SI units); a change to
+        ``model="geometric"`` brings ``l2_rule="lever"`` with it."""
         if changes.get("model") == "geometric" and "l2_rule" not in changes:
-            data.pop("l2_rule")
-        return type(self)(**{**data, **changes})
+            changes["l2_rule"] = "lever"
+        return super().replace(**changes)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Problem":
+        """The problem of ``problem.model_dump(mode="json")`` (as result and design files store it)."""
+        return cls(**{**data, "base": CPMParameters(**data["base"])})
 
     @classmethod
     def settable_fields(cls) -> dict[str, tuple[str, float]]:
@@ -216,21 +226,22 @@ class Problem(BaseModel):
                 continue
             extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
             display = extra.get("display")
-            out[name] = _DISPLAY.get(str(display), ("", 1.0)) if display else ("choice", 1.0)
+            out[name] = DISPLAY_UNITS.get(str(display), ("", 1.0)) if display else ("choice", 1.0)
         return out
 
     # --- the variables ---------------------------------------------------------------------
     @property
     def bounds_mm(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) bounds of ``[a, l1, t, r, w]`` [mm], each shape (5,)."""
-        lo = np.array([getattr(self, f"{n}_min") for n in VARIABLES]) / _MM
-        hi = np.array([getattr(self, f"{n}_max") for n in VARIABLES]) / _MM
+        lo = np.array([getattr(self, f"{n}_min") for n in VARIABLES]) / MM
+        hi = np.array([getattr(self, f"{n}_max") for n in VARIABLES]) / MM
         return lo, hi
 
     @property
     def l1_bounds_mm(self) -> tuple[float, float]:
         """(lower, upper) bound of l1 [mm], the interval the repair l1 := a clips to."""
-        return self.l1_min * 1e3, self.l1_max * 1e3  # (x 1e3, not / MM: the rounding the PSO always used)
+        m_to_mm = TO_DISPLAY["mm"]  # x 1e3, not / MM: the rounding the PSO always used
+        return self.l1_min * m_to_mm, self.l1_max * m_to_mm
 
     @property
     def xl(self) -> np.ndarray:
@@ -247,7 +258,7 @@ class Problem(BaseModel):
         x = v.finite("x (design vector)", x_mm, "mm", shape_last=5)
         if x.ndim != 1:
             raise ParameterError(f"x has shape {x.shape}; expected (5,) for one design")
-        changes = dict(zip(VARIABLES, (float(xi) * _MM for xi in x)))
+        changes = dict(zip(VARIABLES, (float(xi) * MM for xi in x)))
         if self.l2_rule == "lever":
             changes["l2"] = float(K.l2_rule(changes["l1"], self.base.amplification, self.base.l2, True))
         return self.base.replace(**changes)
@@ -285,7 +296,7 @@ class Problem(BaseModel):
     # --- evaluation --------------------------------------------------------------------------
     def _columns(self, X):
         X = self._checked(X)
-        a, l1, t, r, w = (X[..., j] * _MM for j in range(5))
+        a, l1, t, r, w = (X[..., j] * MM for j in range(5))
         return X, a, l1, t, r, w
 
     def frequency(self, X) -> np.ndarray:
@@ -328,7 +339,7 @@ class Problem(BaseModel):
         f = np.empty(n)
         g = np.empty((n, len(INEQUALITIES)))
         for start in range(0, n, EVAL_BLOCK):
-            Xb = X[start : start + EVAL_BLOCK] * _MM
+            Xb = X[start : start + EVAL_BLOCK] * MM
             out = self._assembled(Xb[:, 0], Xb[:, 1], Xb[:, 2], Xb[:, 3], Xb[:, 4])
             f[start : start + EVAL_BLOCK] = out[0]
             gb = g[start : start + EVAL_BLOCK]
@@ -386,7 +397,7 @@ class Problem(BaseModel):
         self._checked_bounds()
         if self.model != "paper":
             def cost_model(U):
-                X = K.repair(lo + U * span, l1_lo, l1_hi) * _MM
+                X = K.repair(lo + U * span, l1_lo, l1_hi) * MM
                 out = self._assembled(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4])
                 return K.deb_fitness(out[0], np.stack(out[1:6], axis=1), offset)
 
@@ -396,7 +407,7 @@ class Problem(BaseModel):
         repair, deb = K.repair, K.deb_fitness
 
         def cost(U):
-            a, l1, t, r, w = repair(lo + U * span, l1_lo, l1_hi).T * _MM  # contiguous columns [m]
+            a, l1, t, r, w = repair(lo + U * span, l1_lo, l1_hi).T * MM  # contiguous columns [m]
             out = assemble(a, l1, t, r, w, c)
             G = np.empty((5, U.shape[0]))
             G[0], G[1], G[2], G[3], G[4] = out[1], out[2], out[3], out[4], out[5]
@@ -484,6 +495,3 @@ def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
     fields = {k: c[k] for k in ("rho", "b", "l", "l3", "amplification")}
     return solid.stage_effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
 
-
-#: Display unit of each SI unit of a Problem field (the CLI's --set), factors from cpm3prc.units.
-_DISPLAY = {"m": ("mm", FACTOR["mm"]), "Hz": ("Hz", FACTOR["Hz"]), "1": ("", FACTOR[""])}

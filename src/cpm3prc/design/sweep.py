@@ -184,13 +184,7 @@ def _setup(base, problem, outputs, chunk_size):
     if not isinstance(problem, Problem):
         raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
     base = _validate.params(problem.base if base is None else base, "base")
-    names = tuple(outputs)
-    unknown = [n for n in names if n not in OUTPUTS]
-    if unknown or not names:
-        raise ParameterError(
-            f"unknown output(s) {', '.join(map(repr, unknown)) or '(none given)'}; valid outputs: "
-            + ", ".join(f"{n} [{u}]" for n, u in OUTPUTS.items())
-        )
+    names = _chunks.check_outputs(outputs, OUTPUTS)
     chunk_size = _chunks.check_count("chunk_size", chunk_size)
     return base, problem, names, chunk_size
 

@@ -63,6 +63,7 @@ from .._io import write_json_atomic
 from .._text import text_table
 from ..errors import ParameterError
 from ..params import CPMParameters
+from ..units import TO_DISPLAY
 from .problem import CONSTRAINTS, Problem
 from .sweep import OUTPUTS, _import_dask
 
@@ -140,12 +141,10 @@ def plus_minus(h: float, interpretation: Literal["uniform", "3sigma"] = "uniform
     ``"uniform"``: Uniform(h), flat over the band.  ``"3sigma"``: Normal(h/3),
     the band holding 99.73 % of the parts.
     """
-    if interpretation == "uniform":
+    if _validate.choice("interpretation", interpretation, ("uniform", "3sigma")) == "uniform":
         return Uniform(h)
-    if interpretation == "3sigma":
-        _check_spread("h", h)
-        return Normal(h / 3.0)
-    raise ParameterError(f"interpretation {interpretation!r} is not known: use 'uniform' or '3sigma'")
+    _check_spread("h", h)
+    return Normal(h / 3.0)
 
 
 @dataclass(frozen=True)
@@ -218,6 +217,7 @@ class ToleranceResult:
         """
         import pandas as pd
 
+        _validate.choice("what", what, ("stats", "p_violation", "sensitivities"))
         if what == "stats":
             rows = {k: {"unit": self.units[k], "nominal": s.nominal, "mean": s.mean, "std": s.std, "min": s.min,
                         "max": s.max, **{f"p{p:g}": v for p, v in s.percentiles.items()}}
@@ -226,9 +226,7 @@ class ToleranceResult:
         if what == "p_violation":
             return pd.DataFrame({"g_nominal": self.nominal_g, "p_violation": self.p_violation}).rename_axis(
                 "constraint")
-        if what == "sensitivities":
-            return pd.DataFrame.from_dict(self.sensitivities, orient="index").rename_axis("field")
-        raise ParameterError(f"what = {what!r} is not known: use one of stats, p_violation, sensitivities")
+        return pd.DataFrame.from_dict(self.sensitivities, orient="index").rename_axis("field")
 
     def _repr_html_(self) -> str:
         from html import escape
@@ -314,8 +312,9 @@ class ToleranceResult:
         return "\n".join(lines)
 
 
-#: SI unit of an output -> (display unit, factor from SI) for the text report.
-_DISPLAY = {"m": ("um", 1e6), "N/m": ("N/mm", 1e-3), "m^2": ("mm^2", 1e6), "Pa": ("MPa", 1e-6), "1": ("-", 1.0)}
+#: SI unit of an output -> (display unit, factor from SI, :data:`cpm3prc.units.TO_DISPLAY`) for the text report.
+_DISPLAY = {si: (unit, TO_DISPLAY[unit]) for si, unit in {"m": "um", "N/m": "N/mm", "m^2": "mm^2", "Pa": "MPa",
+                                                          "1": "-"}.items()}
 
 
 def _describe(d, name):
@@ -405,10 +404,7 @@ def study(
             raise ParameterError(f"tolerance of {k!r} must be a Uniform or Normal, not {d!r}")
     samples = _chunks.check_count("samples", samples)
     chunk_size = _chunks.check_count("chunk_size", chunk_size)
-    outputs = tuple(outputs)
-    bad = [o for o in outputs if o not in OUTPUTS]
-    if bad or not outputs:
-        raise ParameterError(f"unknown output(s) {bad}; valid outputs: {', '.join(OUTPUTS)}")
+    outputs = _chunks.check_outputs(outputs, OUTPUTS)
     pcts = tuple(float(p) for p in _validate.in_range("percentiles", percentiles, 0.0, 100.0, "%").ravel())
     _validate.backend(backend, ("numpy", "dask"))
     if problem is not None and not isinstance(problem, Problem):

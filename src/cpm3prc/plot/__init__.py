@@ -38,7 +38,7 @@ from .paper import paper_vs_model, parasitic_motion
 from .solid import geometry
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..design.optimize import OptimizationResult
+    from ..design.results import OptimizationResult
     from ..reproduce import Row
 
 __all__ = [

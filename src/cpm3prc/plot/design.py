@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
-from ..design.problem import CONSTRAINT_LABELS, CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from ..design.problem import (CONSTRAINT_LABELS, CONSTRAINT_TABLE, CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM,
+                              VARIABLES, Problem)
 from ..errors import ParameterError
 from ..units import from_si
 from ._common import new_figure
@@ -27,19 +28,13 @@ from ._common import new_figure
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from ..design.optimize import OptimizationResult
+    from ..design.results import OptimizationResult
 
 __all__ = ["design_space", "convergence", "swarm_spread", "tolerance_study", "margins"]
 
-#: Constraints drawn as boundary lines by :func:`design_space`, with their labels.
-_CONSTRAINT_LABELS = {
-    "stiffness": r"(1) $K_q/\eta = K_{PZT}$",
-    "freq_low": r"(2) $\eta f_{mech} = 2 f_{ctrl}$",
-    "freq_high": r"(2) $\eta f_{mech} = f_{max}/15$",
-    "elastic": r"(4) Eq. 24 elastic limit",
-    "validity": r"(5) $t/(2r) = 0.2$",
-    "bounds": "(6) bounds",
-}
+#: Constraints drawn as boundary lines by :func:`design_space` (l1 = a holds on its slice),
+#: labelled with their LaTeX from the one constraint table.
+_CONSTRAINT_LABELS = {c.name: f"({c.number}) {c.latex}" for c in CONSTRAINT_TABLE if c.kind != "equality"}
 
 
 # --- design space (Sec. 7) -----------------------------------------------------------------
@@ -163,7 +158,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     """Global-best cost vs epoch of PSO runs, overlaid (Fig. 15).
 
     Iterations at which a run had not yet found a feasible design (fitness at
-    or above :data:`cpm3prc.design.optimize.INFEASIBLE_OFFSET`) are not drawn.  The epoch
+    or above :data:`cpm3prc.design.problem.INFEASIBLE_OFFSET`) are not drawn.  The epoch
     axis is logarithmic by default: the runs settle within about 200 epochs and then
     stay flat until the stop rule fires (500 epochs without change), which a linear
     axis spends most of its width on.  The legend sits to the right of the axes.
@@ -171,7 +166,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     Parameters
     ----------
     results : Sequence[OptimizationResult]
-        :class:`~cpm3prc.design.optimize.OptimizationResult` of one or more runs.
+        :class:`~cpm3prc.design.results.OptimizationResult` of one or more runs.
     logx : bool
         logarithmic epoch axis.
     logy : bool
@@ -181,7 +176,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
     -------
     matplotlib.figure.Figure
     """
-    from ..design.optimize import INFEASIBLE_OFFSET
+    from ..design.problem import INFEASIBLE_OFFSET
 
     results = _check_results(results)
     fig = new_figure(figsize=(9.6, 4.8))
@@ -215,7 +210,7 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
     Parameters
     ----------
     results : Sequence[OptimizationResult]
-        :class:`~cpm3prc.design.optimize.OptimizationResult` of one or more runs.
+        :class:`~cpm3prc.design.results.OptimizationResult` of one or more runs.
 
     Returns
     -------

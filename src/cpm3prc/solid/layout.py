@@ -15,9 +15,10 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import Field, field_validator
 
 from .. import _kernels
+from .._frozen import FrozenModel
 from ..errors import ParameterError
 
 __all__ = ["Layout", "LAYOUT_SOURCES", "LAYOUT_MAX_LENGTH", "resolved_dimensions"]
@@ -37,7 +38,7 @@ def _lf(description: str, source: str, *, default: Any = None, unit: str = "m", 
     )
 
 
-class Layout(BaseModel):
+class Layout(FrozenModel):
     """Every dimension of the stage that the paper does not give (SI, frozen).
 
     A field left at ``None`` follows the rule in its ``source``; a number
@@ -46,8 +47,6 @@ class Layout(BaseModel):
     without scales), so every default is a stated design or machining rule, not
     a measurement.
     """
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     platform_side: float | None = _lf(
         "edge of the cubic mobile platform",
@@ -110,14 +109,6 @@ class Layout(BaseModel):
                     f"(Layout.from_display_units takes mm), or None for the rule")
         return value
 
-    def __init__(self, /, **data: Any) -> None:
-        try:
-            super().__init__(**data)
-        except ValidationError as exc:
-            from ..params import _format_validation_error
-
-            raise ParameterError(_format_validation_error(type(self), exc)) from None
-
     @classmethod
     def from_display_units(cls, **values: Any) -> "Layout":
         """Build a layout from lengths in mm (choices as strings)."""
@@ -131,10 +122,6 @@ class Layout(BaseModel):
                 v = v * 1e-3
             out[k] = v
         return cls(**out)
-
-    def replace(self, **changes: Any) -> "Layout":
-        """A re-validated copy with some fields changed (SI)."""
-        return type(self)(**{**self.model_dump(), **changes})
 
 
 #: Field -> where its default comes from (for docs/theory/geometry.md and reports).
