@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     dxf = C.check_output_path(args.dxf, "--dxf", directory=True)
     try:
         from ..solid import cad
-        from ..solid._occ import require_gmsh
+        from ..solid.occ import require_gmsh
 
         require_gmsh()
         import ezdxf  # noqa: F401

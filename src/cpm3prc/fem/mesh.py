@@ -562,7 +562,7 @@ def stage_hinge_mesh(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: 
         gmsh failed or the mesh is not conforming.
     """
     from ..compliance.hinges import check_hinge
-    from ..solid._occ import add_hinge, gmsh_session
+    from ..solid.occ import add_hinge, gmsh_session
 
     require_fe(gmsh=True)
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
@@ -668,7 +668,7 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     not a topological hexahedron, or when the mesh is not conforming."""
     require_fe(gmsh=True)
     level = v.whole("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
-    from ..solid._occ import build_occ, gmsh_session
+    from ..solid.occ import build_occ, gmsh_session
 
     geom = _solid.resolve(params, layout, geometry, stacklevel=3)
     s_body, boxes = _stage_sizes(geom, level)

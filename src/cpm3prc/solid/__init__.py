@@ -19,7 +19,9 @@ Its modules, each importing only those listed before it:
 * :mod:`cpm3prc.solid.construction`: :func:`build`, :func:`resolve`, :class:`StageGeometry`,
   the limbs (:data:`CYCLE` maps limb 1 onto limbs 2 and 3);
 * :mod:`cpm3prc.solid.mass`: :func:`stage_effective_mass`, vectorised over designs;
-* :mod:`cpm3prc.solid.cad` (not re-exported; needs gmsh and ezdxf): STEP and DXF files.
+* :mod:`cpm3prc.solid.cad` (not re-exported; needs gmsh and ezdxf): STEP and DXF files;
+* :mod:`cpm3prc.solid.occ` (not re-exported; needs gmsh): the solid in OpenCASCADE, which the
+  CAD export and the 3D FE mesh (:mod:`cpm3prc.fem.mesh`) build on.
 
 The second layer of the design tool: it imports only the paper's models and the parameters
 above it (``cpm3prc.params``, ``cpm3prc.units`` ...), never the compliance network, the FE or

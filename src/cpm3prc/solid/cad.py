@@ -1,7 +1,7 @@
 """CAD files of the stage for machining (optional extra ``[cad]``: gmsh + ezdxf).
 
 * :func:`export_step` -- the whole stage as a STEP solid (gmsh's OpenCASCADE
-  kernel, :mod:`cpm3prc.solid._occ`), in millimetres.
+  kernel, :mod:`cpm3prc.solid.occ`), in millimetres.
 * :func:`export_dxf` -- one DXF drawing per planar plate of each limb
   (:class:`~cpm3prc.solid.Profile`, plates "P" and "A"), in millimetres: the
   outline as closed LWPOLYLINEs whose notch segments are true circular arcs
@@ -132,7 +132,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
     if solids not in ("fused", "fragmented"):
         raise CPMValueError(f"solids = {solids!r} is invalid: allowed values are 'fused', 'fragmented'")
     target = _check_file(path, "STEP")
-    from ._occ import build_occ, gmsh_session
+    from .occ import build_occ, gmsh_session
 
     tmp = temp_beside(target, ".step")
     try:
@@ -163,7 +163,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
 def read_step_volume(path: str | os.PathLike) -> tuple[float, int]:
     """Re-import a STEP file with gmsh (``occ.importShapes``, coordinates converted to
     metres) and return (total volume [m^3], number of solids)."""
-    from ._occ import gmsh_session
+    from .occ import gmsh_session
 
     with gmsh_session("cpm3prc-step-read") as gmsh:
         # OpenCASCADE keeps the last target unit between sessions: always set it.

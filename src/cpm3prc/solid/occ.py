@@ -5,7 +5,7 @@ volumes inside the current gmsh model: every body's boxes (the fixing blocks
 with their fixing holes cut), every notch hinge as its blank
 ``2r x (t + 2r) x w`` minus the two notch cylinders of radius r (Fig. 6).  The
 solids of different bodies and hinges touch only at faces (their interiors are
-disjoint, :meth:`StageGeometry.check`), so they are *fragmented*, not fused:
+disjoint, :meth:`~cpm3prc.solid.StageGeometry.check`), so they are *fragmented*, not fused:
 each stays a separate volume entity and shared faces are conforming, which is
 what a 3D finite-element mesh of the monolithic stage needs
 (:mod:`cpm3prc.fem.mesh`).  The union's volume equals ``geom.volume``.
@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import CPMValueError
 
-__all__ = ["OccModel", "build_occ", "gmsh_session", "occ_volume", "require_gmsh"]
+__all__ = ["OccModel", "build_occ", "add_hinge", "gmsh_session", "occ_volume", "require_gmsh"]
 
 #: Cutting tools (notch cylinders, hole cylinders) overrun the solid they cut along
 #: their axis by this fraction of their length, so that no cut has coplanar end faces.
