@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 from .. import dynamics
 from ..errors import ConvergenceError
 from ..params import CPMParameters
-from .problem import PUBLISHED_OPTIMUM, Problem
+from .problem import PUBLISHED_OPTIMUM, Problem, as_problem
 
 __all__ = ["MassModelIdentification", "identify_mass_model", "TABLE1_FREQUENCY", "table2_on_active_set"]
 
@@ -99,7 +99,7 @@ def identify_mass_model(problem: Problem | None = None, table1: CPMParameters | 
     """
     from ..presets import TABLE1
 
-    problem = Problem() if problem is None else problem
+    problem = as_problem(problem)
     table1 = TABLE1 if table1 is None else table1
     x2 = table2_on_active_set()
     f2 = 2.0 * problem.f_ctrl / problem.eta  # the active lower frequency bound

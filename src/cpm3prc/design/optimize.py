@@ -58,7 +58,7 @@ from .. import _validate as v
 from .._frozen import FrozenModel
 from ..errors import ParameterError
 from . import adapters
-from .problem import CONSTRAINTS, INFEASIBLE_OFFSET, VARIABLES, Problem
+from .problem import CONSTRAINTS, INFEASIBLE_OFFSET, VARIABLES, Problem, as_problem
 from .results import OptimizationResult, RunList, StopReason
 
 __all__ = [
@@ -318,10 +318,7 @@ def _swarms(cost, ndim: int, settings: PSOSettings, seeds, bar=None, callback=No
 
 def _runs(problem, seeds, settings, polish, backend, progress=False, callback=None) -> RunList:
     """:func:`optimize_many`, with :func:`optimize`'s progress bar and callback."""
-    if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, got {type(problem).__name__} "
-                             f"{problem!r}; e.g. Problem(model='paper')")
-    problem = Problem() if problem is None else problem
+    problem = as_problem(problem)
     cost = _unit_cost(problem, backend)
     settings = PSOSettings() if settings is None else settings
     seeds = list(seeds)
@@ -452,7 +449,7 @@ def solve_slsqp(
     """
     from scipy.optimize import minimize
 
-    problem = Problem() if problem is None else problem
+    problem = as_problem(problem)
     lo, hi = problem.bounds_mm
     span = hi - lo
     if np.isscalar(starts):

@@ -38,7 +38,7 @@ from .. import _validate as v
 from .._io import write_json_atomic
 from ..errors import ParameterError
 from ..params import CPMParameters
-from .problem import INEQUALITIES, VARIABLES, Problem
+from .problem import INEQUALITIES, VARIABLES, Problem, as_problem
 from ..units import MM
 
 __all__ = ["ParetoResult", "front", "single_objective_optima", "plot_front", "OBJECTIVES", "SCHEMA_VERSION"]
@@ -219,7 +219,7 @@ def front(
         The non-dominated feasible designs of the final population (can be empty if no
         feasible design was found).
     """
-    problem = Problem() if problem is None else problem
+    problem = as_problem(problem)
     objectives = _check_objectives(objectives)
     pop_size, n_gen = v.whole("pop_size", pop_size, 2), v.whole("n_gen", n_gen, 1)
     seed = v.seed(seed)
@@ -273,7 +273,7 @@ def single_objective_optima(problem: Problem | None = None, objectives=("error",
 
     from .adapters import _reduced_bounds, expand
 
-    problem = Problem() if problem is None else problem
+    problem = as_problem(problem)
     objectives = _check_objectives(objectives)
     lo, hi = _reduced_bounds(problem)
     span = hi - lo

@@ -47,6 +47,7 @@ from ..units import DISPLAY_UNITS, MM, TO_DISPLAY
 
 __all__ = [
     "Problem",
+    "as_problem",
     "VARIABLES",
     "INEQUALITIES",
     "EQUALITIES",
@@ -482,6 +483,17 @@ class Problem(FrozenModel):
             else:
                 raise KeyError(name)
         return result
+
+
+def as_problem(problem) -> Problem:
+    """``problem``, or the paper's :class:`Problem` for None; ParameterError for anything else
+    (the one check of a ``problem`` argument)."""
+    if problem is None:
+        return Problem()
+    if not isinstance(problem, Problem):
+        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__} "
+                             f"{problem!r}; e.g. Problem(model='paper')")
+    return problem
 
 
 def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):

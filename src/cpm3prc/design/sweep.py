@@ -64,7 +64,7 @@ from .. import _kernels, _validate
 from .._io import write_atomic
 from ..errors import ParameterError
 from ..params import CPMParameters
-from .problem import CONSTRAINTS, Problem
+from .problem import CONSTRAINTS, Problem, as_problem
 
 __all__ = ["OUTPUTS", "DEFAULT_OUTPUTS", "SweepResult", "grid", "sample"]
 
@@ -180,9 +180,7 @@ class SweepResult:
 
 
 def _setup(base, problem, outputs, chunk_size):
-    problem = Problem() if problem is None else problem
-    if not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
+    problem = as_problem(problem)
     base = _validate.params(problem.base if base is None else base, "base")
     names = _chunks.check_outputs(outputs, OUTPUTS)
     chunk_size = _chunks.check_count("chunk_size", chunk_size)

@@ -64,7 +64,7 @@ from .._text import text_table
 from ..errors import ParameterError
 from ..params import CPMParameters
 from ..units import TO_DISPLAY
-from .problem import CONSTRAINTS, Problem
+from .problem import CONSTRAINTS, Problem, as_problem
 from .sweep import OUTPUTS, _import_dask
 
 __all__ = [
@@ -78,6 +78,7 @@ __all__ = [
     "StudyEstimate",
     "STUDY_OUTPUTS",
     "SENSITIVITY_OUTPUTS",
+    "WIRE_EDM_T",
     "HIST_BINS",
 ]
 
@@ -91,6 +92,9 @@ SENSITIVITY_OUTPUTS: tuple[str, ...] = (
 HIST_BINS = 4096
 #: Relative step of the central differences of the sensitivities.
 SENSITIVITY_STEP = 1e-6
+#: The paper's wire-EDM case (Section 7): the hinge thickness t within +-0.01 mm [m], the
+#: default tolerance of :func:`study` (uniform).
+WIRE_EDM_T = 0.01e-3
 _DEFAULT_PERCENTILES = (0.135, 2.5, 50.0, 97.5, 99.865)
 
 
@@ -395,7 +399,7 @@ def study(
     seed = _validate.seed(seed)
     if tolerances is not None and not isinstance(tolerances, Mapping):
         raise ParameterError(f"tolerances must be a mapping field -> Uniform/Normal, not {type(tolerances).__name__}")
-    tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
+    tolerances = {"t": Uniform(WIRE_EDM_T)} if tolerances is None else dict(tolerances)
     _chunks.check_fields(list(tolerances), "toleranced field(s)")
     if progress is not None and not callable(progress):
         raise ParameterError(f"progress must be a callable progress(n) or None, not {type(progress).__name__}")
@@ -407,9 +411,7 @@ def study(
     outputs = _chunks.check_outputs(outputs, OUTPUTS)
     pcts = tuple(float(p) for p in _validate.in_range("percentiles", percentiles, 0.0, 100.0, "%").ravel())
     _validate.backend(backend, ("numpy", "dask"))
-    if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
-    problem = (Problem() if problem is None else problem).replace(base=design)
+    problem = as_problem(problem).replace(base=design)
     sens_fields = list(sensitivity_fields) if sensitivity_fields is not None else list(
         dict.fromkeys([*tolerances, "a", "l1", "t", "r", "w"]))
     _chunks.check_fields(sens_fields, "sensitivity field(s)")
@@ -513,13 +515,11 @@ def estimate(
     from ..presets import TABLE2
 
     design = _validate.params(TABLE2 if design is None else design, "design")
-    tolerances = {"t": Uniform(0.01e-3)} if tolerances is None else dict(tolerances)
+    tolerances = {"t": Uniform(WIRE_EDM_T)} if tolerances is None else dict(tolerances)
     _chunks.check_fields(list(tolerances), "toleranced field(s)")
     samples = _chunks.check_count("samples", samples)
     chunk_size = _chunks.check_count("chunk_size", chunk_size)
-    if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
-    problem = (Problem() if problem is None else problem).replace(base=design)
+    problem = as_problem(problem).replace(base=design)
     n = min(samples, 2000)
     plan = _Plan(design, problem, tolerances, n, 0, STUDY_OUTPUTS)
     _pass1(plan, 0, min(n, 16))  # warm-up (imports, caches)
@@ -543,9 +543,7 @@ def sensitivities(
     """
     _validate.params(design, "design")
     _chunks.check_fields(list(fields), "sensitivity field(s)")
-    if problem is not None and not isinstance(problem, Problem):
-        raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__}")
-    problem = (Problem() if problem is None else problem).replace(base=design)
+    problem = as_problem(problem).replace(base=design)
     h = SENSITIVITY_STEP
     base = design.model_dump()
     out: dict[str, dict[str, float]] = {}
