@@ -58,6 +58,19 @@ def check_outputs(outputs, known: dict[str, str]) -> tuple[str, ...]:
     return names
 
 
+def import_dask():
+    """The dask module (with dask.array), or an ImportError saying how to install it."""
+    try:
+        import dask
+        import dask.array  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "dask is needed for dask arrays in cpm3prc.design.sweep / cpm3prc.design.tolerance: "
+            "pip install cpm3prc[dask]"
+        ) from exc
+    return dask
+
+
 #: Reasons a design leaves the domain of the model, in the order they are tested.
 #: The last one is found after evaluation: a design inside every declared domain
 #: whose formulas still give a non-finite number (e.g. an arm shorter than the

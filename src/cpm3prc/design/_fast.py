@@ -95,7 +95,7 @@ def evaluator(problem):
     """
     _paper_only(problem)
     evaluate = _compile()[0]
-    consts = np.array(problem._c)
+    consts = np.array(problem.constants)
 
     def run(X):
         return evaluate(np.ascontiguousarray(X, dtype=float), consts)
@@ -108,11 +108,11 @@ def unit_fitness(problem, offset: float):
     :meth:`Problem.unit_fitness`."""
     _paper_only(problem)
     fit = _compile()[1]
-    consts = np.array(problem._c)
+    consts = np.array(problem.constants)
     lo, hi = problem.bounds_mm
     span = hi - lo
     l1_lo, l1_hi = problem.l1_bounds_mm
-    problem._checked_bounds()
+    problem.check_bounds()
 
     def run(U):
         return fit(np.ascontiguousarray(U, dtype=float), lo, span, l1_lo, l1_hi, consts, offset)

@@ -36,7 +36,7 @@ from .. import _kernels as K
 from .problem import INEQUALITIES, INFEASIBLE_OFFSET, Problem
 
 __all__ = ["to_pymoo", "pymoo_repair", "to_scipy", "ScipyProblem", "pyswarms_objective", "PyswarmsObjective",
-           "expand", "quiet_pyswarms"]
+           "expand", "reduced_bounds", "quiet_pyswarms"]
 
 
 def expand(x4) -> np.ndarray:
@@ -45,7 +45,7 @@ def expand(x4) -> np.ndarray:
     return np.concatenate([x4[..., :1], x4[..., :1], x4[..., 1:]], axis=-1)
 
 
-def _reduced_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+def reduced_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of ``[a, t, r, w]`` [mm]: a within both a's and l1's bounds (l1 = a)."""
     lo, hi = problem.bounds_mm
     return (np.array([max(lo[0], lo[1]), *lo[2:]]), np.array([min(hi[0], hi[1]), *hi[2:]]))
@@ -79,7 +79,7 @@ def to_pymoo(problem: Problem, *, reduce: bool = False):
 
         def __init__(self):
             if reduce:
-                xl, xu = _reduced_bounds(problem)
+                xl, xu = reduced_bounds(problem)
                 super().__init__(n_var=4, n_obj=1, n_ieq_constr=len(INEQUALITIES), xl=xl, xu=xu)
             else:
                 super().__init__(n_var=5, n_obj=1, n_ieq_constr=len(INEQUALITIES), n_eq_constr=1,
@@ -167,7 +167,7 @@ def to_scipy(problem: Problem) -> ScipyProblem:
         f, g = problem.evaluate(X)
         return K.deb_fitness(np.atleast_1d(f), np.atleast_2d(g), INFEASIBLE_OFFSET)
 
-    rlo, rhi = _reduced_bounds(problem)
+    rlo, rhi = reduced_bounds(problem)
     return ScipyProblem(
         problem=problem,
         fun=fun,

@@ -169,7 +169,7 @@ def _objective_values(problem: Problem, X: np.ndarray, objectives) -> tuple[np.n
     from .._kernels import shortest_arm
 
     Xm = np.asarray(X, dtype=float) * MM
-    out = problem._assembled(Xm[:, 0], Xm[:, 1], Xm[:, 2], Xm[:, 3], Xm[:, 4])
+    out = problem.assemble(Xm[:, 0], Xm[:, 1], Xm[:, 2], Xm[:, 3], Xm[:, 4])
     cols = []
     for name in objectives:
         if name == "error":
@@ -229,9 +229,9 @@ def front(
         from pymoo.optimize import minimize
     except ImportError as exc:  # pragma: no cover - pymoo is in [moo] and [test]
         raise ImportError('cpm3prc.design.pareto needs pymoo: pip install "cpm3prc[moo]"') from exc
-    from .adapters import _reduced_bounds, expand
+    from .adapters import reduced_bounds, expand
 
-    xl, xu = _reduced_bounds(problem)
+    xl, xu = reduced_bounds(problem)
     sign = np.array([1.0 if OBJECTIVES[o][1] == "min" else -1.0 for o in objectives])
 
     class Front(PymooProblem):
@@ -271,11 +271,11 @@ def single_objective_optima(problem: Problem | None = None, objectives=("error",
     front's end points."""
     from scipy.optimize import minimize
 
-    from .adapters import _reduced_bounds, expand
+    from .adapters import reduced_bounds, expand
 
     problem = as_problem(problem)
     objectives = _check_objectives(objectives)
-    lo, hi = _reduced_bounds(problem)
+    lo, hi = reduced_bounds(problem)
     span = hi - lo
     rng = np.random.default_rng(seed)
     U0 = rng.random((int(starts), 4))

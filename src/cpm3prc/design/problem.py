@@ -284,8 +284,17 @@ class Problem(FrozenModel):
     def _cols(self) -> dict:
         return {n: getattr(self.base, n) for n in type(self.base).model_fields} | dict(zip(K.CONSTANTS, self._c))
 
-    def _assembled(self, a, l1, t, r, w, cols: dict | None = None):
-        """:func:`cpm3prc._kernels.assemble` at designs (lengths in m) under this problem's model."""
+    @property
+    def constants(self) -> tuple[float, ...]:
+        """The problem's scalars in the order of :data:`cpm3prc._kernels.CONSTANTS` (SI; l2_rule
+        and eq24_displacement as 1.0/0.0): the ``c`` of :func:`cpm3prc._kernels.paper_outputs`."""
+        return self._c
+
+    def assemble(self, a, l1, t, r, w, cols: dict | None = None):
+        """:func:`cpm3prc._kernels.assemble` at designs a, l1, t, r, w [m] (unchecked arrays)
+        under this problem's model: the tuple (f, the five g, K39 [N/m], K33 [N/m], f_mech [Hz],
+        alpha_allow [rad], L_min [m], the shortest arm [m]).  ``cols`` (field -> column, SI)
+        overrides fields of ``base``."""
         if self.model == "paper" and cols is None:
             return K.paper_outputs(a, l1, t, r, w, self._c)
         c = self._cols() if cols is None else cols
@@ -309,7 +318,7 @@ class Problem(FrozenModel):
             Kq = statics.stiffness_eq39(b.E, w, t, r, b.l, l2, a, b.amplification)
             masses = dynamics.part_masses_from_dimensions(b.rho, a, l1, l2, b.l3, w, b.leg_depth, b.platform_ratio)
             return dynamics.frequency(Kq, dynamics.effective_mass(masses, b.amplification))
-        return self._assembled(a, l1, t, r, w)[8]
+        return self.assemble(a, l1, t, r, w)[8]
 
     def objective_terms(self, X) -> dict[str, np.ndarray]:
         """The five terms of Eq. 45 for designs X (5,) or (n, 5) [mm]: e1^2..e3^2 [um^2], eps1^2 [mm^4], eps2^2 [-]."""
@@ -341,7 +350,7 @@ class Problem(FrozenModel):
         g = np.empty((n, len(INEQUALITIES)))
         for start in range(0, n, EVAL_BLOCK):
             Xb = X[start : start + EVAL_BLOCK] * MM
-            out = self._assembled(Xb[:, 0], Xb[:, 1], Xb[:, 2], Xb[:, 3], Xb[:, 4])
+            out = self.assemble(Xb[:, 0], Xb[:, 1], Xb[:, 2], Xb[:, 3], Xb[:, 4])
             f[start : start + EVAL_BLOCK] = out[0]
             gb = g[start : start + EVAL_BLOCK]
             for j in range(len(INEQUALITIES)):
@@ -391,15 +400,15 @@ class Problem(FrozenModel):
         """The PSO's cost of particles U (n, 5) in the unit cube: Deb-rule fitness
         (:func:`cpm3prc._kernels.deb_fitness`) of the repaired designs
         (:func:`cpm3prc._kernels.repair`) -- the lean path for small swarms: no per-call checks
-        (the unit cube maps into the bounds, which :meth:`_checked_bounds` checks once)."""
+        (the unit cube maps into the bounds, which :meth:`check_bounds` checks once)."""
         lo, hi = self.bounds_mm
         span = hi - lo
         l1_lo, l1_hi = self.l1_bounds_mm
-        self._checked_bounds()
+        self.check_bounds()
         if self.model != "paper":
             def cost_model(U):
                 X = K.repair(lo + U * span, l1_lo, l1_hi) * MM
-                out = self._assembled(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4])
+                out = self.assemble(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4])
                 return K.deb_fitness(out[0], np.stack(out[1:6], axis=1), offset)
 
             return cost_model
@@ -416,8 +425,9 @@ class Problem(FrozenModel):
 
         return cost
 
-    def _checked_bounds(self) -> None:
-        """Every design inside the bounds must be in the formulas' domain (beta < 2.3)."""
+    def check_bounds(self) -> None:
+        """Raise (FormulaDomainError) unless every design inside the bounds is in the formulas'
+        domain (beta = t/(2r) < 2.3 at the thickest t and the smallest r)."""
         if not self.t_max < flexure.BETA_MAX * 2.0 * self.r_min:
             lo, hi = self.bounds_mm
             self._checked(np.array([[lo[0], lo[1], hi[2], lo[3], lo[4]]]))
@@ -452,7 +462,7 @@ class Problem(FrozenModel):
         The caller has validated ``c``; each result has the broadcast shape of the inputs.
         """
         a, l1, t, r, w = c["a"], c["l1"], c["t"], c["r"], c["w"]
-        out = self._assembled(a, l1, t, r, w, cols=c)
+        out = self.assemble(a, l1, t, r, w, cols=c)
         f, g = out[0], out[1:6]
         K39, K33, fm, aa, lmin, short = out[6:12]
         named = {"objective": f, "K_eq39": K39, "K_eq33": K33, "f_mech": fm, "alpha_allow": aa, "L_min": lmin}

@@ -173,7 +173,7 @@ class SweepResult:
         """A numpy-backed copy (computes dask arrays; ``kwargs`` go to ``dask.compute``)."""
         if not _is_dask(self.valid):
             return self
-        dask = _import_dask()
+        dask = _chunks.import_dask()
         outs, valid = dask.compute(self.outputs, self.valid, **kwargs)
         inputs = {k: np.asarray(dask.compute(v)[0]) if _is_dask(v) else v for k, v in self.inputs.items()}
         return SweepResult(self.names, self.dims, inputs, outs, np.asarray(valid), self.units)
@@ -318,21 +318,6 @@ def sample(
     return SweepResult(names, ("sample",), cols, flat, valid, {n: OUTPUTS[n] for n in names}, reasons)
 
 
-# --- dask -----------------------------------------------------------------------------------
-
-
-def _import_dask():
-    try:
-        import dask
-        import dask.array  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "dask is needed for dask arrays in cpm3prc.design.sweep / cpm3prc.design.tolerance: "
-            "pip install cpm3prc[dask]"
-        ) from exc
-    return dask
-
-
 def _is_dask(x) -> bool:
     mod = type(x).__module__
     return mod.startswith("dask.") and hasattr(x, "chunks")
@@ -351,7 +336,7 @@ def _rows_block(*columns, keys, fixed, problem, names):
 
 
 def _sample_dask(designs, base, problem, names) -> SweepResult:
-    _import_dask()
+    _chunks.import_dask()
     import dask.array as da
 
     arrays = {k: v for k, v in designs.items() if _is_dask(v)}

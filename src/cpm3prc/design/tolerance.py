@@ -65,7 +65,7 @@ from ..errors import ParameterError
 from ..params import CPMParameters
 from ..units import TO_DISPLAY
 from .problem import CONSTRAINTS, Problem, as_problem
-from .sweep import OUTPUTS, _import_dask
+from .sweep import OUTPUTS
 
 __all__ = [
     "Uniform",
@@ -676,7 +676,7 @@ def _block_task(start_block, *, plan, chunk_size, fn, extra):
 
 
 def _run_dask(plan: _Plan, chunk_size: int, fn, *extra) -> list:
-    _import_dask()
+    _chunks.import_dask()
     import dask.array as da
 
     starts = da.arange(0, plan.samples, chunk_size, chunks=1, dtype=np.int64)
