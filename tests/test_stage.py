@@ -9,7 +9,9 @@ from cpm3prc import TABLE1, TABLE2, TABLE2_LEVER, GeometryWarning, ParameterErro
 from cpm3prc._rigid import MOTIONS
 from cpm3prc.compliance import stage
 from cpm3prc.compliance.network import Joint, Network
-from cpm3prc.compliance.stage import analyse, beam_stiffness, build_network
+from cpm3prc.compliance.frames import beam_stiffness, body_frame
+from cpm3prc.compliance.network import RIGID
+from cpm3prc.compliance.stage import analyse, build_network
 from cpm3prc.compliance.stage import modes as stage_modes
 
 #: The paper's pseudo-rigid-body hinge in the network: Eq. 27 alone, every other direction rigid.
@@ -94,11 +96,9 @@ def test_lever_from_params_l2_when_asked_amplifies_by_l1_over_l2():
 
     with pytest.warns(GeometryWarning, match=r"amplifies by l1/l2 = 5, not by A_p = 2"):
         res = analyse(TABLE2, PRB, links="rigid", layout=Layout(lever="params"))
-    # PRB "rigid" directions are stage._RIGID times stiffer than the working axis: the limit holds to
-    # about 1 / _RIGID (3e-6 measured at 1e4 for this long lever)
-    from cpm3prc.compliance.stage import _RIGID
-
-    assert np.allclose(res.amplification, 5.0, rtol=0.1 / _RIGID)
+    # PRB "rigid" directions are network.RIGID times stiffer than the working axis: the limit holds to
+    # about 1 / RIGID (3e-6 measured at 1e4 for this long lever)
+    assert np.allclose(res.amplification, 5.0, rtol=0.1 / RIGID)
     with pytest.warns(GeometryWarning):
         build_network(TABLE2, layout=Layout(lever="params"))
 
@@ -178,7 +178,7 @@ def test_compliance_model_workspace_near_fea():
 
 from cpm3prc import solid  # noqa: E402
 from cpm3prc.solid import Body, Box  # noqa: E402
-from cpm3prc.compliance.stage import LINKS, assemble, _body_frame, hinge_stiffness, solve  # noqa: E402
+from cpm3prc.compliance.stage import LINKS, assemble, hinge_stiffness, solve  # noqa: E402
 
 
 def _bar(lo, hi):
@@ -193,7 +193,7 @@ def test_frame_of_one_box_is_the_timoshenko_cantilever(stations):
     E, nu, L, b, h = 70e9, 0.33, 0.1, 0.012, 0.008  # beam along x, b along y, h along z
     body = _bar([0.0, -b / 2, -h / 2], [L, b / 2, h / 2])
     att = [(f"p{k}", 0, np.array([s, 0.0, 0.0])) for k, s in enumerate(stations)]
-    fr = _body_frame(body, att, 0)
+    fr = body_frame(body, att, 0)
     assert fr.axes == (0,) and fr.stations == (tuple(stations),)
     net = Network(len(stations))
     for joint in fr.beams(E, nu):
@@ -316,9 +316,9 @@ def test_frame_of_a_disconnected_or_unattached_body_is_a_geometry_error():
     a, b = Box(np.zeros(3), np.array([0.1, 0.01, 0.01])), Box(np.array([0.2, 0, 0]), np.array([0.3, 0.01, 0.01]))
     two = Body("two", "link", 0, (a, b), 2700.0)
     with pytest.raises(GeometryError, match="two: its boxes do not form one connected body"):
-        _body_frame(two, [("p", 0, np.zeros(3)), ("q", 1, np.array([0.3, 0, 0]))], 1)
+        body_frame(two, [("p", 0, np.zeros(3)), ("q", 1, np.array([0.3, 0, 0]))], 1)
     with pytest.raises(GeometryError, match="two: box 1 carries no hinge and touches no other box"):
-        _body_frame(two, [("p", 0, np.zeros(3))], 1)
+        body_frame(two, [("p", 0, np.zeros(3))], 1)
 
 
 def test_stage_modes_give_six_modes_with_translations_first():

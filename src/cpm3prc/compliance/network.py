@@ -35,7 +35,13 @@ import numpy as np
 from .._rigid import ROTATION, TRANSLATION, point_transform
 from ..errors import ParameterError
 
-__all__ = ["Joint", "Network"]
+__all__ = ["Joint", "Network", "RIGID"]
+
+#: Stiffness multiplier for "rigid" directions of a joint (the stage's PZT guides, the PRB hinges'
+#: off-axis entries, the clamps of the fixing blocks' frames).  1e4 is the best-conditioned choice
+#: measured: the PRB limit's error against Eq. 39 is 1.7e-6 (Table 1) at 1e4, 2.5e-4 at 1e6 and
+#: 0.5 % at 1e8 (cond(K) ~ 1e12 there), and the three limbs agree to 1e-6.
+RIGID = 1e4
 
 
 @dataclass(frozen=True)

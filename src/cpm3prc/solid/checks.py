@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import GeometryError
 
-__all__ = ["Finding", "check"]
+__all__ = ["Finding", "check", "TOUCH_TOLERANCE"]
 
 
 @dataclass(frozen=True)
@@ -26,7 +26,9 @@ class Finding:
     message: str
 
 
-_TOL = 1e-9  # [m] touching faces are not an overlap
+#: [m] faces closer than this touch (touching faces are not an overlap); the compliance network's
+#: frames use it too (cpm3prc.compliance.frames).
+TOUCH_TOLERANCE = 1e-9
 
 
 def check(g, *, raise_on_error: bool = True) -> list[Finding]:
@@ -77,8 +79,8 @@ def _overlaps(g) -> list[Finding]:
     lo = np.array([bx.lo for _, bx in items])
     hi = np.array([bx.hi for _, bx in items])
     ov = np.minimum(hi[:, None], hi[None]) - np.maximum(lo[:, None], lo[None])
-    inside = np.all(ov > _TOL, axis=2)
-    touch = np.all(ov > -_TOL, axis=2) & (np.sum(ov > _TOL, axis=2) >= 2) & ~inside
+    inside = np.all(ov > TOUCH_TOLERANCE, axis=2)
+    touch = np.all(ov > -TOUCH_TOLERANCE, axis=2) & (np.sum(ov > TOUCH_TOLERANCE, axis=2) >= 2) & ~inside
     found, seen = [], set()
     for kind, mask in (("overlap", inside), ("contact", touch)):
         for i, j in zip(*np.nonzero(np.triu(mask, 1))):
