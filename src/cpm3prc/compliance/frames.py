@@ -69,12 +69,14 @@ def _box_distance(box, point: np.ndarray) -> float:
 
 
 def point_box(body, point: np.ndarray) -> int:
-    """Index of the box of ``body`` that holds ``point`` [m], else the nearest one."""
+    """Index of the box of ``body`` (a :class:`cpm3prc.solid.Body`) that holds ``point`` [m],
+    else the nearest one."""
     return int(np.argmin([_box_distance(bx, point) for bx in body.boxes]))
 
 
 def hinge_box(body, hinge) -> int:
-    """Index of the box of ``body`` whose face carries ``hinge``'s blank: the largest contact
+    """Index of the box of ``body`` (a :class:`cpm3prc.solid.Body`) whose face carries the blank of
+    ``hinge`` (a :class:`cpm3prc.solid.Hinge`, lengths in m): the largest contact
     area, as :meth:`cpm3prc.solid.StageGeometry.check` measures a notch's fit; else the box
     nearest to the hinge's centre."""
     blank = hinge.blank
@@ -197,8 +199,10 @@ class BodyFrame:
 
 
 def body_frame(body, attachments: list[tuple[str, int, np.ndarray]], first: int) -> BodyFrame:
-    """The frame of ``body``: ``attachments`` are (key, box index, point [m]); its nodes are
-    numbered from ``first``.  Boxes that share a face meet at one node."""
+    """The frame of ``body`` (a :class:`cpm3prc.solid.Body`): ``attachments`` are (key, box index,
+    point [m]); its nodes are numbered from ``first`` (a network body index).  Boxes that share a
+    face meet at one node.  Raises :class:`~cpm3prc.errors.GeometryError` for a box that carries
+    nothing and touches no other box, or boxes that do not form one body."""
     boxes = body.boxes
     n_box = len(boxes)
     # the faces two boxes share: (i, j, the shared face's centre)

@@ -65,7 +65,8 @@ def _box(x0, x1, y0, y1, z0, z1) -> Box:
 
 
 def platform_box(d) -> tuple:
-    """The platform cube, centred on the reference point P, as (x0, x1, y0, y1, z0, z1) [m]."""
+    """The platform cube, centred on the reference point P, as (x0, x1, y0, y1, z0, z1) [m];
+    ``d``: the dimensions of :func:`cpm3prc.solid.layout.resolved_dimensions` [m] (its half side ``s``)."""
     s = d["s"]
     return (-s, s, -s, s, -s, s)
 
@@ -253,6 +254,8 @@ def limb_solids(p, d: dict[str, Any]):
     """Limb 1's solids in its own frame, as plain arithmetic on the dimensions ``d``
     (so that it runs on floats for :func:`build` and on arrays for :func:`cpm3prc.solid.mass.stage_effective_mass`).
 
+    ``p``: the design, or any object with its hinge radius ``r`` and width ``w`` [m] (floats or
+    arrays); ``d``: the dimensions of :func:`cpm3prc.solid.layout.resolved_dimensions` [m].
     Returns ``bodies``: name -> (kind, [(x0, x1, y0, y1, z0, z1), ...] with x0 <= x1 ...,
     plates), and ``hinges``: [(name, centre, axis, along, body_a, body_b)].
     """

@@ -54,7 +54,8 @@ class Box:
 
 
 def read_only(a) -> np.ndarray:
-    """A read-only float copy: the geometry is frozen, its arrays too."""
+    """A read-only float copy of ``a`` (any array-like, in its own unit): the geometry is frozen,
+    its arrays too."""
     out = np.array(a, dtype=float)
     out.setflags(write=False)
     return out
