@@ -400,3 +400,23 @@ def test_cli_optimize_model_and_infeasible_exit_3(capsys, tmp_path):
     text = capsys.readouterr().out
     assert "no feasible design: the least violated is seed 0" in text
     assert not load_design_file(out).runs[0].feasible
+
+
+def test_cli_choices_are_the_libraries():
+    """`optimize --model/--backend` and `pareto --model` offer the library's names (typed in the
+    CLI, which imports no model to build its parser)."""
+    import argparse
+
+    from cpm3prc.cli import optimize as cli_optimize
+    from cpm3prc.cli import pareto as cli_pareto
+    from cpm3prc.design.optimize import BACKENDS
+    from cpm3prc.design.problem import MODELS
+
+    for module, name in ((cli_optimize, "optimize"), (cli_pareto, "pareto")):
+        p = argparse.ArgumentParser()
+        module.configure_parser(p.add_subparsers(dest="command"))
+        sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction)).choices[name]
+        actions = {a.dest: a for a in sub._actions}
+        assert tuple(actions["model"].choices) == MODELS and actions["model"].default == "paper"
+        if name == "optimize":
+            assert tuple(actions["backend"].choices) == BACKENDS and actions["backend"].default == "numpy"

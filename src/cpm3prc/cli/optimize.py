@@ -109,7 +109,10 @@ def _print(args, results) -> None:
         a, l1, t, rr, w = best.x
         print(f"\nno feasible design: the least violated is seed {best.seed}: a = {a:.3f}, l1 = {l1:.3f}, "
               f"t = {t:.4f}, r = {rr:.4f}, w = {w:.3f} mm, max violation {best.max_violation:.4g}")
-    print("\nTable 2 (paper): a = l1 = 120.00, t = 1.19, r = 2.97, w = 10.00; Fig. 15 cost 0.061652")
+    from ..paper import FIG15_COST, TABLE2_OPTIMUM as T2
+
+    print(f"\nTable 2 (paper): a = l1 = {T2['a']:.2f}, t = {T2['t']:.2f}, r = {T2['r']:.2f}, w = {T2['w']:.2f}; "
+          f"Fig. 15 cost {FIG15_COST:g}")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -324,10 +324,11 @@ def plot_front(result: ParetoResult, ax=None, *, optima: dict | None = None, mar
     ax.plot(freq, err, "o", ms=3.5, color="tab:blue", label=f"NSGA-II front ({len(result)} designs)")
     marks = {}
     if mark_table2:
+        from .._kernels import VALIDITY_LIMIT
         from ..paper import TABLE2_OPTIMUM
 
         t2 = np.array([TABLE2_OPTIMUM[n] for n in VARIABLES])
-        t2[3] = t2[2] / 0.4  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)
+        t2[3] = t2[2] / (2.0 * VALIDITY_LIMIT)  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)
         marks["Table 2 (r = 2.5 t)"] = t2
     marks.update(optima or {})
     styles = iter([("*", "gold", 16), ("D", "tab:red", 8), ("s", "tab:green", 8), ("^", "tab:purple", 8)])
