@@ -14,11 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FESolveError", "check_held", "check_backward_error", "MOTION_NAMES", "BACKWARD_ERROR_LIMIT"]
+from .._rigid import MOTIONS
 
-#: Names of the six rigid-body motions, in the order of the near-null space's columns
-#: (:meth:`cpm3prc.fem.elasticity.Model.near_null_space`): [u; theta] about the origin.
-MOTION_NAMES = ("u_x", "u_y", "u_z", "theta_x", "theta_y", "theta_z")
+__all__ = ["FESolveError", "check_held", "check_backward_error", "BACKWARD_ERROR_LIMIT"]
+
 #: Largest normwise backward error accepted of a direct solve [-].
 BACKWARD_ERROR_LIMIT = 1e-8
 
@@ -36,7 +35,7 @@ def check_held(K, B: np.ndarray) -> None:
         The reduced stiffness (n_q, n_q) [N/m, N m/rad].
     B : np.ndarray
         The six rigid-body motions in the reduced unknowns (n_q, 6), [u (m); theta (rad)]
-        about the origin.
+        about the origin, in the order of :data:`cpm3prc._rigid.MOTIONS`.
 
     Raises
     ------
@@ -65,7 +64,7 @@ def check_held(K, B: np.ndarray) -> None:
     ratio = float(np.sqrt(max(lam[0], 0.0))) / (spnorm(K, 1) + 1e-300)
     if ratio <= np.sqrt(np.finfo(float).eps):
         c = vec[:, 0] / np.abs(vec[:, 0]).max()
-        free = " + ".join(f"{v:+.2g} {n}" for n, v in zip(MOTION_NAMES, c) if abs(v) > 1e-3)
+        free = " + ".join(f"{v:+.2g} {n}" for n, v in zip(MOTIONS, c) if abs(v) > 1e-3)
         raise FESolveError(f"the model is not held against a rigid-body motion (free: {free}, about "
                            f"the origin: |K b| / (|K| |b|) = {ratio:.3g}, allowed > sqrt(eps))")
 

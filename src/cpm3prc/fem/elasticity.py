@@ -295,7 +295,8 @@ class Model:
         return f
 
     def master_motion(self, name: str, q: np.ndarray) -> np.ndarray:
-        """Master motion [U (m); Theta (rad)] in global axes from reduced solution(s) q."""
+        """Motion [U (m); Theta (rad)] in global axes of master ``name`` from reduced solution(s)
+        q (n_q,) or (n_q, n_cases) [m, rad]."""
         q = np.atleast_2d(q.T).T
         local = np.zeros((6, q.shape[1]))
         cols = self.master_cols[name]
@@ -460,7 +461,8 @@ def _rigid_columns(x: np.ndarray, comp: np.ndarray) -> np.ndarray:
 
 def von_mises(model: Model, u: np.ndarray, elements: np.ndarray | None = None) -> np.ndarray:
     """von Mises stress [Pa] at the 4 vertices of each element of ``elements`` (default
-    all), shape (n_elements, 4), for the displacement field u [m] (n_dofs,)."""
+    all), shape (n_elements, 4), for the displacement field u [m] (n_dofs,) of ``model``
+    (its solid's regions give E and nu)."""
     skfem = require_fe()
     from skfem.models.elasticity import lame_parameters
 

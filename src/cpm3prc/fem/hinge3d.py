@@ -188,20 +188,13 @@ def hinge_block(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float
 
     Parameters
     ----------
-    E : float
-        Young's modulus [Pa].
-    nu : float
-        Poisson's ratio [-].
-    t : float
-        Neck thickness [m] (checked as :func:`cpm3prc.compliance.hinges.check_hinge`).
-    r : float
-        Notch radius [m].
-    w : float
-        Width [m].
+    E, nu, t, r, w : float
+        The hinge: Young's modulus [Pa], Poisson's ratio [-], neck thickness, notch radius and
+        width [m], as :func:`cpm3prc.fem.mesh.stage_hinge_mesh` takes them.
     level : int
-        Stage mesh level, 0 .. :data:`cpm3prc.fem.mesh.STAGE_MAX_LEVEL`.
+        Stage mesh level [-], 0 .. :data:`cpm3prc.fem.mesh.STAGE_MAX_LEVEL`.
     block_stiffness_factor : float
-        The end blocks' modulus over E [-], > 0 (default 1: the stage's bodies have modulus E).
+        The end blocks' modulus over E [-], > 0 (default 1, as the stage's bodies).
     solver : str
         One of :data:`cpm3prc.fem.solvers.SOLVERS`.
 

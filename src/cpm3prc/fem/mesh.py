@@ -173,7 +173,9 @@ def hinge_mesh(t: float, r: float, w: float, *, ny: int, block_length: float | N
     graded from t/ny at the two free faces (where the anticlastic boundary layer of a wide
     hinge sits) to at most 2 t inside, each prism split into three tetrahedra.
 
-    Returns ``(MeshTet, is_block)``: ``is_block`` marks the elements of the end blocks.
+    ``t``, ``r``, ``w`` and ``block_length`` (the end blocks' length, default r/2) in m;
+    ``ny`` 1 .. 64.  Returns ``(MeshTet, is_block)``: ``is_block`` marks the elements of the
+    end blocks.
     """
     from ..compliance.hinges import check_hinge
 
@@ -316,10 +318,29 @@ def _stage_sizes(geom, level: int) -> tuple[float, list[tuple[np.ndarray, np.nda
 
 
 def stage_size(params, level: int = 0, layout=None, *, geometry=None) -> dict[str, Any]:
-    """Estimate the mesh of :func:`stage_mesh` (and :func:`cpm3prc.fem.stage3d.solve_stage3d`) at ``level`` without meshing: tetrahedra,
-    displacement unknowns, peak memory [B] of the direct solver.  ``level`` 0 ..
-    :data:`STAGE_MAX_LEVEL`.
+    """Estimate the mesh of :func:`stage_mesh` (and the cost of
+    :func:`cpm3prc.fem.stage3d.solve_stage3d`) at ``level`` without meshing.
 
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    level : int
+        Mesh level [-], 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t).
+    layout : Layout, optional
+        The dimensions the paper does not give (:class:`cpm3prc.solid.Layout`; default its own).
+    geometry : StageGeometry, optional
+        The solid already built (:func:`cpm3prc.solid.build`), instead of ``params`` and ``layout``.
+
+    Returns
+    -------
+    dict
+        ``tetrahedra``, ``tetrahedra_in_hinges``, ``n_dofs`` (displacement unknowns),
+        ``memory_bytes`` (peak memory of the direct solver [B]), ``across_t``,
+        ``body_size_m`` [m] and ``hinge_divisions`` (:func:`hinge_divisions`).
+
+    Notes
+    -----
     The hinges' part is exact (:func:`hinge_divisions`: cells x 6 tetrahedra, vertices +
     edges); the bodies' unstructured part is estimated from their volume at the sizes of
     ``_stage_sizes`` and from the hinges' end-face triangles (``_TETS_PER_V_S3``,
@@ -662,10 +683,32 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     ``STAGE_ACROSS_T[level]`` elements across t (:func:`hinge_divisions`, 6 tetrahedra per
     cell), the bodies unstructured, graded from the hinges' end faces (``_stage_sizes``).
 
-    ``curved``: mid-side nodes on the curved notch and hole surfaces (isoparametric);
-    when gmsh leaves an element with a non-positive Jacobian the mesh is remade with
-    straight edges.  Raises :class:`FESolveError` when gmsh fails, when a hinge volume is
-    not a topological hexahedron, or when the mesh is not conforming."""
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    level : int
+        Mesh level [-], 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t).
+    layout : Layout, optional
+        The dimensions the paper does not give (:class:`cpm3prc.solid.Layout`; default its own).
+    geometry : StageGeometry, optional
+        The solid already built (:func:`cpm3prc.solid.build`), instead of ``params`` and ``layout``.
+    curved : bool
+        Mid-side nodes on the curved notch and hole surfaces (isoparametric); when gmsh
+        leaves an element with a non-positive Jacobian the mesh is remade with straight edges.
+
+    Returns
+    -------
+    Solid
+        Regions ``platform``, ``hinge``, ``body``, ``ground``; faces ``hole:<name>`` and
+        ``pzt:<limb>``; ``info``: the level, the sizes, ``curved``, the meshing time [s].
+
+    Raises
+    ------
+    FESolveError
+        gmsh failed, a hinge volume is not a topological hexahedron, or the mesh is not
+        conforming.
+    """
     require_fe(gmsh=True)
     level = v.whole("level (stage mesh level)", level, 0, STAGE_MAX_LEVEL)
     from ..solid.occ import build_occ, gmsh_session

@@ -45,11 +45,13 @@ class LinearSolver(Protocol):
     factor_bytes: int
 
     def solve(self, F: np.ndarray, *, tol: float, maxiter: int) -> tuple[np.ndarray, list[int]]:
-        """K Q = F for loads F (n_q, n_cases): Q and the iterations per case (none if direct)."""
+        """K Q = F for loads F (n_q, n_cases) [N, N m]: Q [m, rad] and the iterations per case
+        (none if direct); ``tol`` [-] and ``maxiter`` [-] bound an iterative solve."""
         ...
 
     def lowest_modes(self, M, n: int, *, tol: float) -> tuple[np.ndarray, np.ndarray]:
-        """The ``n`` lowest eigenpairs of K phi = lam M phi, unsorted: (lam (n,), phi (n_q, n))."""
+        """The ``n`` lowest eigenpairs of K phi = lam M phi (M: the reduced mass [kg]), unsorted:
+        (lam (n,) [rad^2/s^2], phi (n_q, n)); ``tol`` [-] the eigen-solver's tolerance."""
         ...
 
 
@@ -158,6 +160,8 @@ class AMGSolver:
         self._ml = pyamg.smoothed_aggregation_solver(K.tocsr(), B=B, max_coarse=500)
 
     def solve(self, F: np.ndarray, *, tol: float, maxiter: int) -> tuple[np.ndarray, list[int]]:
+        """As :meth:`LinearSolver.solve`: CG to the relative residual ``tol`` [-] in at most
+        ``maxiter`` [-] iterations per load case F [N, N m]."""
         from scipy.sparse.linalg import cg
 
         Mprec = self._ml.aspreconditioner(cycle="V")
@@ -183,6 +187,8 @@ class AMGSolver:
         return Q, iters
 
     def lowest_modes(self, M, n: int, *, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`LinearSolver.lowest_modes`: LOBPCG (2n or n + 4 vectors, seeded) to the
+        residual sqrt(``tol``) [-], M the reduced mass [kg], n modes."""
         from scipy.sparse.linalg import lobpcg
 
         rng = np.random.default_rng(0)

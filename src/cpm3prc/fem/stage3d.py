@@ -29,9 +29,9 @@ import numpy as np
 
 from .. import _validate as v
 from .. import solid as _solid
+from .._rigid import MOTIONS
 from ..errors import ParameterError
 from ..paper import SAFETY_FACTOR
-from .checks import MOTION_NAMES
 from .elasticity import Model, Solid, rigid_fit
 from .hinge3d import solve_hinge3d
 from .mesh import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL, stage_mesh, stage_size
@@ -107,7 +107,7 @@ class Stage3DResult:
         full stroke: translations u_x, u_y, u_z [m], rotations theta_x.. [rad]."""
         limb = v.whole("limb", limb, 0, 2)
         q = self.transmission[:, limb] * self.stroke
-        return dict(zip(MOTION_NAMES, (float(x) for x in q)))
+        return dict(zip(MOTIONS, (float(x) for x in q)))
 
     @property
     def stress_ok(self) -> bool:
@@ -150,7 +150,7 @@ class Stage3DResult:
                    peak_memory_bytes=int(d["peak_memory_bytes"]), timings=dict(d["timings_s"]))
 
     def save(self, path) -> None:
-        """Write :meth:`to_dict` as JSON atomically (no partial file on failure)."""
+        """Write :meth:`to_dict` as JSON to the file ``path`` atomically (no partial file on failure)."""
         from .._io import write_json_atomic
 
         write_json_atomic(path, self.to_dict())
@@ -409,10 +409,26 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
 
 def compare_network(params, level: int | None = None, *, hinge_state: HingeState | None = None,
                     fe: Stage3DResult | None = None) -> dict[str, Any]:
-    """Network (:func:`cpm3prc.compliance.stage.analyse`) against the 3D FE on the same geometry:
-    actuation stiffness [N/m] and amplification [-] (means over the three limbs), and
-    their relative gaps network/FE - 1.  ``hinge_state``: the network's (default: its own
-    default, plane strain for the exact hinges)."""
+    """Network (:func:`cpm3prc.compliance.stage.analyse`) against the 3D FE on the same geometry.
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    level : int, optional
+        Mesh level of :func:`solve_stage3d` (default its own); unused when ``fe`` is given.
+    hinge_state : str, optional
+        The network's ``"plane_stress"`` or ``"plane_strain"`` (default: its own default,
+        plane strain for the exact hinges).
+    fe : Stage3DResult, optional
+        The 3D FE result of ``params`` already computed (else it is computed).
+
+    Returns
+    -------
+    dict
+        Actuation stiffness [N/m] and amplification [-] of both (means over the three
+        limbs) and their relative gaps network/FE - 1.
+    """
     from ..compliance import stage as _stage
 
     with warnings.catch_warnings():
@@ -427,15 +443,31 @@ def compare_network(params, level: int | None = None, *, hinge_state: HingeState
 
 
 def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: str | None = None):
-    """Reduced model: the compliance network of :mod:`cpm3prc.compliance.stage` with every notch hinge's
-    6x6 stiffness taken from the 3D solid (:func:`cpm3prc.fem.hinge3d.solve_hinge3d`) instead of beam theory.
+    """Reduced model: the compliance network of :mod:`cpm3prc.compliance.stage` with every notch
+    hinge's 6x6 stiffness taken from the 3D solid of one hinge instead of beam theory.
 
-    All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39; the
-    bodies are the network's (``links``, one of :data:`cpm3prc.compliance.stage.LINKS`; default
-    :data:`cpm3prc.compliance.stage.DEFAULT_LINKS`, as :func:`cpm3prc.compliance.stage.analyse`).  This is the superelement reduction of
-    the 3D model at the hinges (each hinge condensed to its two faces, the bodies to beam
-    frames); docs/fe3d.md compares it with the full 3D model.  ``hinge_level`` as
-    :func:`hinge`.  Returns a :class:`cpm3prc.compliance.stage.StageResult` (hinge_model "fe3d_level<k>").
+    All the stage's hinges share t, r, w, so one 3D hinge solve (<= 30 s) serves all 39.  This
+    is the superelement reduction of the 3D model at the hinges (each hinge condensed to its
+    two faces, the bodies to beam frames); docs/fe3d.md compares it with the full 3D model.
+
+    Parameters
+    ----------
+    params : CPMParameters
+        The design (SI).
+    hinge_level : int
+        Level [-] of :func:`cpm3prc.fem.hinge3d.solve_hinge3d`, 0 .. ``HINGE_MAX_LEVEL``.
+    layout : Layout, optional
+        The dimensions the paper does not give (:class:`cpm3prc.solid.Layout`).
+    geometry : StageGeometry, optional
+        The solid already built, instead of ``params`` and ``layout``.
+    links : str, optional
+        The network's bodies, one of :data:`cpm3prc.compliance.stage.LINKS` (default
+        :data:`cpm3prc.compliance.stage.DEFAULT_LINKS`, as :func:`cpm3prc.compliance.stage.analyse`).
+
+    Returns
+    -------
+    StageResult
+        :class:`cpm3prc.compliance.stage.StageResult`, hinge_model ``"fe3d_level<k>"``.
     """
     from ..compliance import stage as _stage
 
