@@ -685,14 +685,9 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
 
     Parameters
     ----------
-    params : CPMParameters
-        The design (SI).
-    level : int
-        Mesh level [-], 0 .. :data:`STAGE_MAX_LEVEL` (``STAGE_ACROSS_T[level]`` elements across t).
-    layout : Layout, optional
-        The dimensions the paper does not give (:class:`cpm3prc.solid.Layout`; default its own).
-    geometry : StageGeometry, optional
-        The solid already built (:func:`cpm3prc.solid.build`), instead of ``params`` and ``layout``.
+    params, level, layout, geometry
+        The design (SI), the mesh level [-] and the solid's layout, or the solid already
+        built, as :func:`stage_size` takes them.
     curved : bool
         Mid-side nodes on the curved notch and hole surfaces (isoparametric); when gmsh
         leaves an element with a non-positive Jacobian the mesh is remade with straight edges.
