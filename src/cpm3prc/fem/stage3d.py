@@ -47,9 +47,6 @@ __all__ = ["Stage3DResult", "solve_stage3d", "check_many", "compare_network", "r
 STAGE_STEPS = ("mesh", "assembly", "static", "modes")
 #: The regions of the stage's mesh whose modulus ``body_stiffness_factor`` may scale.
 BODY_REGIONS = ("platform", "body", "ground")
-#: The hinges' [u; theta] (6x6 of :func:`cpm3prc.fem.hinge3d.solve_hinge3d`) in the order of the
-#: network's coordinates [theta; u] (:func:`cpm3prc.compliance.stage.solve`): written here once.
-_HINGE_TO_NETWORK = [3, 4, 5, 0, 1, 2]
 
 
 @dataclass(frozen=True)
@@ -476,7 +473,7 @@ def reduced(params, hinge_level: int = 1, layout=None, *, geometry=None, links: 
     geom = _solid.resolve(params, layout, geometry, stacklevel=3)
     p = geom.params
     h = solve_hinge3d(p.E, p.nu, p.t, p.r, p.w, level=hinge_level)
-    Kh = np.linalg.inv(h.compliance)[np.ix_(_HINGE_TO_NETWORK, _HINGE_TO_NETWORK)]
+    Kh = np.linalg.inv(h.compliance)  # [u; theta], the network's order too (cpm3prc._rigid.MOTIONS)
     Kh = 0.5 * (Kh + Kh.T)
     stiffness, transmission, compliance = _stage.solve(geom, Kh, links)
     return _stage.StageResult(hinge_model=f"fe3d_level{hinge_level}", hinge_state="3d", links=links,
