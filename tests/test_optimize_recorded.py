@@ -9,8 +9,15 @@ Each case is a public call (optimize, optimize_many, solve_slsqp) on the numpy a
 backends and both models; its record is every field of each result (``as_dict`` without the
 problem: x, cost, g, active, stop reason, the whole convergence history ...) and the number of
 designs the PSO evaluated.  Floats are compared with ``==``: a seeded run is deterministic on
-one machine, and a changed operation order would move the trajectory.  (A machine whose numpy
-or LLVM computes cos, sqrt or arctan differently would need a new record; the recorder is here.)
+one machine, and a changed operation order would move the trajectory.
+
+The record names the machine it was made on (:func:`_machine`: numpy, numba and llvmlite
+versions, the processor and its SIMD features). On another machine numpy's or LLVM's cos,
+sqrt and arctan may differ in the last bit, and a swarm amplifies that: there each run is held
+to the match rule of the reproduce table's optimisation rows instead (1 % on each of x, 3 % on
+the cost; docs/validation.md), and the bit-for-bit guarantee rests on
+``tests/test_optimize.py::test_the_engine_is_bit_identical_to_pyswarms_objects``, which
+compares the engine with today's loop in the same process.
 """
 
 from __future__ import annotations
@@ -87,6 +94,31 @@ def _record(call, patch) -> dict:
     return {"runs": runs, "n_evaluations": counter.n}
 
 
+#: The match rule of the reproduce table's optimisation rows (docs/validation.md): relative
+#: tolerance on each variable and on the cost, for a record made on another machine.
+X_REL, COST_REL = 0.01, 0.03
+
+
+def _machine() -> dict:
+    """What a seeded run's last bits depend on: library versions, processor, SIMD features."""
+    import platform
+
+    import numpy as np
+
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__
+    except ImportError:  # numpy < 2
+        from numpy.core._multiarray_umath import __cpu_features__  # type: ignore[no-redef]
+    versions = {"numpy": np.__version__, "machine": platform.machine(),
+                "cpu_features": sorted(k for k, on in __cpu_features__.items() if on)}
+    for name in ("numba", "llvmlite"):
+        try:
+            versions[name] = __import__(name).__version__
+        except ImportError:  # pragma: no cover - [fast] is in [test]
+            versions[name] = None
+    return versions
+
+
 @pytest.fixture(scope="module")
 def recorded():
     return json.loads(DATA.read_text())
@@ -95,11 +127,16 @@ def recorded():
 @pytest.mark.parametrize("name", list(_cases()))
 def test_run_is_bit_identical_to_the_record(name, recorded, monkeypatch):
     got = _record(_cases()[name], monkeypatch.setattr)
-    want = recorded[name]
-    assert got["n_evaluations"] == want["n_evaluations"]
+    want = recorded["runs"][name]
     assert len(got["runs"]) == len(want["runs"])
-    for g, w in zip(got["runs"], want["runs"]):
-        assert g == w  # every float with ==: x, cost, g, max_violation, each entry of history
+    if recorded["machine"] == _machine():
+        assert got["n_evaluations"] == want["n_evaluations"]
+        for g, w in zip(got["runs"], want["runs"]):
+            assert g == w  # every float with ==: x, cost, g, max_violation, each entry of history
+        return
+    for g, w in zip(got["runs"], want["runs"]):  # another machine: the reproduce table's match rule
+        assert g["x"] == pytest.approx(w["x"], rel=X_REL)
+        assert g["cost"] == pytest.approx(w["cost"], rel=COST_REL)
 
 
 def _main() -> None:  # the recorder
@@ -116,7 +153,7 @@ def _main() -> None:  # the recorder
             setattr(owner, attr, value)
         undo.clear()
         print(name, data[name]["n_evaluations"], file=sys.stderr)
-    DATA.write_text(json.dumps(data) + "\n")
+    DATA.write_text(json.dumps({"machine": _machine(), "runs": data}) + "\n")
 
 
 if __name__ == "__main__":
