@@ -135,7 +135,8 @@ def test_run_is_bit_identical_to_the_record(name, recorded, monkeypatch):
             assert g == w  # every float with ==: x, cost, g, max_violation, each entry of history
         return
     for g, w in zip(got["runs"], want["runs"]):  # another machine: the reproduce table's match rule
-        assert g["x"] == pytest.approx(w["x"], rel=X_REL)
+        for name in ("a", "l1", "t", "r", "w"):
+            assert g[name] == pytest.approx(w[name], rel=X_REL), name
         assert g["cost"] == pytest.approx(w["cost"], rel=COST_REL)
 
 
