@@ -46,7 +46,7 @@ def test_each_parallelogram_is_a_p_joint_along_the_expected_axis(design):
 
 @pytest.mark.parametrize("reading, n_twists, n_wrenches", [("parallelograms", 3, 3), ("prpr", 4, 2)])
 def test_platform_has_three_translations(reading, n_twists, n_wrenches):
-    res = mobility.analyse(TABLE1, reading)
+    res = mobility.platform_mobility(TABLE1, reading)
     assert res.dof == 3 and res.kinds == ("3 translations",) and res.pure_translations
     assert res.actuated_locked_dof == 0
     for T, W in zip(res.limb_twists, res.limb_wrenches):
@@ -73,9 +73,9 @@ def test_compliance_network_has_three_soft_translations_and_three_stiff_rotation
 
 def test_bad_input():
     with pytest.raises(ParameterError, match="reading = 'rrr' is not known"):
-        mobility.analyse(TABLE1, "rrr")
+        mobility.platform_mobility(TABLE1, "rrr")
     with pytest.raises(ParameterError, match="needs a CPMParameters or a StageGeometry"):
-        mobility.analyse({"a": 1})
+        mobility.platform_mobility({"a": 1})
     with pytest.raises(ParameterError, match="length"):
         mobility.compliance_check(TABLE1, length=-1.0)
 
@@ -104,4 +104,4 @@ def test_bad_limb_and_layout():
     with pytest.raises(ParameterError, match="already has its layout"):
         from cpm3prc.solid import Layout
 
-        mobility.analyse(g, layout=Layout())
+        mobility.platform_mobility(g, layout=Layout())

@@ -342,13 +342,13 @@ def test_stage_modes_have_no_identified_constant():
 def test_state_space_of_the_network_has_coupling():
     import control
 
-    coupled = stage.state_space(TABLE2_LEVER, coupling=True, inputs="pzt_force")
+    coupled = stage.network_state_space(TABLE2_LEVER, coupling=True, inputs="pzt_force")
     G = control.dcgain(coupled)
     off = G - np.diag(np.diag(G))
     assert np.all(np.abs(np.diag(G)) > 0) and 0 < np.abs(off).max() < 0.05 * np.abs(np.diag(G)).min()
     # without coupling the output is diagonal: the network's amplification on each axis
     res = stage.analyse(TABLE2_LEVER)
-    G = control.dcgain(stage.state_space(TABLE2_LEVER, inputs="pzt_force"))
+    G = control.dcgain(stage.network_state_space(TABLE2_LEVER, inputs="pzt_force"))
     assert np.allclose(G, np.diag(res.amplification / res.actuation_stiffness), rtol=1e-9)
 
 
@@ -431,7 +431,7 @@ def test_mobility_verdicts_are_those_recorded_before_the_order_changed(design):
     d = RECORDED_DESIGNS[design]
     for reading in mobility.READINGS:
         rec = RECORDED["mobility"][f"{design}/{reading}"]
-        res = mobility.analyse(d, reading)
+        res = mobility.platform_mobility(d, reading)
         assert (res.dof, list(res.kinds), res.pure_translations, res.actuated_locked_dof, res.summary()) == (
             rec["dof"], rec["kinds"], rec["pure_translations"], rec["actuated_locked_dof"], rec["summary"])
         assert [t.shape[1] for t in res.limb_twists] == rec["limb_twists"]

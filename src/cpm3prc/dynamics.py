@@ -242,7 +242,7 @@ def state_space(
     outputs, the platform position ``[x, y, z]`` [m].
 
     By default K is Eq. 39, M Eq. 38 and the platform moves by A_p q along each axis (Eq. 8
-    with Sec. 4.2, signs as magnitudes).  :func:`cpm3prc.compliance.stage.state_space` passes
+    with Sec. 4.2, signs as magnitudes).  :func:`cpm3prc.compliance.stage.network_state_space` passes
     the compliance network's matrices instead (``stiffness``, ``mass``, ``output``).
 
     Parameters

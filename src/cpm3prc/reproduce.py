@@ -282,7 +282,7 @@ def _geometric() -> list[Row]:
     f1 = stage.modes(TABLE1, 6, geometry=g1)
     f2 = stage.modes(lever2, 6, geometry=g2)
     how = "network stiffness (exact hinges in plane strain, every body but the platform a frame of beams, PZTs free) with the solids' 6-DOF masses"
-    mob = mobility.analyse(g1)
+    mob = mobility.platform_mobility(g1)
     stiff = mobility.compliance_check(TABLE1)
     return [
         _row("geo_table1_natural_frequency", "First natural frequency, Table 1, geometric masses", "Sec. 6.2",

@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         opts = dict(hinge_state=args.hinge_state, links=args.links)
         res = stage.analyse(design, args.hinge_model, geometry=geom, **opts)
         modes = stage.modes(design, 6, hinge_model=args.hinge_model, geometry=geom, **opts)
-        mob = mobility.analyse(geom)
+        mob = mobility.platform_mobility(geom)
     notes = sorted({str(w.message) for w in caught})
     for n in notes:
         print(f"cpm3prc stage: warning: {n}", file=sys.stderr)

@@ -57,7 +57,7 @@ __all__ = [
     "parallelogram_twists",
     "limb_twists",
     "MobilityResult",
-    "analyse",
+    "platform_mobility",
     "c_joint_equivalence",
     "compliance_check",
     "READINGS",
@@ -240,7 +240,7 @@ class MobilityResult:
         return "\n".join(lines)
 
 
-def analyse(params_or_geometry, reading: str = "parallelograms", layout=None) -> MobilityResult:
+def platform_mobility(params_or_geometry, reading: str = "parallelograms", layout=None) -> MobilityResult:
     """Mobility of the platform from the geometry's joint axes (Sec. 4.1).
 
     Parameters
@@ -255,7 +255,7 @@ def analyse(params_or_geometry, reading: str = "parallelograms", layout=None) ->
     Examples
     --------
     >>> from cpm3prc import TABLE1
-    >>> res = analyse(TABLE1)
+    >>> res = platform_mobility(TABLE1)
     >>> res.dof, res.kinds, res.pure_translations
     (3, ('3 translations',), True)
     """

@@ -51,7 +51,7 @@ from . import hinges
 from .frames import BodyFrame, body_frame, hinge_box, point_box
 from .network import RIGID, Joint, Network
 
-__all__ = ["StageResult", "StageModes", "Assembly", "analyse", "modes", "state_space", "build_network",
+__all__ = ["StageResult", "StageModes", "Assembly", "analyse", "modes", "network_state_space", "build_network",
            "assemble", "solve", "hinge_stiffness", "ASSUMPTIONS", "HINGE_MODELS",
            "LINKS", "DEFAULT_LINKS", "DEFAULT_HINGE_STATE"]
 
@@ -516,7 +516,7 @@ def modes(
     return StageModes(frequencies=freqs, shapes=shapes, kinds=tuple(kinds), pzt=pzt, total_mass=moving)
 
 
-def state_space(params: CPMParameters, zeta: float | None = None, inputs: str = "pzt_displacement", *,
+def network_state_space(params: CPMParameters, zeta: float | None = None, inputs: str = "pzt_displacement", *,
                 coupling: bool = False, **options):
     """The stage as a python-control ``StateSpace`` from the network and the solid's masses.
 
