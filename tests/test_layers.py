@@ -127,6 +127,18 @@ def test_the_api_page_draws_the_same_layers():
                 assert listed[a] < listed[b], f"{a} is listed after {b}, which is a layer above it"
 
 
+def test_every_public_module_is_in_the_api_reference():
+    """Each public module (the CLI's subcommand modules too) has a ``::: cpm3prc.<module>``
+    directive on one of the docs/api pages, so its docstrings are rendered."""
+    import re
+
+    pages = "\n".join(p.read_text() for p in (PKG.parents[1] / "docs" / "api").glob("*.md"))
+    documented = set(re.findall(r"^::: cpm3prc(?:\.([\w.]+))?\s*$", pages, re.M))
+    public = sorted(m for m in MODULES if not any(p.startswith("_") for p in m.split(".")) and m != "__main__")
+    missing = [m or "cpm3prc" for m in public if m not in documented]
+    assert not missing, f"no '::: cpm3prc.<module>' directive in docs/api/*.md for {missing}"
+
+
 def test_kernels_import_nothing_of_the_package():
     assert EVERY["_kernels"] == set()
 
