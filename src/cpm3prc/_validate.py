@@ -26,6 +26,7 @@ from .errors import FormulaDomainError, ParameterError
 __all__ = [
     "as_float", "positive", "nonnegative", "finite", "in_open_interval", "in_range", "whole", "seed", "first_bad",
     "probability", "flag", "choice", "chunk_size", "backend", "shape", "params", "takes_params", "finite_result",
+    "smith_beta", "designs",
 ]
 
 F = TypeVar("F", bound=Callable)
@@ -158,6 +159,41 @@ def in_open_interval(name: str, value, low: float, high: float, unit: str, why: 
             f"allowed range is {low:g} < {name} < {high:g}{_u(unit)}"
         )
     return arr
+
+
+def smith_beta(value, high: float) -> np.ndarray:
+    """beta = t/(2r) [-] as a float array; raise :class:`FormulaDomainError` unless
+    0 < beta < ``high`` [-] everywhere (the domain of Smith's f(beta), Eqs. 22-23)."""
+    return in_open_interval("beta", value, 0.0, high, "", "Eqs. 22-23 (Smith's f(beta))")
+
+
+def designs(name: str, value, unit: str, variables: tuple[str, ...], beta_max: float) -> np.ndarray:
+    """Design vectors: ``value`` as a float array (len(variables),) or (..., len(variables)) [``unit``].
+
+    Every entry must be finite and > 0 (ParameterError naming the entry and its variable), and
+    beta = t/(2r) of the columns named ``"t"`` and ``"r"`` inside 0 < beta < ``beta_max`` [-]
+    (:class:`FormulaDomainError`, as :func:`smith_beta` raises it).  ``name`` starts with the
+    array's symbol, e.g. ``"X (designs)"``.
+    """
+    n, jt, jr = len(variables), variables.index("t"), variables.index("r")
+    raw = np.asarray(value)
+    if raw.dtype.kind not in "iuf":  # complex, bool, strings, objects: refused (quantities converted)
+        value = finite(name, value, unit, shape_last=n)
+    X = np.asarray(value, dtype=float)
+    if X.ndim >= 1 and X.shape[-1] == n:
+        # one pass for the common, valid case; the exact messages below otherwise
+        if np.all((X > 0) & (X < np.inf)) and np.all(X[..., jt] < beta_max * 2.0 * X[..., jr]):
+            return X
+    X = finite(name, X, unit, shape_last=n)
+    bad = ~(X > 0)
+    if bad.any():
+        idx = tuple(int(k) for k in np.argwhere(bad)[0])
+        raise ParameterError(
+            f"{name.split()[0]}[{', '.join(map(str, idx))}] ({variables[idx[-1]]}) = {float(X[idx])!r}{_u(unit)} "
+            f"is invalid: every variable must be > 0{_u(unit)}"
+        )
+    smith_beta(X[..., jt] / (2.0 * X[..., jr]), beta_max)
+    return X
 
 
 def in_range(name: str, value, low: float | None, high: float | None, unit: str = "", *,

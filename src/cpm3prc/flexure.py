@@ -223,7 +223,7 @@ def f_beta(beta):
     FormulaDomainError
         Outside 0 < beta < 2.3 (the range stated with Eq. 22).
     """
-    b = v.in_open_interval("beta", beta, 0.0, BETA_MAX, "", "Eqs. 22-23 (Smith's f(beta))")
+    b = v.smith_beta(beta, BETA_MAX)
     return _kernels.f_beta(b)
 
 

@@ -434,25 +434,7 @@ class Problem(FrozenModel):
 
     def _checked(self, X) -> np.ndarray:
         """X as a float array (5,) or (..., 5), finite, > 0, with beta = t/(2r) < 2.3 (else raise)."""
-        raw = np.asarray(X)
-        if raw.dtype.kind not in "iuf":  # complex, bool, strings, objects: refused by the validator
-            X = v.finite("X (designs)", X, "mm", shape_last=5)
-        X = np.asarray(X, dtype=float)
-        if X.ndim >= 1 and X.shape[-1] == len(VARIABLES):
-            # one pass for the common, valid case; the exact messages below otherwise
-            if np.all((X > 0) & (X < np.inf)) and np.all(X[..., 2] < flexure.BETA_MAX * 2.0 * X[..., 3]):
-                return X
-        X = v.finite("X (designs)", X, "mm", shape_last=5)
-        bad = ~(X > 0)
-        if bad.any():
-            idx = tuple(int(k) for k in np.argwhere(bad)[0])
-            j = idx[-1]
-            raise ParameterError(
-                f"X[{', '.join(map(str, idx))}] ({VARIABLES[j]}) = {float(X[idx])!r} mm is invalid: "
-                "every variable must be > 0 mm"
-            )
-        flexure.f_beta(X[..., 2] / (2.0 * X[..., 3]))  # raises FormulaDomainError (Eqs. 22-23)
-        return X
+        return v.designs("X (designs)", X, "mm", VARIABLES, flexure.BETA_MAX)
 
     # --- named outputs (sweep, tolerance) ------------------------------------------------------
     def outputs(self, c: dict, names) -> dict[str, np.ndarray]:
