@@ -34,6 +34,29 @@ def k_rot(E, w, t, r):
     return 2.0 * E * w * t**2.5 / (9.0 * np.pi * np.sqrt(r))
 
 
+def notch_integrals(t, r):
+    """(I1 [-], I3 [m^-2], J1 [m^2], J3 [-]): the closed-form profile integrals of a right-circular
+    notch of thinnest thickness t [m] and radius r [m], as :func:`cpm3prc.compliance.hinges.notch_integrals`."""
+    A = t + 2.0 * r
+    B = 2.0 * r
+    D = t * (t + 4.0 * r)  # A^2 - B^2, written without cancellation
+    L0 = np.pi
+    Lm1 = 4.0 / np.sqrt(D) * np.arctan(np.sqrt((t + 4.0 * r) / t))
+    Lm2 = (2.0 * B / A + A * Lm1) / D  # recurrence with n = 1
+    Lm3 = (2.0 * B / A**2 - Lm1 + 3.0 * A * Lm2) / (2.0 * D)  # n = 2
+    I1 = 0.5 * (A * Lm1 - L0)
+    I3 = 0.5 * (A * Lm3 - Lm2)
+    J1 = r**3 / B**3 * ((A**2 - 0.5 * B**2) * np.pi + 2.0 * A * B - A * D * Lm1)
+    J3 = r**3 / B**3 * (L0 - 3.0 * A * Lm1 + (3.0 * A**2 - B**2) * Lm2 - A * D * Lm3)
+    return I1, I3, J1, J3
+
+
+def k_exact(E, w, t, r):
+    """The exact (Euler-Bernoulli) working-axis stiffness E w / (12 I3) of a notch hinge [N m/rad]
+    (E [Pa]; w, t, r [m]): 1 / C_thx-Mx of :func:`cpm3prc.compliance.hinges.compliance`."""
+    return E * w / (12.0 * notch_integrals(t, r)[1])
+
+
 def stiffness_eq39(k, l, l2, a, ap):
     """Eq. 39 from the hinge stiffness k, as :func:`cpm3prc.statics.stiffness_eq39` [N/m]."""
     ap2 = ap**2

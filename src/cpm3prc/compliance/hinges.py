@@ -53,6 +53,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import _kernels
 from .. import _validate as v
 from .. import flexure
 from ..errors import FormulaDomainError, FormulaValidityWarning, ParameterError
@@ -308,18 +309,7 @@ def notch_integrals(t, r) -> NotchIntegrals:
     """
     t = v.positive("t (hinge thinnest thickness)", t, "m")
     r = v.positive("r (notch radius)", r, "m")
-    A = t + 2.0 * r
-    B = 2.0 * r
-    D = t * (t + 4.0 * r)  # A^2 - B^2, written without cancellation
-    L0 = np.pi
-    Lm1 = 4.0 / np.sqrt(D) * np.arctan(np.sqrt((t + 4.0 * r) / t))
-    Lm2 = (2.0 * B / A + A * Lm1) / D  # recurrence with n = 1
-    Lm3 = (2.0 * B / A**2 - Lm1 + 3.0 * A * Lm2) / (2.0 * D)  # n = 2
-    I1 = 0.5 * (A * Lm1 - L0)
-    I3 = 0.5 * (A * Lm3 - Lm2)
-    J1 = r**3 / B**3 * ((A**2 - 0.5 * B**2) * np.pi + 2.0 * A * B - A * D * Lm1)
-    J3 = r**3 / B**3 * (L0 - 3.0 * A * Lm1 + (3.0 * A**2 - B**2) * Lm2 - A * D * Lm3)
-    return NotchIntegrals(I1, I3, J1, J3)
+    return NotchIntegrals(*_kernels.notch_integrals(t, r))
 
 
 # --- models -------------------------------------------------------------------------

@@ -10,7 +10,7 @@ down to :func:`~cpm3prc._kernels.assemble`), :func:`~cpm3prc._kernels.repair` an
 the rows is written here.  The results agree with the numpy path to round-off
 (tests/test_fast.py, 1e-12), not bit for bit, so a seeded run may follow a different
 trajectory than with numpy.  Only ``model="paper"`` is compiled (the geometric model's
-exact hinge and masses are numpy functions of the model layer).
+masses come from the solid, :func:`cpm3prc.solid.stage_effective_mass`, which is not a kernel).
 """
 
 from __future__ import annotations

@@ -176,6 +176,7 @@ class Problem(FrozenModel):
     )
 
     _c: tuple = PrivateAttr(default=())
+    _fields: dict = PrivateAttr(default_factory=dict)
 
     def __init__(self, /, *args, **data):
         if "k_pzt" in data:
@@ -204,6 +205,7 @@ class Problem(FrozenModel):
             b.k_pzt, 1.0 if self.l2_rule == "lever" else 0.0, 1.0 if self.eq24_displacement == "output" else 0.0,
             self.eta, self.f_ctrl, self.f_max, self.n_a,
         ))
+        self._fields = {n: getattr(b, n) for n in type(b).model_fields} | dict(zip(K.CONSTANTS, self._c))
 
     # --- variants ----------------------------------------------------------------------
     def replace(self, **changes) -> "Problem":
@@ -269,20 +271,21 @@ class Problem(FrozenModel):
         """(l2 [m], hinge stiffness k [N m/rad], effective mass M [kg]) of designs (lengths in m).
 
         ``cols`` (field -> column, SI) overrides fields of ``base`` (sweeps, tolerance studies).
+        The geometric model's M is :func:`cpm3prc.solid.stage_effective_mass` (Eq. 38 completed,
+        for any A_p, no identified constant; its lever is l2 = l1 / A_p).
         """
-        c = self._cols() if cols is None else cols
+        c = self._fields if cols is None else cols
         if self.model == "paper":
             return K.paper_model(a, l1, t, r, w, c["E"], c["rho"], c["l2"], c["l3"], c["amplification"],
                                  c["leg_depth"], c["platform_ratio"], self.l2_rule == "lever")
-        ap = c["amplification"]
-        l2 = K.l2_rule(l1, ap, c["l2"], True)
-        from ..compliance import hinges
+        from types import SimpleNamespace
 
-        k = c["E"] * w / (12.0 * hinges.notch_integrals(t, r).I3)  # exact C_thx-Mx (hinges.compliance)
-        return l2, k, geometric_effective_mass(c, a, l1, l2, t, r, w)
+        from .. import solid
 
-    def _cols(self) -> dict:
-        return {n: getattr(self.base, n) for n in type(self.base).model_fields} | dict(zip(K.CONSTANTS, self._c))
+        l2 = K.l2_rule(l1, c["amplification"], c["l2"], True)
+        k = K.k_exact(c["E"], w, t, r)  # exact C_thx-Mx (compliance.hinges.compliance)
+        fields = {n: c[n] for n in ("rho", "b", "l", "l3", "amplification")}
+        return l2, k, solid.stage_effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
 
     @property
     def constants(self) -> tuple[float, ...]:
@@ -292,12 +295,10 @@ class Problem(FrozenModel):
 
     def assemble(self, a, l1, t, r, w, cols: dict | None = None):
         """:func:`cpm3prc._kernels.assemble` at designs a, l1, t, r, w [m] (unchecked arrays)
-        under this problem's model: the tuple (f, the five g, K39 [N/m], K33 [N/m], f_mech [Hz],
-        alpha_allow [rad], L_min [m], the shortest arm [m]).  ``cols`` (field -> column, SI)
-        overrides fields of ``base``."""
-        if self.model == "paper" and cols is None:
-            return K.paper_outputs(a, l1, t, r, w, self._c)
-        c = self._cols() if cols is None else cols
+        under this problem's model (:meth:`model_terms`): the tuple (f, the five g, K39 [N/m],
+        K33 [N/m], f_mech [Hz], alpha_allow [rad], L_min [m], the shortest arm [m]).  ``cols``
+        (field -> column, SI) overrides fields of ``base``."""
+        c = self._fields if cols is None else cols
         l2, k, M = self.model_terms(a, l1, t, r, w, cols)
         return K.assemble(a, l1, t, r, w, c["l"], l2, c["amplification"], c["stroke"], c["E"], c["sigma_y"],
                           k, M, c["k_pzt"], self.eta, self.f_ctrl, self.f_max, self.n_a,
@@ -486,16 +487,4 @@ def as_problem(problem) -> Problem:
         raise ParameterError(f"problem must be a cpm3prc.design.problem.Problem, not {type(problem).__name__} "
                              f"{problem!r}; e.g. Problem(model='paper')")
     return problem
-
-
-def geometric_effective_mass(c: dict, a, l1, l2, t, r, w):
-    """Effective mass M [kg] of designs (lengths in m) from the parametric geometry:
-    :func:`cpm3prc.solid.stage_effective_mass` (Eq. 38 completed, for any A_p, no identified
-    constant; its lever is l2 = l1 / A_p), the other fields from ``c`` (SI)."""
-    from types import SimpleNamespace
-
-    from .. import solid
-
-    fields = {k: c[k] for k in ("rho", "b", "l", "l3", "amplification")}
-    return solid.stage_effective_mass(SimpleNamespace(**fields, a=a, l1=l1, l2=l2, t=t, r=r, w=w))
 
