@@ -263,6 +263,18 @@ def repair(X, l1_lo, l1_hi):
     return Y
 
 
+def paper_fitness(U, lo, span, l1_lo, l1_hi, mm, c, offset):
+    """The PSO's cost of particles U (n, 5) in the unit cube of the bounds, under :func:`paper_outputs`
+    (scalars ``c``): the designs lo + U span [mm] (lo, span (5,) [mm]) repaired (:func:`repair`, l1's
+    bounds l1_lo, l1_hi [mm]), in metres (x ``mm``, a millimetre in m), scored by :func:`deb_fitness`
+    with ``offset`` [-]."""
+    a, l1, t, r, w = repair(lo + U * span, l1_lo, l1_hi).T * mm  # contiguous columns [m]
+    out = paper_outputs(a, l1, t, r, w, c)
+    G = np.empty((5, U.shape[0]))
+    G[0], G[1], G[2], G[3], G[4] = out[1], out[2], out[3], out[4], out[5]
+    return deb_fitness(out[0], G.T, offset)
+
+
 def violation(G):
     """Total violation sum(max(G, 0)) of rows G (n, m) [-]; a NaN anywhere counts as +inf."""
     return np.fmin(np.maximum(G, 0.0).sum(axis=1), np.inf)

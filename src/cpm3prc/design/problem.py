@@ -399,32 +399,28 @@ class Problem(FrozenModel):
 
     def unit_fitness(self, offset: float):
         """The PSO's cost of particles U (n, 5) in the unit cube: Deb-rule fitness
-        (:func:`cpm3prc._kernels.deb_fitness`) of the repaired designs
-        (:func:`cpm3prc._kernels.repair`) -- the lean path for small swarms: no per-call checks
+        (:func:`cpm3prc._kernels.deb_fitness`, infeasible designs from ``offset`` [-] up) of the
+        repaired designs (:func:`cpm3prc._kernels.repair`); for the paper's model one fused kernel,
+        :func:`cpm3prc._kernels.paper_fitness`.  The lean path for small swarms: no per-call checks
         (the unit cube maps into the bounds, which :meth:`check_bounds` checks once)."""
         lo, hi = self.bounds_mm
         span = hi - lo
         l1_lo, l1_hi = self.l1_bounds_mm
         self.check_bounds()
-        if self.model != "paper":
-            def cost_model(U):
-                X = K.repair(lo + U * span, l1_lo, l1_hi) * MM
-                out = self.assemble(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4])
-                return K.deb_fitness(out[0], np.stack(out[1:6], axis=1), offset)
+        if self.model == "paper":  # one fused kernel: repair, paper_outputs, deb_fitness
+            c = self._c
 
-            return cost_model
-        c = self._c
-        assemble = K.paper_outputs
-        repair, deb = K.repair, K.deb_fitness
+            def cost(U):
+                return K.paper_fitness(U, lo, span, l1_lo, l1_hi, MM, c, offset)
 
-        def cost(U):
-            a, l1, t, r, w = repair(lo + U * span, l1_lo, l1_hi).T * MM  # contiguous columns [m]
-            out = assemble(a, l1, t, r, w, c)
-            G = np.empty((5, U.shape[0]))
-            G[0], G[1], G[2], G[3], G[4] = out[1], out[2], out[3], out[4], out[5]
-            return deb(out[0], G.T, offset)
+            return cost
 
-        return cost
+        def cost_model(U):
+            X = K.repair(lo + U * span, l1_lo, l1_hi) * MM
+            out = self.assemble(X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 4])
+            return K.deb_fitness(out[0], np.stack(out[1:6], axis=1), offset)
+
+        return cost_model
 
     def check_bounds(self) -> None:
         """Raise (FormulaDomainError) unless every design inside the bounds is in the formulas'
