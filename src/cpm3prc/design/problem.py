@@ -344,6 +344,10 @@ class Problem(FrozenModel):
         runs over blocks of :data:`EVAL_BLOCK` rows, so that the temporaries stay in cache.
         """
         X = self._checked(X)
+        return self._evaluate_checked(X)
+
+    def _evaluate_checked(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`evaluate` of designs X [mm] that :meth:`_checked` has passed."""
         lead = X.shape[:-1]
         X = X.reshape(-1, len(VARIABLES))
         n = X.shape[0]
@@ -382,7 +386,7 @@ class Problem(FrozenModel):
         designs that were not repaired (Deb's rules in :func:`cpm3prc.design.optimize.fitness`).
         """
         X = self._checked(X)
-        f, g = self.evaluate(X)
+        f, g = self._evaluate_checked(X)
         eq = np.abs(X[..., 1] - X[..., 0]) / X[..., 0]
         return f, np.concatenate([g, eq[..., None], self.bound_violation(X)[..., None]], axis=-1)
 
