@@ -188,10 +188,8 @@ def designs(name: str, value, unit: str, variables: tuple[str, ...], beta_max: f
     bad = ~(X > 0)
     if bad.any():
         idx = tuple(int(k) for k in np.argwhere(bad)[0])
-        raise ParameterError(
-            f"{name.split()[0]}[{', '.join(map(str, idx))}] ({variables[idx[-1]]}) = {float(X[idx])!r}{_u(unit)} "
-            f"is invalid: every variable must be > 0{_u(unit)}"
-        )
+        entry = f"{name.split()[0]}[{', '.join(map(str, idx))}] ({variables[idx[-1]]})"  # e.g. X[3, 2] (t)
+        raise ParameterError(f"{entry} = {float(X[idx])!r}{_u(unit)} is invalid: every variable must be > 0{_u(unit)}")
     smith_beta(X[..., jt] / (2.0 * X[..., jr]), beta_max)
     return X
 
