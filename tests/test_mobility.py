@@ -72,7 +72,7 @@ def test_compliance_network_has_three_soft_translations_and_three_stiff_rotation
 
 
 def test_bad_input():
-    with pytest.raises(ParameterError, match="reading = 'rrr' is not known"):
+    with pytest.raises(ParameterError, match="reading = 'rrr' is invalid: allowed values are 'parallelograms', 'prpr'"):
         mobility.platform_mobility(TABLE1, "rrr")
     with pytest.raises(ParameterError, match="needs a CPMParameters or a StageGeometry"):
         mobility.platform_mobility({"a": 1})
@@ -99,7 +99,7 @@ def test_negative_control_a_trapezoid_is_not_a_p_joint():
 def test_bad_limb_and_layout():
     g = build(TABLE1)
     for limb in (5, -1, 1.5, True):
-        with pytest.raises(ParameterError, match="limb = .* is invalid: allowed values are 0, 1, 2"):
+        with pytest.raises(ParameterError, match=r"limb = .* is invalid: .*allowed range (is )?0 \.\. 2"):
             mobility.limb_twists(g, limb)
     with pytest.raises(ParameterError, match="already has its layout"):
         from cpm3prc.solid import Layout

@@ -50,7 +50,7 @@ def test_actuation_force_linear_and_batched(rng):
 
 
 def test_actuation_force_bad_input():
-    with pytest.raises(ParameterError, match="stiffness model 'fea' is not known"):
+    with pytest.raises(ParameterError, match=r"stiffness \(stiffness model\) = 'fea' is invalid: allowed values are 'eq33', 'eq39'; 'eq33' is Eq. 33"):
         statics.actuation_force(TABLE1, [0, 1, 0], [0, 0, 0], stiffness="fea")
     with pytest.raises(ParameterError, match="not finite"):
         statics.actuation_force(TABLE1, [0, np.nan, 0], [0, 0, 0])

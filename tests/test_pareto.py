@@ -46,13 +46,18 @@ def test_frozen_save_load_and_pandas(result, tmp_path):
     assert "g_freq_low" in df and f"{len(result)} designs" in repr(result)
 
 
-def test_plot_front_marks_table2(result):
-    import matplotlib
+def test_pareto_front_marks_table2(result):
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    ax = pareto.plot_front(result, optima={"Eq. 45 optimum": result.end_points()["error"]})
+    from cpm3prc import plot
+
+    fig = plot.pareto_front(result, optima={"Eq. 45 optimum": result.end_points()["error"]})
+    assert isinstance(fig, Figure) and len(fig.axes) == 1
+    ax = fig.axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any("Table 2" in s for s in labels) and any("Eq. 45 optimum" in s for s in labels)
+    F, G = result.evaluate(result.X[:3])  # the marks' evaluation: the front's own designs give its F, G
+    assert np.allclose(F, result.F[:3], rtol=1e-12, atol=0) and np.allclose(G, result.G[:3], rtol=1e-12, atol=1e-15)
 
 
 def test_three_objectives_and_bad_input():

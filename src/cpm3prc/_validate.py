@@ -247,12 +247,13 @@ def probability(name: str, value) -> float:
     return float(arr)
 
 
-def choice(name: str, value, options: Iterable[str]) -> str:
-    """``value`` if it is one of ``options``; the message lists them."""
+def choice(name: str, value, options: Iterable[str], hint: str = "") -> str:
+    """``value`` if it is one of ``options``; the message lists them (then ``hint``, if given,
+    after a semicolon: what each option means)."""
     options = tuple(options)
     if not isinstance(value, str) or value not in options:
         raise ParameterError(f"{name} = {value!r} is invalid: allowed values are "
-                             + ", ".join(repr(o) for o in options))
+                             + ", ".join(repr(o) for o in options) + (f"; {hint}" if hint else ""))
     return value
 
 

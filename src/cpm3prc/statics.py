@@ -96,12 +96,9 @@ def limb_stiffness(params: CPMParameters) -> LimbStiffness:
     )
 
 
-def _check_model(model: str) -> None:
-    if model not in STIFFNESS_MODELS:
-        raise ParameterError(
-            f"stiffness model {model!r} is not known: use 'eq33' (Eq. 33 as printed, "
-            "used by the paper in Eq. 35) or 'eq39' (energy-consistent, Eq. 39)"
-        )
+def _check_model(model: str, name: str) -> None:
+    v.choice(f"{name} (stiffness model)", model, STIFFNESS_MODELS,
+             hint="'eq33' is Eq. 33 as printed, used by the paper in Eq. 35; 'eq39' is energy-consistent, Eq. 39")
 
 
 @v.takes_params
@@ -123,7 +120,7 @@ def actuation_stiffness(params: CPMParameters, model: StiffnessModel = "eq39") -
     >>> round(actuation_stiffness(TABLE1) / 1e3, 1), round(actuation_stiffness(TABLE1, "eq33") / 1e3, 2)
     (113.5, 56.77)
     """
-    _check_model(model)
+    _check_model(model, "model")
     p = params
     if model == "eq33":
         return float(stiffness_eq33(p.E, p.w, p.t, p.r, p.l, p.l1, p.a, p.amplification))
@@ -163,7 +160,7 @@ def actuation_force(
     >>> actuation_force(TABLE1, [0, 8.1, 0], [0, 0.2e-3, 0]).round(2)
     array([ 0.  , 27.55,  0.  ])
     """
-    _check_model(stiffness)
+    _check_model(stiffness, "stiffness")
     F = v.finite("F (external force)", F, "N", shape_last=3)
     q = v.finite("q (PZT displacement)", q, "m", shape_last=3)
     try:

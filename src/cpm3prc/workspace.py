@@ -20,7 +20,6 @@ import numpy as np
 from . import _kernels
 from . import _validate as v
 from . import flexure
-from .errors import ParameterError
 from .kinematics import _others_sq, _outside_stroke
 from .paper import SAFETY_FACTOR
 from .params import CPMParameters
@@ -57,11 +56,8 @@ def output_resolution(params: CPMParameters) -> float:
 
 
 def _displacement(params: CPMParameters, displacement: str) -> float:
-    if displacement not in ("stroke", "output"):
-        raise ParameterError(
-            f"displacement = {displacement!r} is not known: use 'stroke' (Q, as the paper "
-            "substitutes into Eq. 24) or 'output' (A_p Q, what the arms turn through)"
-        )
+    v.choice("displacement", displacement, ("stroke", "output"),
+             hint="'stroke' is Q, as the paper substitutes into Eq. 24; 'output' is A_p Q, what the arms turn through")
     return _kernels.eq24_displacement(params.stroke, params.amplification, displacement == "output")
 
 

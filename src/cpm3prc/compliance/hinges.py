@@ -316,12 +316,7 @@ def notch_integrals(t, r) -> NotchIntegrals:
 
 
 def _model(name: str) -> HingeModel:
-    try:
-        return MODELS[name]
-    except (KeyError, TypeError):
-        raise ParameterError(
-            f"hinge model {name!r} is unknown: allowed values are {', '.join(map(repr, MODELS))}"
-        ) from None
+    return MODELS[v.choice("hinge model", name, MODELS)]
 
 
 def _simplified(E, nu, t, r, w) -> dict[str, np.ndarray]:
@@ -450,8 +445,7 @@ def compliance(name: str, E, nu, t, r, w, *, at: str = "end") -> dict[str, np.nd
     10.314
     """
     model = _model(name)
-    if at not in ("end", "centre"):
-        raise ParameterError(f"at = {at!r} is invalid: allowed values are 'end', 'centre'")
+    v.choice("at", at, ("end", "centre"))
     E, nu, t, r, w = check_hinge(E, nu, t, r, w)
     if model.name == "paros_weisbord_simplified":
         return _simplified(E, nu, t, r, w)

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _validate as v
 from .._rigid import ROTATION, TRANSLATION
 from ..errors import ParameterError
 from ..params import CPMParameters
@@ -141,9 +142,7 @@ def _geometry_of(params_or_geometry, layout=None):
 
 
 def _check_limb(limb) -> int:
-    if isinstance(limb, bool) or not isinstance(limb, (int, np.integer)) or limb not in (0, 1, 2):
-        raise ParameterError(f"limb = {limb!r} is invalid: allowed values are 0, 1, 2")
-    return int(limb)
+    return v.whole("limb", limb, 0, 2)
 
 
 def parallelogram_twists(geom, limb: int, legs: tuple[str, str]) -> np.ndarray:
@@ -171,8 +170,7 @@ def limb_twists(geom, limb: int, reading: str = "parallelograms", *, actuated_fr
     Returns ``{"joints": {name: twist basis}, "twists": basis (6 x k),
     "wrenches": constraint-wrench basis (6 x (6 - k))}``.
     """
-    if reading not in READINGS:
-        raise ParameterError(f"reading = {reading!r} is not known: use one of {', '.join(READINGS)}")
+    v.choice("reading", reading, READINGS)
     limb = _check_limb(limb)
     joints: dict[str, np.ndarray] = {}
     lever = parallelogram_twists(geom, limb, ("arm_outer", "arm_inner"))

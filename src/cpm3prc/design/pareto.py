@@ -37,11 +37,12 @@ import numpy as np
 from .. import _validate as v
 from .._io import write_json_atomic
 from ..errors import ParameterError
+from ..flexure import BETA_MAX
 from ..params import CPMParameters
 from .problem import INEQUALITIES, VARIABLES, Problem, as_problem
 from ..units import MM
 
-__all__ = ["ParetoResult", "front", "single_objective_optima", "plot_front", "OBJECTIVES", "SCHEMA_VERSION"]
+__all__ = ["ParetoResult", "front", "single_objective_optima", "OBJECTIVES", "SCHEMA_VERSION"]
 
 #: Objectives :func:`front` knows: name -> (unit, sense).
 OBJECTIVES = {"error": ("1", "min"), "frequency": ("Hz", "max"), "workspace": ("m", "max")}
@@ -108,6 +109,26 @@ class ParetoResult:
             k = int(np.argmin(col) if OBJECTIVES[name][1] == "min" else np.argmax(col))
             out[name] = self.X[k].copy()
         return out
+
+    def evaluate(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """The front's objectives and inequalities at other designs, under the front's problem.
+
+        Parameters
+        ----------
+        X : array_like
+            designs [mm], shape (5,) or (n, 5) in the order a, l1, t, r, w (l1 = a is not
+            imposed: each design is evaluated as given).
+
+        Returns
+        -------
+        F : ndarray (n, k)
+            the objectives ``objectives`` in natural units (error [-], frequency [Hz],
+            workspace [m]).
+        G : ndarray (n, 5)
+            the inequalities (<= 0 where satisfied).
+        """
+        X = v.designs("X (designs)", X, "mm", VARIABLES, BETA_MAX)
+        return _objective_values(self.problem, np.atleast_2d(X), self.objectives)
 
     def design(self, k: int) -> CPMParameters:
         """Row ``k`` of the front as a full design."""
@@ -303,43 +324,3 @@ def single_objective_optima(problem: Problem | None = None, objectives=("error",
         out[name] = best
     return out
 
-
-def plot_front(result: ParetoResult, ax=None, *, optima: dict | None = None, mark_table2: bool = True):
-    """Figure of the front: error (Eq. 45) against the first natural frequency.
-
-    Marks Table 2 (evaluated under the front's problem) and any ``optima``
-    (label -> design [mm], e.g. ``{"geometric optimum": result.x}``).  Imports
-    matplotlib lazily; returns the Axes.
-    """
-    import matplotlib
-
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(7, 5))
-    del matplotlib
-    if not {"error", "frequency"} <= set(result.objectives):
-        raise ParameterError(f"plot_front needs the objectives 'error' and 'frequency', not {result.objectives!r}")
-    err, freq = result.column("error"), result.column("frequency")
-    ax.plot(freq, err, "o", ms=3.5, color="tab:blue", label=f"NSGA-II front ({len(result)} designs)")
-    marks = {}
-    if mark_table2:
-        from .._kernels import VALIDITY_LIMIT
-        from ..paper import TABLE2_OPTIMUM
-
-        t2 = np.array([TABLE2_OPTIMUM[n] for n in VARIABLES])
-        t2[3] = t2[2] / (2.0 * VALIDITY_LIMIT)  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)
-        marks["Table 2 (r = 2.5 t)"] = t2
-    marks.update(optima or {})
-    styles = iter([("*", "gold", 16), ("D", "tab:red", 8), ("s", "tab:green", 8), ("^", "tab:purple", 8)])
-    for label, x in marks.items():
-        F, G = _objective_values(result.problem, np.asarray(x, dtype=float)[None, :], ("error", "frequency"))
-        m, c, s = next(styles)
-        feas = "" if np.all(G <= 1e-9) else " (infeasible here)"
-        ax.plot(F[0, 1], F[0, 0], m, color=c, ms=s, mec="k", label=f"{label}{feas}")
-    ax.set_xlabel("first natural frequency $f_{mech}$ (Eq. 44) [Hz]")
-    ax.set_ylabel("error terms of Eq. 45 [-]")
-    ax.set_title(f"Accuracy vs frequency, model={result.problem.model!r}", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    return ax

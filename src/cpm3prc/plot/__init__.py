@@ -4,7 +4,8 @@ r"""Figures computed from the library's models, one module per subject.
   and 17) and :func:`paper_vs_model` (the ``cpm3prc reproduce`` rows against the paper);
 * :mod:`cpm3prc.plot.design` -- the design tool's: :func:`design_space` (Section 7),
   :func:`convergence` (Fig. 15), :func:`swarm_spread`, :func:`tolerance_study` and
-  :func:`margins` (the design report's constraint margins);
+  :func:`margins` (the design report's constraint margins) and :func:`pareto_front` (an
+  NSGA-II front of accuracy against frequency);
 * :mod:`cpm3prc.plot.solid` -- the solid's drawing: :func:`geometry`;
 * :mod:`cpm3prc.plot.fe` -- the 3D finite-element model's: :func:`fe_mode_shapes`.
 
@@ -32,7 +33,7 @@ from typing import TYPE_CHECKING, Sequence
 from .. import _validate
 from ..errors import ParameterError
 from ..paper import FEA_PARASITIC_TABLE2
-from .design import convergence, design_space, margins, swarm_spread, tolerance_study
+from .design import convergence, design_space, margins, pareto_front, swarm_spread, tolerance_study
 from .fe import fe_mode_shapes
 from .paper import paper_vs_model, parasitic_motion
 from .solid import geometry
@@ -49,6 +50,7 @@ __all__ = [
     "swarm_spread",
     "tolerance_study",
     "margins",
+    "pareto_front",
     "geometry",
     "fe_mode_shapes",
     "write_figures",

@@ -7,7 +7,9 @@ a tolerance study.
 * :func:`swarm_spread` -- the final designs of several PSO runs against Table 2;
 * :func:`tolerance_study` -- constraint-violation probabilities and local sensitivities of
   a Monte-Carlo tolerance study (:func:`cpm3prc.design.tolerance.study`);
-* :func:`margins` -- each constraint's margin, designs side by side (the design report's).
+* :func:`margins` -- each constraint's margin, designs side by side (the design report's);
+* :func:`pareto_front` -- an NSGA-II front of Eq. 45's error against the first natural
+  frequency (:func:`cpm3prc.design.pareto.front`), with Table 2 and other designs marked.
 
 Design variables are in mm, as the design problem takes them.
 """
@@ -28,9 +30,10 @@ from ._common import new_figure
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
+    from ..design.pareto import ParetoResult
     from ..design.results import OptimizationResult
 
-__all__ = ["design_space", "convergence", "swarm_spread", "tolerance_study", "margins"]
+__all__ = ["design_space", "convergence", "swarm_spread", "tolerance_study", "margins", "pareto_front"]
 
 #: Constraints drawn as boundary lines by :func:`design_space` (l1 = a holds on its slice),
 #: labelled with their LaTeX from the one constraint table.
@@ -353,4 +356,66 @@ def margins(designs: Mapping[str, Mapping[str, float]]) -> "Figure":
     ax.set_title("Section 7 constraints", fontsize=10)
     ax.grid(alpha=0.3, axis="x")
     fig.legend(fontsize=8, loc="outside lower center", ncols=min(3, len(designs)), frameon=False)
+    return fig
+
+
+# --- the Pareto front (design.pareto) ----------------------------------------------------------
+
+
+def pareto_front(front: "ParetoResult", *, optima: Mapping[str, Sequence[float]] | None = None,
+                 mark_table2: bool = True) -> "Figure":
+    """An NSGA-II front: the error terms of Eq. 45 against the first natural frequency.
+
+    Each marked design is evaluated under the front's problem (``front.evaluate``) and
+    labelled "(infeasible here)" where it violates a constraint of that problem.
+
+    Parameters
+    ----------
+    front : ParetoResult
+        a front of :func:`cpm3prc.design.pareto.front` with the objectives ``"error"`` and
+        ``"frequency"``.
+    optima : Mapping[str, Sequence[float]] | None
+        further designs to mark: label -> design [mm] (a, l1, t, r, w), e.g.
+        ``{"geometric optimum": result.x}``; at most three.
+    mark_table2 : bool
+        mark Table 2, with r on Eq. 20's limit r = 2.5 t (the printed 2.97 mm rounds it).
+
+    Raises
+    ------
+    ParameterError
+        For a front without the objectives ``"error"`` and ``"frequency"``, or more than three
+        ``optima``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from ..flexure import VALIDITY_LIMIT
+
+    if not {"error", "frequency"} <= set(front.objectives):
+        raise ParameterError(f"pareto_front needs the objectives 'error' and 'frequency', not {front.objectives!r}")
+    marks = {}
+    if mark_table2:
+        t2 = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
+        t2[3] = t2[2] / (2.0 * VALIDITY_LIMIT)  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)
+        marks["Table 2 (r = 2.5 t)"] = t2
+    marks.update(optima or {})
+    styles = [("*", "gold", 16), ("D", "tab:red", 8), ("s", "tab:green", 8), ("^", "tab:purple", 8)]
+    if len(marks) > len(styles):
+        raise ParameterError(f"optima has {len(optima or {})} designs: pareto_front marks at most "
+                             f"{len(styles) - int(mark_table2)} besides Table 2")
+    je, jf = front.objectives.index("error"), front.objectives.index("frequency")
+    fig = new_figure(figsize=(7, 5))
+    ax = fig.subplots()
+    ax.plot(front.column("frequency"), front.column("error"), "o", ms=3.5, color="tab:blue",
+            label=f"NSGA-II front ({len(front)} designs)")
+    for (label, x), (m, c, s) in zip(marks.items(), styles):
+        F, G = front.evaluate(np.asarray(x, dtype=float)[None, :])
+        feas = "" if np.all(G <= 1e-9) else " (infeasible here)"
+        ax.plot(F[0, jf], F[0, je], m, color=c, ms=s, mec="k", label=f"{label}{feas}")
+    ax.set_xlabel("first natural frequency $f_{mech}$ (Eq. 44) [Hz]")
+    ax.set_ylabel("error terms of Eq. 45 [-]")
+    ax.set_title(f"Accuracy vs frequency, model={front.problem.model!r}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
     return fig

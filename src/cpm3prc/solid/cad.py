@@ -28,6 +28,7 @@ from typing import Any, Iterator, Literal
 
 import numpy as np
 
+from .. import _validate as v
 from .._io import probe_writable, publish, temp_beside
 from ..errors import CPMValueError, GeometryError
 
@@ -129,8 +130,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
     GeometryError
         The solids do not fuse into one (the geometry is not one connected part).
     """
-    if solids not in ("fused", "fragmented"):
-        raise CPMValueError(f"solids = {solids!r} is invalid: allowed values are 'fused', 'fragmented'")
+    v.choice("solids", solids, ("fused", "fragmented"))
     target = _check_file(path, "STEP")
     from .occ import build_occ, gmsh_session
 
