@@ -12,7 +12,8 @@ import pytest
 
 import cpm3prc
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(cpm3prc.__path__, "cpm3prc.") if m.name != "cpm3prc.__main__")
+#: Every module of the package, its sub-packages' too (solid, compliance, fem, design, plot, cli).
+MODULES = sorted(m.name for m in pkgutil.walk_packages(cpm3prc.__path__, "cpm3prc.") if m.name != "cpm3prc.__main__")
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 
@@ -24,9 +25,12 @@ def test_docstring_examples(name):
 
 
 def test_the_formula_modules_have_examples():
-    """The paper-number examples in the formula docstrings are really collected."""
+    """The paper-number examples in the formula docstrings, and those of the design tool's
+    packages, are really collected (the sub-packages' were missed once, after issue 17's move)."""
     attempted = {
         name: doctest.testmod(importlib.import_module(name), optionflags=FLAGS, report=False).attempted
-        for name in ("cpm3prc.flexure", "cpm3prc.statics", "cpm3prc.kinematics", "cpm3prc.dynamics")
+        for name in ("cpm3prc.flexure", "cpm3prc.statics", "cpm3prc.kinematics", "cpm3prc.dynamics",
+                     "cpm3prc.compliance.hinges", "cpm3prc.compliance.stage", "cpm3prc.design.sweep",
+                     "cpm3prc.design.tolerance", "cpm3prc.solid.construction")
     }
     assert all(n > 0 for n in attempted.values()), attempted

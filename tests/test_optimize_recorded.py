@@ -1,6 +1,6 @@
 """The PSO reproduces runs recorded before its three loops became one engine, bit for bit.
 
-tests/data/pso_runs.json was written by this file's recorder on main at d8b73ba (the three
+tests/data/pso_runs.json was written by this file's recorder on main at d8b73ba, committed in 5011582 (the three
 loops: pyswarms' operators, the lean single-swarm loop and the lockstep multi-swarm driver)::
 
     python tests/test_optimize_recorded.py   # rewrites tests/data/pso_runs.json

@@ -12,7 +12,7 @@ Everything is SI and broadcasts over leading axes; nothing here loops over desig
 The functions are plain arithmetic on scalars or arrays, so that numba can compile
 the very same code (:mod:`cpm3prc.design._fast`): numpy calls them with columns of designs,
 the compiled path with one design's scalars.  This module imports nothing of the
-package (tests/test_imports.py checks it).  Not public: import the public functions instead.
+package (tests/test_layers.py checks it).  Not public: import the public functions instead.
 """
 
 from __future__ import annotations

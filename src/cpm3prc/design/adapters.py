@@ -189,7 +189,7 @@ class PyswarmsObjective:
     Clerc's constriction (w = 0.729, c1 = c2 = 1.49445), 40 particles and 1500 iterations, five
     seeds end within 0.4 % of the optimum cost (tests/test_adapters.py runs seed 0)::
 
-        obj = problem.pyswarms_objective()
+        obj = adapters.pyswarms_objective(problem)
         pso = GlobalBestPSO(40, obj.dimensions, options={"c1": 1.49445, "c2": 1.49445, "w": 0.729},
                             bounds=obj.bounds)
         cost, pos = pso.optimize(obj, 1500)

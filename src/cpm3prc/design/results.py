@@ -18,7 +18,7 @@ import numpy as np
 from .. import _validate as v
 from .._io import write_json_atomic
 from ..params import CPMParameters
-from .problem import CONSTRAINTS, VARIABLES, Problem
+from .problem import INEQUALITIES, VARIABLES, Problem
 
 __all__ = ["OptimizationResult", "RunList", "StopReason"]
 
@@ -70,7 +70,7 @@ class OptimizationResult:
             "cost": _num(self.cost),
             "feasible": bool(self.feasible),
             "max_violation": _num(self.max_violation),
-            "g": {n: _num(v) for n, v in zip(CONSTRAINTS, self.g)},
+            "g": {n: _num(v) for n, v in zip(INEQUALITIES, self.g)},
             "active": list(self.active),
             "stop_reason": self.stop_reason,
             "n_iter": int(self.n_iter),
@@ -88,7 +88,7 @@ class OptimizationResult:
         row = {"seed": self.seed, "method": self.method, **dict(zip(VARIABLES, self.x)), "cost": self.cost,
                "feasible": self.feasible, "max_violation": self.max_violation, "stop_reason": self.stop_reason,
                "n_iter": self.n_iter, "active": ", ".join(self.active)}
-        row.update({f"g_{n}": v for n, v in zip(CONSTRAINTS, self.g)})
+        row.update({f"g_{n}": v for n, v in zip(INEQUALITIES, self.g)})
         return row
 
     def __repr__(self) -> str:
@@ -135,7 +135,7 @@ class OptimizationResult:
         return cls(
             x=tuple(float(data[n]) for n in VARIABLES),
             cost=float(data["cost"]),
-            g=tuple(float(data["g"][n]) for n in CONSTRAINTS),
+            g=tuple(float(data["g"][n]) for n in INEQUALITIES),
             feasible=bool(data["feasible"]),
             max_violation=float(data["max_violation"]),
             active=tuple(data["active"]),
@@ -156,7 +156,7 @@ class OptimizationResult:
 
 
 class RunList(list):
-    """A list of :class:`OptimizationResult` (what :func:`optimize_many` returns), with
+    """A list of :class:`OptimizationResult` (what :func:`~cpm3prc.design.optimize.optimize_many` returns), with
     :meth:`to_pandas` and :meth:`best`."""
 
     def to_pandas(self):

@@ -36,13 +36,13 @@ name               unit    meaning
 ``stress_margin``  1       stress_ratio - 1: >= 0 where Eq. 24 holds
 ``sigma_need``     Pa      peak hinge stress at alpha_need, Eq. 22
 ``objective``      1       cost of Eq. 45 (as Problem.evaluate)
-``g_<name>``       1       each constraint of :data:`~cpm3prc.design.problem.CONSTRAINTS` (feasible where <= 0)
+``g_<name>``       1       each constraint of :data:`~cpm3prc.design.problem.INEQUALITIES` (feasible where <= 0)
 =================  ======  ==========================================================
 
 Examples
 --------
 >>> import numpy as np
->>> from cpm3prc import sweep
+>>> from cpm3prc.design import sweep
 >>> res = sweep.grid({"t": np.array([1.0, 1.19]) * 1e-3, "w": np.array([10.0, 12.0]) * 1e-3},
 ...                  outputs=("f_mech", "g_freq_low"))
 >>> res.shape, res.dims
@@ -64,16 +64,16 @@ from .. import _kernels, _validate
 from .._io import write_atomic
 from ..errors import ParameterError
 from ..params import CPMParameters
-from .problem import CONSTRAINTS, Problem, as_problem
+from .problem import INEQUALITIES, Problem, as_problem
 
 __all__ = ["OUTPUTS", "DEFAULT_OUTPUTS", "SweepResult", "grid", "sample"]
 
 #: Every output name with its SI unit.
-OUTPUTS: dict[str, str] = {**_kernels.OUTPUT_UNITS, **{f"g_{n}": "1" for n in CONSTRAINTS}}
+OUTPUTS: dict[str, str] = {**_kernels.OUTPUT_UNITS, **{f"g_{n}": "1" for n in INEQUALITIES}}
 #: Outputs computed when none are named.
 DEFAULT_OUTPUTS: tuple[str, ...] = (
     "K_eq39", "K_eq33", "f_mech", "e1", "e2", "e3", "stress_margin", "objective",
-    *(f"g_{n}" for n in CONSTRAINTS),
+    *(f"g_{n}" for n in INEQUALITIES),
 )
 
 

@@ -41,7 +41,7 @@ result).  Memory: O(chunk_size), about 0.3 kB per sample of a block.
 
 Examples
 --------
->>> from cpm3prc import tolerance
+>>> from cpm3prc.design import tolerance
 >>> res = tolerance.study(tolerances={"t": tolerance.plus_minus(0.01e-3)}, samples=20_000, seed=0)
 >>> res.n_invalid, round(res.p_violation["freq_low"], 1)
 (0, 0.5)
@@ -64,7 +64,7 @@ from .._text import text_table
 from ..errors import ParameterError
 from ..params import CPMParameters
 from ..units import TO_DISPLAY
-from .problem import CONSTRAINTS, Problem, as_problem
+from .problem import INEQUALITIES, Problem, as_problem
 from .sweep import OUTPUTS
 
 __all__ = [
@@ -305,7 +305,7 @@ class ToleranceResult:
             body.append([k, unit, *(f"{x * factor:.6g}" for x in values)])
         lines += text_table(head, body, align="right")
         lines += ["", "constraint     g(nominal)    P(g > 0)"]
-        for n in CONSTRAINTS:
+        for n in INEQUALITIES:
             lines.append(f"{n:<14} {self.nominal_g[n]:>+11.4g}   {self.p_violation[n]:.6f}")
         lines.append(f"{'any':<14} {'':>11}   {self.p_any_violation:.6f}")
         if self.sensitivities:
@@ -452,7 +452,7 @@ def study(
             interrupted, hist = True, None  # pass-1 statistics are complete; percentiles are not
 
     nominal = _chunks.evaluate_rows(problem, {**design.model_dump(), "a": np.array([design.a])},
-                                    (*outputs, *(f"g_{c}" for c in CONSTRAINTS)))[0]
+                                    (*outputs, *(f"g_{c}" for c in INEQUALITIES)))[0]
     stats = {}
     for j, o in enumerate(outputs):
         if n_valid:
@@ -479,9 +479,9 @@ def study(
         invalid_reasons={r: int(c) for r, c in zip(_chunks.INVALID_REASONS, merged["invalid"])},
         stats=stats,
         units={o: OUTPUTS[o] for o in outputs},
-        p_violation={c: float(merged["viol"][k] / denom) for k, c in enumerate(CONSTRAINTS)},
+        p_violation={c: float(merged["viol"][k] / denom) for k, c in enumerate(INEQUALITIES)},
         p_any_violation=float(merged["viol"][-1] / denom),
-        nominal_g={c: float(nominal[f"g_{c}"][0]) for c in CONSTRAINTS},
+        nominal_g={c: float(nominal[f"g_{c}"][0]) for c in INEQUALITIES},
         sensitivities=sensitivities(design, sens_fields, problem=problem),
         interrupted=interrupted,
     )
@@ -594,7 +594,7 @@ class _Plan:
 def _pass1(plan: _Plan, start: int, stop: int) -> dict:
     """Block statistics: count, mean, M2, min, max per output; violation counts; invalid counts."""
     cols = plan.columns(start, stop)
-    gnames = tuple(f"g_{c}" for c in CONSTRAINTS)
+    gnames = tuple(f"g_{c}" for c in INEQUALITIES)
     out, ok, masks = _chunks.evaluate_rows(plan.problem, cols, plan.outputs + gnames, with_reasons=True)
     m = int(ok.sum())
     k = len(plan.outputs)
@@ -607,7 +607,7 @@ def _pass1(plan: _Plan, start: int, stop: int) -> dict:
                    viol=np.append(G.sum(axis=1), np.count_nonzero(G.any(axis=0))))
     else:
         res.update(mean=np.zeros(k), m2=np.zeros(k), min=np.full(k, np.inf), max=np.full(k, -np.inf),
-                   viol=np.zeros(len(CONSTRAINTS) + 1, dtype=np.int64))
+                   viol=np.zeros(len(INEQUALITIES) + 1, dtype=np.int64))
     return res
 
 
@@ -615,7 +615,7 @@ def _merge(parts: list, outputs) -> dict:
     """Combine block statistics in block order (Chan, Golub & LeVeque's pairwise update)."""
     n, mean, m2 = 0, np.zeros(len(outputs)), np.zeros(len(outputs))
     lo, hi = np.full(len(outputs), np.inf), np.full(len(outputs), -np.inf)
-    viol = np.zeros(len(CONSTRAINTS) + 1, dtype=np.int64)
+    viol = np.zeros(len(INEQUALITIES) + 1, dtype=np.int64)
     invalid = np.zeros(len(_chunks.INVALID_REASONS), dtype=np.int64)
     for p in parts:
         invalid += p["invalid"]
@@ -635,7 +635,7 @@ def _merge(parts: list, outputs) -> dict:
 def _pass2(plan: _Plan, start: int, stop: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Block histograms (n_outputs, HIST_BINS) of the outputs between lo and hi."""
     cols = plan.columns(start, stop)
-    gnames = tuple(f"g_{c}" for c in CONSTRAINTS)  # the same rows valid as in pass 1
+    gnames = tuple(f"g_{c}" for c in INEQUALITIES)  # the same rows valid as in pass 1
     out, ok = _chunks.evaluate_rows(plan.problem, cols, plan.outputs + gnames)
     m = int(ok.sum())
     H = np.zeros((len(plan.outputs), HIST_BINS), dtype=np.int64)

@@ -157,7 +157,7 @@ class Stage3DResult:
         """Read a result written by :meth:`save` (ParameterError for any other file)."""
         from .._io import read_json_result
 
-        return read_json_result(path, "an Stage3DResult written by save()", cls.from_dict)
+        return read_json_result(path, "a Stage3DResult written by save()", cls.from_dict)
 
     def to_pandas(self):
         """One row per limb (stiffness, amplification, parasitic motion at full stroke,
