@@ -8,11 +8,12 @@ import pytest
 from cpm3prc import ParameterError
 from cpm3prc.cli import main
 from cpm3prc.design.optimize import PSOSettings, fitness, optimize, solve_slsqp
-from cpm3prc.design.problem import CONSTRAINTS, INFEASIBLE_OFFSET, PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from cpm3prc.design.problem import INEQUALITIES, INFEASIBLE_OFFSET, VARIABLES, Problem
+from cpm3prc.paper import FIG15_COST, TABLE2_OPTIMUM
 from cpm3prc.design.results import OptimizationResult
 from cpm3prc.reproduce import COST_RTOL, OPTIMUM_RTOL, OPTIMUM_W_ATOL, protocol_runs
 
-TABLE2_X = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
+TABLE2_X = np.array([TABLE2_OPTIMUM[n] for n in VARIABLES])
 
 
 # --- the problem ----------------------------------------------------------------------------
@@ -21,9 +22,9 @@ TABLE2_X = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
 def test_cost_at_table2_matches_fig15():
     """Eq. 45 with e_i in um and t, r, w in mm at Table 2 (the reading's check: 0.06154 with l = 103 mm)."""
     f, g = Problem().evaluate(TABLE2_X[None, :])
-    assert f.shape == (1,) and g.shape == (1, len(CONSTRAINTS))
+    assert f.shape == (1,) and g.shape == (1, len(INEQUALITIES))
     assert f[0] == pytest.approx(0.06154, abs=0.000005)
-    assert f[0] == pytest.approx(PUBLISHED_COST, rel=COST_RTOL)
+    assert f[0] == pytest.approx(FIG15_COST, rel=COST_RTOL)
 
 
 def test_evaluate_is_batched_and_agrees_with_rows(rng):
@@ -82,7 +83,7 @@ def test_every_run_is_feasible_with_l1_exactly_a_and_fig15_cost(runs):
     assert len(runs) == 10
     for r in runs:
         assert r.feasible and r.x[0] == r.x[1], r
-        assert r.cost == pytest.approx(PUBLISHED_COST, rel=COST_RTOL), r
+        assert r.cost == pytest.approx(FIG15_COST, rel=COST_RTOL), r
         assert _within(r.x)["w"], r
         assert {"freq_low", "l1_equals_a", "w_min"} <= set(r.active), r
         assert r.stop_reason in ("tolerance", "stall", "max_iter")
@@ -379,7 +380,7 @@ def test_evaluate_contract_single_design_and_h():
     p = Problem()
     x = np.array([120.0, 121.0, 1.19, 2.975, 10.0])
     f, g = p.evaluate(x)
-    assert f.shape == () and g.shape == (len(CONSTRAINTS),)
+    assert f.shape == () and g.shape == (len(INEQUALITIES),)
     out = p.evaluate_all(np.stack([x, x]))
     assert out["F"].shape == (2,) and out["G"].shape == (2, 5) and out["H"].tolist() == [[1.0], [1.0]]
     np.testing.assert_array_equal(p.xl, [60, 60, 0.3, 2, 10])
@@ -410,13 +411,13 @@ def test_cli_choices_are_the_libraries():
     from cpm3prc.cli import optimize as cli_optimize
     from cpm3prc.cli import pareto as cli_pareto
     from cpm3prc.design.optimize import BACKENDS
-    from cpm3prc.design.problem import MODELS
+    from cpm3prc.design.problem import PROBLEM_MODELS
 
     for module, name in ((cli_optimize, "optimize"), (cli_pareto, "pareto")):
         p = argparse.ArgumentParser()
         module.configure_parser(p.add_subparsers(dest="command"))
         sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction)).choices[name]
         actions = {a.dest: a for a in sub._actions}
-        assert tuple(actions["model"].choices) == MODELS and actions["model"].default == "paper"
+        assert tuple(actions["model"].choices) == PROBLEM_MODELS and actions["model"].default == "paper"
         if name == "optimize":
             assert tuple(actions["backend"].choices) == BACKENDS and actions["backend"].default == "numpy"

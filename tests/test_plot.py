@@ -13,7 +13,8 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from cpm3prc import TABLE1, TABLE2, paper, parasitic, plot, reproduce  # noqa: E402
 from cpm3prc.design.optimize import PSOSettings, optimize  # noqa: E402
-from cpm3prc.design.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, Problem  # noqa: E402
+from cpm3prc.design.problem import Problem  # noqa: E402
+from cpm3prc.paper import FIG15_COST, TABLE2_OPTIMUM  # noqa: E402
 
 UNIT = re.compile(r"\[[^\]]+\]|\([^)]+\)")
 
@@ -107,7 +108,7 @@ def test_design_space_marks_table2_and_feasible_region():
     assert any("2 f_{ctrl}" in s for s in labels)  # the active frequency bound is drawn
     star = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
     assert len(star) == 1
-    assert (star[0].get_xdata()[0], star[0].get_ydata()[0]) == (PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["t"])
+    assert (star[0].get_xdata()[0], star[0].get_ydata()[0]) == (TABLE2_OPTIMUM["a"], TABLE2_OPTIMUM["t"])
     cbar = [a for a in fig.axes if a.get_label() == "<colorbar>"]
     assert cbar and "cost" in cbar[0].get_ylabel()
 
@@ -126,7 +127,7 @@ def test_convergence(runs):
         (ax,) = check_figure(fig)
         lines = ax.get_lines()
         assert len(lines) == len(runs) + 1  # one per run and the Fig. 15 reference
-        assert lines[-1].get_ydata()[0] == PUBLISHED_COST
+        assert lines[-1].get_ydata()[0] == FIG15_COST
         h = np.asarray(runs[0].history)
         np.testing.assert_array_equal(lines[0].get_ydata()[h < 1e3], h[h < 1e3])
         assert ax.get_yscale() == ("log" if logy else "linear")

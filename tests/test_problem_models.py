@@ -6,7 +6,7 @@ import pytest
 from cpm3prc import ParameterError, TABLE2, dynamics
 from cpm3prc import solid
 from cpm3prc.compliance import hinges
-from cpm3prc.design.problem import MODELS, Problem
+from cpm3prc.design.problem import PROBLEM_MODELS, Problem
 
 X = np.array([[120.0, 120.0, 1.19, 2.975, 10.0], [90.0, 90.0, 0.8, 2.5, 12.0], [140.0, 140.0, 1.5, 4.0, 14.0]])
 
@@ -24,7 +24,7 @@ def test_paper_model_frequency_is_the_dynamics_for_any_lever_ratio(ap):
 
 def test_geometric_model_uses_the_geometry_and_exact_hinges():
     p = Problem(model="geometric")
-    assert p.l2_rule == "lever" and MODELS == ("paper", "geometric")
+    assert p.l2_rule == "lever" and PROBLEM_MODELS == ("paper", "geometric")
     f_mech = p.frequency(X)
     for x, fm in zip(X, f_mech):
         d = p.design(x)
@@ -71,7 +71,7 @@ def test_one_constraint_table_names_the_kernels_columns_and_every_label():
     from cpm3prc import _kernels
     from cpm3prc.design import problem
 
-    assert problem.INEQUALITIES == _kernels.INEQUALITIES == problem.CONSTRAINTS
+    assert problem.INEQUALITIES == _kernels.INEQUALITIES
     names = [c.name for c in problem.CONSTRAINT_TABLE]
     assert names == [*problem.INEQUALITIES, "l1_equals_a", "bounds"] and len(set(names)) == len(names)
     assert sorted({c.number for c in problem.CONSTRAINT_TABLE}) == [1, 2, 3, 4, 5, 6]  # (1)-(6) of Sec. 7

@@ -6,7 +6,7 @@ import pytest
 from cpm3prc import ParameterError, TABLE2, dynamics, flexure, parasitic, statics
 from cpm3prc.design import sweep
 from cpm3prc.design.optimize import PSOSettings, optimize, optimize_many
-from cpm3prc.design.problem import CONSTRAINTS, Problem
+from cpm3prc.design.problem import INEQUALITIES, Problem
 
 
 def _random_designs(rng, n):
@@ -43,7 +43,7 @@ def test_outputs_agree_with_the_public_formula_functions(rng):
         np.testing.assert_allclose(res[name], want, rtol=1e-14, atol=0, err_msg=name)
     f, g = Problem().evaluate(X * 1e3)
     np.testing.assert_allclose(res["objective"], f, rtol=1e-13)
-    for j, c in enumerate(CONSTRAINTS):
+    for j, c in enumerate(INEQUALITIES):
         np.testing.assert_allclose(res[f"g_{c}"], g[:, j], rtol=1e-12, atol=1e-15, err_msg=c)
 
 
@@ -56,7 +56,7 @@ def test_evaluate_matches_the_formula_functions(rng):
     fmech = problem.frequency(X)
     np.testing.assert_array_equal(g[:, 1], 1.0 - problem.eta * fmech / (2.0 * problem.f_ctrl))
     f3, g3 = problem.evaluate(X[:60].reshape(3, 4, 5, 5))
-    assert f3.shape == (3, 4, 5) and g3.shape == (3, 4, 5, len(CONSTRAINTS))
+    assert f3.shape == (3, 4, 5) and g3.shape == (3, 4, 5, len(INEQUALITIES))
     np.testing.assert_array_equal(f3.ravel(), f[:60])
 
 

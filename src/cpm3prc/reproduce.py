@@ -31,7 +31,8 @@ from . import paper as _paper
 from ._text import text_table
 from .presets import TABLE1, TABLE2, TABLE2_LEVER
 from .units import from_si
-from .design.problem import PUBLISHED_COST, PUBLISHED_OPTIMUM, VARIABLES, Problem
+from .design.problem import VARIABLES, Problem
+from .paper import FIG15_COST, TABLE2_OPTIMUM
 
 __all__ = ["Row", "rows", "to_json", "format_table"]
 
@@ -210,7 +211,7 @@ def _optimisation() -> list[Row]:
     out = []
     for j, name in enumerate(VARIABLES):
         printed = P(f"table2_{name}")
-        tol = OPTIMUM_W_ATOL if name == "w" else OPTIMUM_RTOL[name] * PUBLISHED_OPTIMUM[name]
+        tol = OPTIMUM_W_ATOL if name == "w" else OPTIMUM_RTOL[name] * TABLE2_OPTIMUM[name]
         out.append(_row(
             f"table2_{name}", f"Optimised {name} (best of {len(results)} PSO runs)", "Table 2",
             printed, best.x[j], "mm", "analytic",
@@ -221,7 +222,7 @@ def _optimisation() -> list[Row]:
     out.append(_row(
         "fig15_cost", "Final global-best cost (Eq. 45)", "Fig. 15", P("fig15_cost"), best.cost, "-",
         "analytic", f"all {len(results)} runs: {min(costs):.6f} to {max(costs):.6f}; active at the best: "
-        + ", ".join(best.active), tolerance=COST_RTOL * PUBLISHED_COST,
+        + ", ".join(best.active), tolerance=COST_RTOL * FIG15_COST,
     ))
     return out
 

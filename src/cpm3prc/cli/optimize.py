@@ -8,7 +8,7 @@ import time
 
 from . import _common as C
 
-__all__ = ["configure_parser", "run", "estimate"]
+__all__ = ["configure_parser", "run", "estimate_runtime"]
 
 
 def configure_parser(subparsers) -> argparse.ArgumentParser:
@@ -63,7 +63,7 @@ def _problem(items, model: str = "paper"):
         raise C.UsageError(f"--set: {exc}; valid fields: {valid}", "set") from None
 
 
-def estimate(problem, backend: str) -> tuple[int, float]:
+def estimate_runtime(problem, backend: str) -> tuple[int, float]:
     """(iteration limit, upper estimate of seconds per run): one timed evaluation of a swarm."""
     import numpy as np
 
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         from ..design.optimize import optimize  # imports pyswarms: Ctrl-C here is handled too
 
-        max_iter, per_run = estimate(problem, args.backend)
+        max_iter, per_run = estimate_runtime(problem, args.backend)
         if args.runs > 1 or per_run > 10:
             C.announce(args, f"{args.runs} PSO run(s) of at most {max_iter} iterations each; "
                              f"at most ~{C.human_seconds(per_run * args.runs)} (most runs stop earlier)")

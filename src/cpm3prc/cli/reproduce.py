@@ -49,10 +49,10 @@ def run(args: argparse.Namespace) -> int:
             require_fe(gmsh=True)
         except ImportError as exc:
             raise C.UsageError(f'--fe3d needs the [fe] extra: pip install "cpm3prc[fe]" ({exc})', "fe3d") from None
-    from .optimize import estimate
+    from .optimize import estimate_runtime
     from ..design.problem import Problem
 
-    _, per_run = estimate(Problem(), "numpy")
+    _, per_run = estimate_runtime(Problem(), "numpy")
     C.announce(args, f"running the paper's protocol ({reproduce.PROTOCOL_RUNS} PSO runs, at most "
                      f"~{C.human_seconds(per_run * reproduce.PROTOCOL_RUNS)}) and {len(reproduce.BUILDERS)} "
                      "groups of rows ...")

@@ -33,7 +33,8 @@ from scipy.optimize import brentq
 from .. import dynamics
 from ..errors import ConvergenceError
 from ..params import CPMParameters
-from .problem import PUBLISHED_OPTIMUM, Problem, as_problem
+from ..paper import TABLE2_OPTIMUM
+from .problem import Problem, as_problem
 
 __all__ = ["MassModelIdentification", "identify_mass_model", "TABLE1_FREQUENCY", "table2_on_active_set"]
 
@@ -55,8 +56,8 @@ class MassModelIdentification:
 
 def table2_on_active_set() -> np.ndarray:
     """Table 2 with r = 2.5 t (t/2r = 0.2 exactly) [mm]: [a, l1, t, r, w]."""
-    t = PUBLISHED_OPTIMUM["t"]
-    return np.array([PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["l1"], t, t / (2 * 0.2), PUBLISHED_OPTIMUM["w"]])
+    t = TABLE2_OPTIMUM["t"]
+    return np.array([TABLE2_OPTIMUM["a"], TABLE2_OPTIMUM["l1"], t, t / (2 * 0.2), TABLE2_OPTIMUM["w"]])
 
 
 def _platform_ratio(design: CPMParameters, mass: float) -> float:

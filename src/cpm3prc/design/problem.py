@@ -24,7 +24,7 @@ a plain statement and its LaTeX); the names of G, the report's labels and the fi
 legends are read from it.
 
 The outputs are assembled once, by :func:`cpm3prc._kernels.assemble`; a *model*
-supplies l2, the hinge stiffness and the effective mass (:data:`MODELS`).
+supplies l2, the hinge stiffness and the effective mass (:data:`PROBLEM_MODELS`).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from .. import _validate as v
 from .. import dynamics, flexure, statics
 from .._frozen import FrozenModel
 from ..errors import ParameterError
-from ..paper import FIG15_COST, SAFETY_FACTOR, TABLE2_OPTIMUM
+from ..paper import SAFETY_FACTOR
 from ..params import CPMParameters
 from ..presets import TABLE2
 from ..units import DISPLAY_UNITS, MM, TO_DISPLAY
@@ -51,14 +51,11 @@ __all__ = [
     "VARIABLES",
     "INEQUALITIES",
     "EQUALITIES",
-    "CONSTRAINTS",
     "Constraint",
     "CONSTRAINT_TABLE",
     "CONSTRAINT_LABELS",
     "INFEASIBLE_OFFSET",
-    "MODELS",
-    "PUBLISHED_OPTIMUM",
-    "PUBLISHED_COST",
+    "PROBLEM_MODELS",
 ]
 
 #: Names of the design variables, in the column order of X.
@@ -102,14 +99,8 @@ EQUALITIES = ("l1_minus_a",)
 #: inequalities (the columns of G), the equality (H) and the bounds (the report's labels).
 CONSTRAINT_LABELS: dict[str, str] = {c.name: c.text for c in CONSTRAINT_TABLE}
 #: The columns of g returned by :meth:`Problem.evaluate`: the inequalities (kept under its old
-#: name; it no longer holds the equality l1 = a nor the bounds, which are given separately).
-CONSTRAINTS = INEQUALITIES
 #: The models of the problem (see :class:`Problem`).
-MODELS = ("paper", "geometric")
-#: Table 2, the paper's optimum [mm] (:data:`cpm3prc.paper.TABLE2_OPTIMUM`).
-PUBLISHED_OPTIMUM = TABLE2_OPTIMUM
-#: The final global-best cost of Fig. 15 (:data:`cpm3prc.paper.FIG15_COST`).
-PUBLISHED_COST = FIG15_COST
+PROBLEM_MODELS = ("paper", "geometric")
 #: Fitness offset of infeasible designs in Deb's rules (the PSO's and the adapters' costs,
 #: :func:`cpm3prc._kernels.deb_fitness`).  Eq. 45 is below 2 everywhere inside the bounds
 #: (each term is at most ~0.2 there: tests/test_optimize.py samples it), so 1e3 puts every
@@ -155,7 +146,7 @@ class Problem(FrozenModel):
     """
 
     base: CPMParameters = Field(description="non-optimised parameters, material and actuator (default: TABLE2)")
-    model: str = Field("paper", description="model of l2, hinge stiffness and mass: " + " | ".join(MODELS))
+    model: str = Field("paper", description="model of l2, hinge stiffness and mass: " + " | ".join(PROBLEM_MODELS))
     eta: float = _f("compensation factor on the analytic stiffness and frequency", "1", 0.85, gt=0, le=1)
     f_ctrl: float = _f("control frequency f_ctrl", "Hz", 18.0, gt=0)
     f_max: float = _f("maximum sampling rate f_max of the controller", "Hz", 1000.0, gt=0)
@@ -184,7 +175,7 @@ class Problem(FrozenModel):
                 f"k_pzt = {data['k_pzt']!r} N/m is not a field of Problem: the actuator lives in the "
                 "design, e.g. Problem(base=TABLE2.replace(k_pzt=...)) (one home for each field)"
             )
-        if v.choice("model", data.get("model", "paper"), MODELS) == "geometric":
+        if v.choice("model", data.get("model", "paper"), PROBLEM_MODELS) == "geometric":
             if data.get("l2_rule", "lever") != "lever":
                 raise ParameterError(
                     f"l2_rule = {data['l2_rule']!r} with model='geometric': the geometric model "
