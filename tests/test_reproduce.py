@@ -128,9 +128,11 @@ def test_validation_page_lists_every_row(table):
 
 #: Relative tolerance of docs/validation.md's six printed digits against a computed value.
 PAGE_REL = 1e-5
-#: Relative tolerance of a recorded reproduce row against today's: the same rows on another
-#: machine differ by ~1e-6 (BLAS builds; see PAGE_REL); the PSO rows follow a swarm whose
-#: trajectory amplifies the last bits, so they are held to their own match tolerance instead.
+#: Relative tolerance of a recorded reproduce row against today's: the network's frequencies
+#: move by ~1e-6 between BLAS builds (see PAGE_REL) and by up to 2e-6 from the order of its
+#: unknowns (issue 17 put them in [u; theta]: the same equations, solved in another order);
+#: the PSO rows follow a swarm whose trajectory amplifies the last bits, so they are held to
+#: their own match tolerance instead.
 RECORDED_REL = 1e-5
 
 
