@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
-from ..design.problem import (CONSTRAINT_LABELS, CONSTRAINT_TABLE, CONSTRAINTS, PUBLISHED_COST, PUBLISHED_OPTIMUM,
-                              VARIABLES, Problem)
+from ..design.problem import CONSTRAINT_LABELS, CONSTRAINT_TABLE, INEQUALITIES, VARIABLES, Problem
 from ..errors import ParameterError
+from ..paper import FIG15_COST, TABLE2_OPTIMUM
 from ..units import from_si
 from ._common import new_figure
 
@@ -94,10 +94,10 @@ def design_space(
         warnings.simplefilter("ignore")
         f, g = problem.evaluate(X)
     f = f.reshape(A.shape)
-    g = g.reshape(*A.shape, len(CONSTRAINTS))
+    g = g.reshape(*A.shape, len(INEQUALITIES))
     # The inequalities G of the problem, and the bounds as one normalised column (<= 0
     # inside); l1 = a holds on the slice by construction.
-    columns = {name: g[..., j] for j, name in enumerate(CONSTRAINTS)}
+    columns = {name: g[..., j] for j, name in enumerate(INEQUALITIES)}
     columns["bounds"] = problem.bound_violation(X).reshape(A.shape)
     feasible = np.all(np.stack(list(columns.values()), axis=-1) <= FEASIBILITY_TOL, axis=-1)
 
@@ -139,9 +139,9 @@ def design_space(
         ax.plot(A[k], T[k], "D", color="tab:blue", ms=8, mec="k")
         handles.append(Line2D([], [], marker="D", color="tab:blue", mec="k", ls="",
                               label=f"grid optimum of the slice, f = {f[k]:.5f}"))
-    ax.plot(PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["t"], "*", color="gold", ms=18, mec="k")
+    ax.plot(TABLE2_OPTIMUM["a"], TABLE2_OPTIMUM["t"], "*", color="gold", ms=18, mec="k")
     handles.append(Line2D([], [], marker="*", color="gold", mec="k", ms=14, ls="",
-                          label=f"Table 2 (a = {PUBLISHED_OPTIMUM['a']:.0f}, t = {PUBLISHED_OPTIMUM['t']} mm)"))
+                          label=f"Table 2 (a = {TABLE2_OPTIMUM['a']:.0f}, t = {TABLE2_OPTIMUM['t']} mm)"))
     # Below the map, outside the axes: inside, it covered the contour labels.
     fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncols=2, frameon=False)
     ax.set_xlabel("limb distance $a = l_1$ [mm]")
@@ -189,7 +189,7 @@ def convergence(results: Sequence["OptimizationResult"], *, logx: bool = True,
         h = np.where(h < INFEASIBLE_OFFSET, h, np.nan)
         ax.plot(np.arange(1, h.size + 1), h, lw=1.3,
                 label=f"seed {res.seed}: {res.n_iter} epochs, f = {res.cost:.6f}")
-    ax.axhline(PUBLISHED_COST, color="k", ls="--", lw=1.2, label=f"Fig. 15 final cost {PUBLISHED_COST}")
+    ax.axhline(FIG15_COST, color="k", ls="--", lw=1.2, label=f"Fig. 15 final cost {FIG15_COST}")
     if logx:
         ax.set_xscale("log")
     if logy:
@@ -225,15 +225,15 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
     ia, it, ir, iw = (VARIABLES.index(k) for k in ("a", "t", "r", "w"))
     fig = new_figure(figsize=(10.5, 4.4))
     ax1, ax2 = fig.subplots(1, 2)
-    vmin, vmax = min(cost.min(), PUBLISHED_COST), max(cost.max(), PUBLISHED_COST)
+    vmin, vmax = min(cost.min(), FIG15_COST), max(cost.max(), FIG15_COST)
     if vmax <= vmin:
         vmax = vmin * (1 + 1e-6)
     kw = dict(c=cost, cmap="viridis", vmin=vmin, vmax=vmax, s=45, edgecolors="k", zorder=3)
     sc = ax1.scatter(X[:, ia], X[:, it], label=f"final designs of {len(results)} PSO runs", **kw)
     ax2.scatter(X[:, it], X[:, ir], label=f"final designs of {len(results)} PSO runs", **kw)
     star = dict(marker="*", color="gold", ms=18, mec="k", ls="", zorder=4)
-    ax1.plot(PUBLISHED_OPTIMUM["a"], PUBLISHED_OPTIMUM["t"], label="Table 2", **star)
-    ax2.plot(PUBLISHED_OPTIMUM["t"], PUBLISHED_OPTIMUM["r"], label="Table 2", **star)
+    ax1.plot(TABLE2_OPTIMUM["a"], TABLE2_OPTIMUM["t"], label="Table 2", **star)
+    ax2.plot(TABLE2_OPTIMUM["t"], TABLE2_OPTIMUM["r"], label="Table 2", **star)
     tt = np.array(ax2.get_xlim())
     ax2.plot(tt, 2.5 * tt, "k--", lw=1, label="r = 2.5 t (Eq. 20 limit)")
     ax2.set_xlim(*tt)
@@ -243,7 +243,7 @@ def swarm_spread(results: Sequence["OptimizationResult"]) -> "Figure":
     ax2.set_ylabel("notch radius $r$ [mm]")
     w_lo, w_hi = f"{X[:, iw].min():.3f}", f"{X[:, iw].max():.3f}"
     w_text = (f"w = {w_lo} mm in every run" if w_lo == w_hi else f"w = {w_lo} to {w_hi} mm over the runs")
-    w_text += f" (Table 2: {PUBLISHED_OPTIMUM['w']:.2f} mm)"
+    w_text += f" (Table 2: {TABLE2_OPTIMUM['w']:.2f} mm)"
     ax1.set_title("Final designs vs Table 2\n" + w_text, fontsize=10)
     ax2.set_title("Notch radius vs thickness", fontsize=10)
     for ax in (ax1, ax2):
@@ -288,9 +288,9 @@ def tolerance_study(result, outputs: Sequence[str] = ("f_mech", "K_eq39", "objec
         )
     fig = new_figure(figsize=(11.0, 4.2))
     ax1, ax2 = fig.subplots(1, 2, width_ratios=(1.0, 1.3))
-    names = list(CONSTRAINTS) + ["any"]
-    p = [100 * result.p_violation[c] for c in CONSTRAINTS] + [100 * result.p_any_violation]
-    nominal = ["violated" if result.nominal_g[c] > 0 else "satisfied" for c in CONSTRAINTS] + [""]
+    names = list(INEQUALITIES) + ["any"]
+    p = [100 * result.p_violation[c] for c in INEQUALITIES] + [100 * result.p_any_violation]
+    nominal = ["violated" if result.nominal_g[c] > 0 else "satisfied" for c in INEQUALITIES] + [""]
     colors = ["tab:red" if n == "violated" else "tab:blue" for n in nominal[:-1]] + ["tab:gray"]
     y = np.arange(len(names))[::-1]
     ax1.barh(y, p, color=colors)
@@ -396,7 +396,7 @@ def pareto_front(front: "ParetoResult", *, optima: Mapping[str, Sequence[float]]
         raise ParameterError(f"pareto_front needs the objectives 'error' and 'frequency', not {front.objectives!r}")
     marks = {}
     if mark_table2:
-        t2 = np.array([PUBLISHED_OPTIMUM[n] for n in VARIABLES])
+        t2 = np.array([TABLE2_OPTIMUM[n] for n in VARIABLES])
         t2[3] = t2[2] / (2.0 * VALIDITY_LIMIT)  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)
         marks["Table 2 (r = 2.5 t)"] = t2
     marks.update(optima or {})
