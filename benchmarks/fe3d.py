@@ -42,7 +42,7 @@ def hinge(levels):
     for name, P in _designs().items():
         E, nu, t, r, w = P.E, P.nu, P.t, P.r, P.w
         eb = hinges.compliance_matrix("exact_euler_bernoulli", E, nu, t, r, w, at="centre")
-        two_d = {pl: hinge2d.solve_hinge2d(E, nu, t, r, w, plane=pl, level=4) for pl in hinge2d.PLANES}
+        two_d = {pl: hinge2d.solve_hinge2d(E, nu, t, r, w, plane=pl, level=4) for pl in hinges.PLANE_STATES}
         for L in levels:
             res = hinge3d.solve_hinge3d(E, nu, t, r, w, level=L)
             row = {"design": name, "w_over_t": w / t, "level": L, "ny": res.ny, "n_dofs": res.n_dofs,
@@ -142,6 +142,7 @@ def _spread(k):
 
 
 def consistency_one(name, level):
+    from cpm3prc.compliance import hinges
     from cpm3prc.fem import checks, stage3d
     from cpm3prc.plot import fe_mode_shapes
 
@@ -164,7 +165,7 @@ def consistency_one(name, level):
         print(row, flush=True)
     else:
         row = {"name": name, **{f"{hs}": stage3d.compare_network(P, level, hinge_state=hs, fe=res)
-                               for hs in ("plane_stress", "plane_strain")},
+                               for hs in hinges.PLANE_STATES},
                "n_dofs": res.n_dofs, "wall_seconds": res.wall_seconds, "frequencies_Hz": res.frequencies.tolist()}
         row["reduced_fe3d_hinges"] = reduced_row
         print(name, {k: (v["stiffness_gap"], v["amplification_gap"]) for k, v in row.items()

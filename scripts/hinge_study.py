@@ -44,7 +44,7 @@ def quad_errors():
 def convergence():
     print("## FE mesh convergence (paper hinges)\n")
     for label, p in HINGES.items():
-        for plane in hinge2d.PLANES:
+        for plane in hinges.PLANE_STATES:
             res = hinge2d.convergence_study(**p, plane=plane, levels=LEVELS)
             print(f"### {label}, plane {plane.removeprefix('plane_')}\n")
             print("| level | ny | dofs | k_rot [N m/rad] | k_axial [N/um] | sigma_bend/rad [GPa/rad] | sigma_vm/rad [GPa/rad] |")

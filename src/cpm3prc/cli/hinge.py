@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
             continue
         models[name] = cast("dict[str, float | None]", vals)
     if args.fe:
-        for plane in hinge2d.PLANES:  # "plane_stress", "plane_strain": the entries fe_plane_stress ...
+        for plane in hinges.PLANE_STATES:  # "plane_stress", "plane_strain": the entries fe_plane_stress ...
             res = hinge2d.solve_hinge2d(**si, plane=plane, level=args.fe_level)
             models[f"fe_{plane}"] = {
                 "k_rot": res.k_rot,

@@ -25,6 +25,7 @@ import warnings
 
 import numpy as np
 
+from ..compliance.hinges import PLANE_STATES
 from . import _common as C
 
 __all__ = ["configure_parser", "run"]
@@ -45,7 +46,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
                    help="hinge compliance, a model of the hinge catalogue (cpm3prc hinge): the full 6x6 exact "
                    "Euler-Bernoulli (default) or the simplified Paros-Weisbord's Eq. 27 alone, every other "
                    "direction rigid (the PRB hinge)")
-    p.add_argument("--hinge-state", choices=("plane_strain", "plane_stress"), default=None,
+    p.add_argument("--hinge-state", choices=PLANE_STATES, default=None,
                    help="E/(1 - nu^2) or E in the hinges (default: plane strain for the exact hinges, the 3D "
                    "FE's evidence; plane stress for paros_weisbord_simplified, Eq. 27 as printed)")
     p.add_argument("--links", choices=("frames", "lever_beams", "rigid"), default="frames",  # stage.LINKS (a test)

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple, get_args
 
 import numpy as np
 
@@ -73,6 +73,8 @@ __all__ = [
     "compliance_matrix",
     "stiffness_summary",
     "check_hinge",
+    "PlaneState",
+    "PLANE_STATES",
 ]
 
 #: Displacement and load components of the 6x6 matrix, in order.
@@ -91,6 +93,12 @@ ENTRIES: dict[str, tuple[int, int, str]] = {
     "uy_Mx": (1, 3, "m/(N m)"),
     "ux_My": (0, 4, "m/(N m)"),
 }
+
+#: A hinge's material state in the plane of its notch: plane stress (modulus E, the paper's formulas)
+#: or plane strain (E / (1 - nu^2), a wide hinge bending as a plate).  The one home of these
+#: names: the stage's network (``hinge_state=``), the 2D FE hinge (``plane=``) and the CLI take them.
+PlaneState = Literal["plane_stress", "plane_strain"]
+PLANE_STATES: tuple[str, ...] = get_args(PlaneState)
 
 #: Timoshenko shear coefficient of a rectangular section, 5/6 (Cowper 1966 gives
 #: 10(1+nu)/(12+11nu) = 0.85 for nu = 0.3; 5/6 is the energy value used by Lobontiu).

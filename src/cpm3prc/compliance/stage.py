@@ -59,7 +59,6 @@ __all__ = ["StageResult", "StageModes", "Assembly", "analyse", "modes", "network
 #: A model with the full 6x6 compliance is inverted; one that defines only some entries is a
 #: pseudo-rigid-body hinge: its working-axis compliance alone, every other direction rigid.
 HINGE_MODELS = tuple(hinges.MODELS)
-HingeState = Literal["plane_stress", "plane_strain"]
 #: Default material state of the exact hinges: plane strain, E / (1 - nu^2).  The evidence is the
 #: 3D solid FE of one notch hinge (cpm3prc.fem.hinge3d, docs/fe3d.md): for Table 1's hinge (w/t = 32) it
 #: gives k_rot ~ 11.09 N m/rad against 11.25 (plane strain) and 9.94 (plane stress); for Table 2's
@@ -89,7 +88,7 @@ ASSUMPTIONS = {
 
 def _modulus(params: CPMParameters, state: str) -> float:
     """Young's modulus [Pa] for plane stress, or E/(1 - nu^2) for a wide hinge (plane strain)."""
-    v.choice("hinge_state", state, ("plane_stress", "plane_strain"))
+    v.choice("hinge_state", state, hinges.PLANE_STATES)
     return params.E if state == "plane_stress" else params.E / (1.0 - params.nu**2)
 
 
@@ -284,7 +283,7 @@ def build_network(
     params: CPMParameters,
     hinge_model: str = "exact_euler_bernoulli",
     *,
-    hinge_state: HingeState | None = None,
+    hinge_state: hinges.PlaneState | None = None,
     links: Links = DEFAULT_LINKS,
     free_pzt: int | None = None,
     layout=None,
@@ -340,7 +339,7 @@ def analyse(
     params: CPMParameters,
     hinge_model: str = "exact_euler_bernoulli",
     *,
-    hinge_state: HingeState | None = None,
+    hinge_state: hinges.PlaneState | None = None,
     links: Links = DEFAULT_LINKS,
     layout=None,
     geometry=None,
@@ -472,7 +471,7 @@ def modes(
     n_modes: int = 6,
     *,
     hinge_model: str = "exact_euler_bernoulli",
-    hinge_state: HingeState | None = None,
+    hinge_state: hinges.PlaneState | None = None,
     links: Links = DEFAULT_LINKS,
     pzt: str = "free",
     layout=None,

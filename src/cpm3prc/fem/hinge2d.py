@@ -21,8 +21,8 @@ for a monolithic part whose links are as compliant as the hinge).
   solved honestly (no fitting), ``k_rot = 1/C_psi-psi`` [N m/rad] under a pure moment
   (the end free to translate) and ``k_axial = 1/C_Uz-Uz`` [N/m];
 * quadratic triangles (``ElementTriP2``), linear elasticity, plane stress or plane
-  strain (``plane="plane_stress"`` or ``"plane_strain"``, the spelling of
-  :mod:`cpm3prc.compliance.stage`), 2D stiffness multiplied by ``w``;
+  strain (``plane="plane_stress"`` or ``"plane_strain"``: the names of
+  :data:`cpm3prc.compliance.hinges.PLANE_STATES`), 2D stiffness multiplied by ``w``;
 * the peak stress per unit rotation [Pa/rad] is read at the element vertices (the P2
   gradient is linear in each element), over the hinge elements, under the pure moment:
   the bending stress :math:`|\sigma_{zz}|` and the von Mises stress (plane strain
@@ -45,12 +45,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
-from ..compliance.hinges import check_hinge
+from ..compliance.hinges import PLANE_STATES, check_hinge
 from ..errors import ParameterError
 from .mesh import hinge_section
 from .resources import require_fe, require_memory
 
-__all__ = ["Hinge2DResult", "solve_hinge2d", "convergence_study", "PLANES", "estimate_size", "estimate_seconds",
+__all__ = ["Hinge2DResult", "solve_hinge2d", "convergence_study", "estimate_size", "estimate_seconds",
            "check_memory", "MAX_LEVEL"]
 
 #: Largest refinement level accepted: ny = base_ny * 2**level elements across the neck.
@@ -63,9 +63,6 @@ BYTES_PER_DOF_LOG2 = 450
 #: Solve time is about SECONDS_PER_DOF_1_5 * n**1.5 (measured on one core: 9.9 s at level 5,
 #: 81 s at level 6 of the Table 2 hinge); only an estimate, stated before a long solve.
 SECONDS_PER_DOF_1_5 = 2.7e-7
-
-#: The two 2D idealisations (the spelling of :data:`cpm3prc.compliance.stage.HingeState`).
-PLANES = ("plane_stress", "plane_strain")
 
 
 @dataclass(frozen=True)
@@ -185,7 +182,7 @@ def solve_hinge2d(E, nu, t, r, w, *, plane="plane_stress", level=2, base_ny=2,
     from scipy.sparse.linalg import splu
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-    v.choice("plane", plane, PLANES)
+    v.choice("plane", plane, PLANE_STATES)
     E, nu, t, r, w = (float(x) for x in check_hinge(E, nu, t, r, w))
     _check_level(level, base_ny)
     block_length = 0.5 * r if block_length is None else float(v.positive("block_length", block_length, "m"))

@@ -39,7 +39,7 @@ from .resources import require_fe, require_memory
 from .solvers import SOLVERS
 
 if TYPE_CHECKING:
-    from ..compliance.stage import HingeState
+    from ..compliance.hinges import PlaneState
 
 __all__ = ["Stage3DResult", "solve_stage3d", "check_many", "compare_network", "reduced", "STAGE_STEPS"]
 
@@ -404,7 +404,7 @@ def check_many(designs: Sequence[Any], client=None, level: int = STAGE_DEFAULT_L
     return client.gather(futures)
 
 
-def compare_network(params, level: int | None = None, *, hinge_state: HingeState | None = None,
+def compare_network(params, level: int | None = None, *, hinge_state: PlaneState | None = None,
                     fe: Stage3DResult | None = None) -> dict[str, Any]:
     """Network (:func:`cpm3prc.compliance.stage.analyse`) against the 3D FE on the same geometry.
 
