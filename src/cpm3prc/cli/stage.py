@@ -23,9 +23,8 @@ import argparse
 import sys
 import warnings
 
-import numpy as np
-
 from ..compliance.hinges import PLANE_STATES
+from ..units import TO_DISPLAY
 from . import _common as C
 
 __all__ = ["configure_parser", "run"]
@@ -91,15 +90,15 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         C.emit_json(out)
         return C.EXIT_OK
-    k = res.actuation_stiffness * 1e-3
+    k = res.actuation_stiffness * TO_DISPLAY["N/mm"]
+    um, nm, deg = TO_DISPLAY["um"], TO_DISPLAY["nm"], TO_DISPLAY["deg"]
     print(f"{label}: compliance network of the whole stage ({args.hinge_model}, {res.hinge_state}, {args.links})")
     print(f"  actuation stiffness   {', '.join(f'{x:.2f}' for x in k)} N/mm (PZT 1, 2, 3)")
     print(f"  amplification         {', '.join(f'{x:.4f}' for x in res.amplification)}")
-    print(f"  workspace edge        {out['workspace_edge_m'] * 1e6:.2f} um; resolution "
-          f"{out['resolution_m'] * 1e9:.3f} nm")
-    deg = 180.0 / np.pi
+    print(f"  workspace edge        {out['workspace_edge_m'] * um:.2f} um; resolution "
+          f"{out['resolution_m'] * nm:.3f} nm")
     print("  parasitic, PZT 2 at full stroke: "
-          f"u_x {par['u_x'] * 1e6:+.3f} um, u_z {par['u_z'] * 1e6:+.3f} um, theta_x {par['theta_x'] * deg:+.5f} deg, "
+          f"u_x {par['u_x'] * um:+.3f} um, u_z {par['u_z'] * um:+.3f} um, theta_x {par['theta_x'] * deg:+.5f} deg, "
           f"theta_y {par['theta_y'] * deg:+.5f} deg, theta_z {par['theta_z'] * deg:+.5f} deg")
     print(f"  modes                 {', '.join(f'{f:.2f}' for f in modes.frequencies)} Hz "
           f"({', '.join(modes.kinds)})")

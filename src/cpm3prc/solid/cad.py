@@ -31,11 +31,13 @@ import numpy as np
 from .. import _validate as v
 from .._io import probe_writable, publish, temp_beside
 from ..errors import CPMValueError, GeometryError
+from ..units import MM, TO_DISPLAY
 
 __all__ = ["export_step", "export_dxf", "profile_outline", "Loop", "read_step_volume", "dxf_area"]
 
 #: Coordinates closer than this are the same point when outlines are traced [m].
 _SNAP = 1e-9
+_MM = TO_DISPLAY["mm"]  # the files' and messages' unit: m -> mm
 
 
 # --------------------------------------------------------------------------------------
@@ -137,7 +139,7 @@ def export_step(geom: Any, path: str | os.PathLike, *,
     tmp = temp_beside(target, ".step")
     try:
         with gmsh_session("cpm3prc-step") as gmsh:
-            occ_model = build_occ(geom, fragment=(solids == "fragmented"), scale=1e3)
+            occ_model = build_occ(geom, fragment=(solids == "fragmented"), scale=_MM)
             if solids == "fused":
                 vols = [(3, t) for t in occ_model.volumes]
                 out, _ = gmsh.model.occ.fuse(vols[:1], vols[1:])
@@ -326,7 +328,7 @@ def profile_outline(profile: Any) -> list[Loop]:
     if missing:
         nu, nv, r = missing[0]
         raise GeometryError(f"profile {profile.name}: {len(missing)} notch(es) do not lie on its outline, "
-                            f"e.g. the notch of radius {r * 1e3:.4g} mm at ({nu * 1e3:.6g}, {nv * 1e3:.6g}) mm")
+                            f"e.g. the notch of radius {r * _MM:.4g} mm at ({nu * _MM:.6g}, {nv * _MM:.6g}) mm")
     return out
 
 
@@ -354,10 +356,10 @@ def _profile_doc(profile: Any):
     doc.layers.add("HOLES", color=1)
     msp = doc.modelspace()
     for loop in profile_outline(profile):
-        pts = [(u * 1e3, v * 1e3, b) for (u, v), b in zip(loop.points, loop.bulges)]
+        pts = [(u * _MM, v * _MM, b) for (u, v), b in zip(loop.points, loop.bulges)]
         msp.add_lwpolyline(pts, format="xyb", close=True, dxfattribs={"layer": "OUTLINE"})
     for u, v, r in profile.holes:
-        msp.add_circle((u * 1e3, v * 1e3), r * 1e3, dxfattribs={"layer": "HOLES"})
+        msp.add_circle((u * _MM, v * _MM), r * _MM, dxfattribs={"layer": "HOLES"})
     return doc
 
 
@@ -412,7 +414,7 @@ def dxf_area(path: str | os.PathLike) -> dict[str, Any]:
     """
     ezdxf = _require_ezdxf()
     doc = ezdxf.readfile(str(path))
-    k = {4: 1e-3, 6: 1.0}.get(int(doc.header.get("$INSUNITS", 4)), 1e-3)
+    k = {4: MM, 6: 1.0}.get(int(doc.header.get("$INSUNITS", 4)), MM)
     msp = doc.modelspace()
     polys = []
     closed, n_arcs = True, 0

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import GeometryError
+from ..units import TO_DISPLAY
 
 __all__ = ["Finding", "check", "TOUCH_TOLERANCE"]
 
@@ -25,6 +26,8 @@ class Finding:
     size: float  #: the size of the clash or shortfall [m]
     message: str
 
+
+_MM = TO_DISPLAY["mm"]  # the messages' unit: m -> mm
 
 #: [m] faces closer than this touch (touching faces are not an overlap); the compliance network's
 #: frames use it too (cpm3prc.compliance.frames).
@@ -90,11 +93,11 @@ def _overlaps(g) -> list[Finding]:
             seen.add((a, b))
             if kind == "overlap":
                 depth = float(np.min(ov[i, j]))
-                msg = f"{a} and {b} overlap by {depth * 1e3:.3g} mm"
+                msg = f"{a} and {b} overlap by {depth * _MM:.3g} mm"
             else:
                 depth = float(np.sort(ov[i, j])[1])
-                msg = (f"{a} and {b} touch over a face {depth * 1e3:.3g} mm wide without a hinge "
-                       f"between them (leave layout.clearance = {g.layout.clearance * 1e3:.3g} mm)")
+                msg = (f"{a} and {b} touch over a face {depth * _MM:.3g} mm wide without a hinge "
+                       f"between them (leave layout.clearance = {g.layout.clearance * _MM:.3g} mm)")
             found.append(Finding(kind, (a, b), depth, msg))
     return found
 
@@ -117,9 +120,9 @@ def _notch_fits(g) -> list[Finding]:
             if covered < need * (1.0 - 1e-9):
                 short = (need - covered) / hg.w
                 out.append(Finding("notch_fit", (hg.name, bname), short,
-                                   f"the notch hinge {hg.name} (blank {hg.blank_depth * 1e3:.3g} mm x "
-                                   f"{hg.w * 1e3:.3g} mm) does not fit the face of {bname} "
-                                   f"(short by {short * 1e3:.3g} mm of its depth)"))
+                                   f"the notch hinge {hg.name} (blank {hg.blank_depth * _MM:.3g} mm x "
+                                   f"{hg.w * _MM:.3g} mm) does not fit the face of {bname} "
+                                   f"(short by {short * _MM:.3g} mm of its depth)"))
     return out
 
 
@@ -131,8 +134,8 @@ def _walls(g) -> list[Finding]:
             thin = float(np.min(bx.size))
             if thin < L.min_wall - 1e-12:
                 out.append(Finding("thin_wall", (b.name,), L.min_wall - thin,
-                                   f"{b.name} has a wall of {thin * 1e3:.3g} mm, thinner than "
-                                   f"layout.min_wall = {L.min_wall * 1e3:.3g} mm"))
+                                   f"{b.name} has a wall of {thin * _MM:.3g} mm, thinner than "
+                                   f"layout.min_wall = {L.min_wall * _MM:.3g} mm"))
         for hole in b.holes:
             # the hole's circle must lie inside one box of its body, with min_wall around it
             perp = np.abs(hole.axis) < 0.5
@@ -141,10 +144,10 @@ def _walls(g) -> list[Finding]:
             wall = max(walls) if walls else -np.inf
             if wall < L.min_wall - 1e-12:
                 if np.isfinite(wall):
-                    msg = (f"{hole.name} leaves a wall of {wall * 1e3:.3g} mm in {b.name}, thinner than "
-                           f"layout.min_wall = {L.min_wall * 1e3:.3g} mm")
+                    msg = (f"{hole.name} leaves a wall of {wall * _MM:.3g} mm in {b.name}, thinner than "
+                           f"layout.min_wall = {L.min_wall * _MM:.3g} mm")
                 else:
-                    msg = f"{hole.name} (at {np.round(hole.centre * 1e3, 3).tolist()} mm) lies outside {b.name}"
+                    msg = f"{hole.name} (at {np.round(hole.centre * _MM, 3).tolist()} mm) lies outside {b.name}"
                 out.append(Finding("thin_wall", (hole.name, b.name),
                                    L.min_wall - wall if np.isfinite(wall) else hole.diameter, msg))
         for i, h1 in enumerate(b.holes):
@@ -152,8 +155,8 @@ def _walls(g) -> list[Finding]:
                 gap = float(np.linalg.norm(h1.centre - h2.centre)) - 0.5 * (h1.diameter + h2.diameter)
                 if gap < L.min_wall - 1e-12:
                     out.append(Finding("thin_wall", (h1.name, h2.name), L.min_wall - gap,
-                                       f"{h1.name} and {h2.name} leave {gap * 1e3:.3g} mm between them, "
-                                       f"less than layout.min_wall = {L.min_wall * 1e3:.3g} mm"))
+                                       f"{h1.name} and {h2.name} leave {gap * _MM:.3g} mm between them, "
+                                       f"less than layout.min_wall = {L.min_wall * _MM:.3g} mm"))
     return out
 
 
@@ -167,11 +170,11 @@ def _arms(g) -> list[Finding]:
                                  ("l1 (lever arm)", p.l1, out_stroke), ("l2 (input arm)", d["l2"], p.stroke)):
         if length <= stroke:
             out.append(Finding("short_arm", (name,), stroke - length,
-                               f"{name} = {length * 1e3:.4g} mm is not longer than the stroke it carries, "
-                               f"{stroke * 1e3:.4g} mm"))
+                               f"{name} = {length * _MM:.4g} mm is not longer than the stroke it carries, "
+                               f"{stroke * _MM:.4g} mm"))
     for name, length in (("l (P-joint legs)", p.l), ("a (R-R legs)", p.a), ("l1 (lever arm)", p.l1)):
         if length - 2 * p.r < g.layout.min_wall:
             out.append(Finding("notch_fit", (name,), g.layout.min_wall - (length - 2 * p.r),
-                               f"{name} = {length * 1e3:.4g} mm leaves {(length - 2 * p.r) * 1e3:.3g} mm of "
-                               f"link between its two hinges of length 2r = {2 * p.r * 1e3:.3g} mm"))
+                               f"{name} = {length * _MM:.4g} mm leaves {(length - 2 * p.r) * _MM:.3g} mm of "
+                               f"link between its two hinges of length 2r = {2 * p.r * _MM:.3g} mm"))
     return out

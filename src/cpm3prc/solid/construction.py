@@ -47,11 +47,14 @@ import numpy as np
 from .. import _kernels
 from ..errors import GeometryWarning, ParameterError
 from ..params import CPMParameters
+from ..units import TO_DISPLAY
 from . import checks
 from .layout import Layout, resolved_dimensions
 from .parts import Body, Box, Hinge, Hole, Profile, PZTSeat, read_only
 
 __all__ = ["StageGeometry", "build", "resolve", "is_lever_arm", "limb_solids", "platform_box", "CYCLE"]
+
+_MM = TO_DISPLAY["mm"]  # the messages' unit: m -> mm
 
 #: Cyclic permutation x -> y -> z -> x that maps limb 1 onto limb 2 and limb 2 onto limb 3.
 CYCLE = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -238,14 +241,14 @@ def _lever_warning(params: CPMParameters, layout: Layout) -> None:
     if layout.lever == "params":
         if not np.isclose(params.lever_ratio, params.amplification, rtol=1e-9):
             warnings.warn(
-                f"layout.lever='params': the lever is built with l2 = {params.l2 * 1e3:.6g} mm, so it "
+                f"layout.lever='params': the lever is built with l2 = {params.l2 * _MM:.6g} mm, so it "
                 f"amplifies by l1/l2 = {params.lever_ratio:.4g}, not by A_p = {params.amplification:.4g}",
                 GeometryWarning, stacklevel=3)
     elif not np.isclose(params.lever_ratio, params.amplification, rtol=1e-9):
         warnings.warn(
-            f"params.l2 = {params.l2 * 1e3:.6g} mm gives l1/l2 = {params.lever_ratio:.4g} != A_p = "
+            f"params.l2 = {params.l2 * _MM:.6g} mm gives l1/l2 = {params.lever_ratio:.4g} != A_p = "
             f"{params.amplification:.4g}; the geometry builds the lever with l2 = l1/A_p = "
-            f"{_kernels.l2_rule(params.l1, params.amplification, params.l2, True) * 1e3:.6g} mm "
+            f"{_kernels.l2_rule(params.l1, params.amplification, params.l2, True) * _MM:.6g} mm "
             "(pass Layout(lever='params') to use params.l2)",
             GeometryWarning, stacklevel=3)
 

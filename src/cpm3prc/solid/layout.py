@@ -20,6 +20,7 @@ from pydantic import Field, field_validator
 from .. import _kernels
 from .._frozen import FrozenModel
 from ..errors import ParameterError
+from ..units import MM
 
 __all__ = ["Layout", "LAYOUT_SOURCES", "LAYOUT_MAX_LENGTH", "resolved_dimensions"]
 
@@ -119,7 +120,7 @@ class Layout(FrozenModel):
             if is_len and v is not None:
                 if isinstance(v, (bool, str, bytes)) or not isinstance(v, (int, float)):
                     raise ParameterError(f"Layout.{k} = {v!r} is not a length: give a number in mm")
-                v = v * 1e-3
+                v = v * MM
             out[k] = v
         return cls(**out)
 
