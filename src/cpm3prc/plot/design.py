@@ -394,7 +394,7 @@ def pareto_front(front: "ParetoResult", *, optima: Mapping[str, Sequence[float]]
 
     if not {"error", "frequency"} <= set(front.objectives):
         raise ParameterError(f"pareto_front needs the objectives 'error' and 'frequency', not {front.objectives!r}")
-    marks = {}
+    marks: dict[str, Sequence[float] | np.ndarray] = {}
     if mark_table2:
         t2 = np.array([TABLE2_OPTIMUM[n] for n in VARIABLES])
         t2[3] = t2[2] / (2.0 * VALIDITY_LIMIT)  # on Eq. 20's limit, r = 2.5 t (the printed 2.97 mm rounds it)
