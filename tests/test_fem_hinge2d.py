@@ -96,7 +96,7 @@ def test_bad_input(kwargs, match):
 
 def test_missing_scikit_fem_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "skfem", None)
-    with pytest.raises(ImportError, match=r"pip install 'cpm3prc\[fe\]'"):
+    with pytest.raises(ImportError, match=r'pip install "cpm3prc\[fe\]"'):
         require_fe()
 
 

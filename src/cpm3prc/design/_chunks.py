@@ -11,7 +11,7 @@ from typing import Iterator
 
 import numpy as np
 
-from .. import _kernels, _validate
+from .. import _kernels, _optional, _validate
 from ..flexure import EPS_BETA_MAX
 from ..errors import ParameterError
 from ..params import DOMAIN, CPMParameters
@@ -60,14 +60,9 @@ def check_outputs(outputs, known: dict[str, str]) -> tuple[str, ...]:
 
 def import_dask():
     """The dask module (with dask.array), or an ImportError saying how to install it."""
-    try:
-        import dask
-        import dask.array  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "dask is needed for dask arrays in cpm3prc.design.sweep / cpm3prc.design.tolerance: "
-            "pip install cpm3prc[dask]"
-        ) from exc
+    what = "dask arrays in cpm3prc.design.sweep / cpm3prc.design.tolerance"
+    dask = _optional.require("dask", "dask", what)
+    _optional.require("dask.array", "dask", what)
     return dask
 
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validate as v
+from .._optional import require
 from .._io import write_json_atomic
 from ..errors import ParameterError
 from ..flexure import BETA_MAX
@@ -244,12 +245,10 @@ def front(
     objectives = _check_objectives(objectives)
     pop_size, n_gen = v.whole("pop_size", pop_size, 2), v.whole("n_gen", n_gen, 1)
     seed = v.seed(seed)
-    try:
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-        from pymoo.core.problem import Problem as PymooProblem
-        from pymoo.optimize import minimize
-    except ImportError as exc:  # pragma: no cover - pymoo is in [moo] and [test]
-        raise ImportError('cpm3prc.design.pareto needs pymoo: pip install "cpm3prc[moo]"') from exc
+    require("pymoo", "moo", "cpm3prc.design.pareto")
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem as PymooProblem
+    from pymoo.optimize import minimize
     from .adapters import reduced_bounds, expand
 
     xl, xu = reduced_bounds(problem)

@@ -12,6 +12,7 @@ Every model of :mod:`cpm3prc.fem` checks both before it meshes:
 from __future__ import annotations
 
 from .. import _validate as v
+from .._optional import require
 from ..errors import ParameterError
 
 __all__ = ["require_fe", "available_memory", "require_memory"]
@@ -20,16 +21,11 @@ __all__ = ["require_fe", "available_memory", "require_memory"]
 def require_fe(gmsh: bool = False):
     """Import and return scikit-fem (and check gmsh when ``gmsh``), or raise an ImportError
     that says how to install the ``[fe]`` extra."""
-    try:
-        import skfem  # noqa: F401
-        from skfem.models.elasticity import linear_elasticity  # noqa: F401
-        if gmsh:
-            import gmsh as _g  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - exercised only without the extra
-        raise ImportError(
-            "cpm3prc.fem needs scikit-fem (and gmsh to mesh a solid, pyamg for solver='amg'), an optional "
-            f"extra: pip install 'cpm3prc[fe]' (import failed: {exc})"
-        ) from exc
+    needs = "scikit-fem (and gmsh to mesh a solid, pyamg for solver='amg')"
+    skfem = require("skfem", "fe", "cpm3prc.fem", package=needs)
+    require("skfem.models.elasticity", "fe", "cpm3prc.fem", package=needs)  # linear_elasticity
+    if gmsh:
+        require("gmsh", "fe", "cpm3prc.fem", package=needs)
     return skfem
 
 

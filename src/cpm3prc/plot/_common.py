@@ -4,17 +4,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .._optional import require
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 
 def new_figure(**kwargs) -> "Figure":
     """A new Figure, or an ImportError saying how to install matplotlib."""
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
-        raise ImportError(
-            "cpm3prc.plot needs matplotlib, which is not installed: "
-            'run `pip install "cpm3prc[plot]"` (or `pip install matplotlib`)'
-        ) from exc
-    return Figure(layout="constrained", **kwargs)
+    return require("matplotlib.figure", "plot", "cpm3prc.plot").Figure(layout="constrained", **kwargs)

@@ -28,6 +28,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from .._optional import require
 from ..errors import CPMValueError
 
 __all__ = ["OccModel", "build_occ", "add_hinge", "gmsh_session", "occ_volume", "require_gmsh"]
@@ -44,13 +45,7 @@ _BBOX_TOL = 1e-6
 
 def require_gmsh() -> Any:
     """Import gmsh, or raise an ImportError that names the extra to install."""
-    try:
-        import gmsh
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "CAD export needs gmsh (OpenCASCADE kernel): pip install 'cpm3prc[cad]' "
-            f"(import failed: {exc})") from exc
-    return gmsh
+    return require("gmsh", "cad", "CAD export", package="gmsh (OpenCASCADE kernel)")
 
 
 @contextlib.contextmanager
