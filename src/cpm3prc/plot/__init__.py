@@ -20,7 +20,7 @@ axes labelled in the paper's display units (:mod:`cpm3prc.units`: µm, mm, Hz, %
 legend wherever several series share an axes.  Save with ``fig.savefig(path)``; in a
 notebook, ``display(fig)`` or end a cell with ``fig``.
 
-matplotlib is an optional dependency: ``pip install cpm3prc[plot]``.  It is
+matplotlib is an optional dependency: ``pip install "cpm3prc[plot]"``.  It is
 imported inside the functions, so importing this package never needs it.
 """
 
