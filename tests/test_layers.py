@@ -19,6 +19,8 @@ import pytest
 import cpm3prc
 
 PKG = Path(cpm3prc.__file__).parent
+#: The docs of this checkout (beside the tests; the package may be installed elsewhere, not editable).
+API_DOCS = Path(__file__).resolve().parents[1] / "docs" / "api"
 #: The layers, bottom first: a package, or the flat modules of the paper's models ("").
 LAYERS = ("", "solid", "compliance", "fem", "design", "top")
 #: Modules of the top layer (reports, plots, reproduce and the CLI; "" is the package face).
@@ -111,7 +113,7 @@ def test_the_api_page_draws_the_same_layers():
     """docs/api/index.md lists every public module once, in the row of its layer."""
     import re
 
-    page = (PKG.parents[1] / "docs" / "api" / "index.md").read_text()
+    page = (API_DOCS / "index.md").read_text()
     rows = [line for line in page.splitlines() if line.startswith("| ") and "`cpm3prc" in line]
     listed = {}
     for k, row in enumerate(rows):
@@ -132,7 +134,9 @@ def test_every_public_module_is_in_the_api_reference():
     directive on one of the docs/api pages, so its docstrings are rendered."""
     import re
 
-    pages = "\n".join(p.read_text() for p in (PKG.parents[1] / "docs" / "api").glob("*.md"))
+    files = sorted(API_DOCS.glob("*.md"))
+    assert len(files) >= 7, f"the API pages are not at {API_DOCS}"
+    pages = "\n".join(p.read_text() for p in files)
     documented = set(re.findall(r"^::: cpm3prc(?:\.([\w.]+))?\s*$", pages, re.M))
     public = sorted(m for m in MODULES if not any(p.startswith("_") for p in m.split(".")) and m != "__main__")
     missing = [m or "cpm3prc" for m in public if m not in documented]
