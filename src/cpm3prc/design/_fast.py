@@ -19,6 +19,7 @@ import types
 
 import numpy as np
 
+from .._optional import require
 from .. import _kernels as K
 from ..errors import ParameterError
 from ..units import MM
@@ -45,10 +46,7 @@ def _compile():
     global _COMPILED
     if _COMPILED is not None:
         return _COMPILED
-    try:
-        from numba import njit
-    except ImportError as exc:
-        raise ImportError('backend="numba" needs numba: pip install "cpm3prc[fast]"') from exc
+    njit = require("numba", "fast", 'backend="numba"').njit
     # Compile the kernels of _kernels as they are; each one's globals see the compiled
     # versions of the kernels it calls (numba cannot call a plain Python function).
     j: dict = {}

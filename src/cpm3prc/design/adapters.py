@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from .._optional import require
 from .. import _kernels as K
 from .problem import INEQUALITIES, INFEASIBLE_OFFSET, Problem
 
@@ -56,12 +57,8 @@ def _nan_inf(G):
 
 
 def _pymoo():
-    try:
-        from pymoo.core.problem import Problem as PymooProblem
-        from pymoo.core.repair import Repair
-    except ImportError as exc:  # pragma: no cover - pymoo is in the [moo] and [test] extras
-        raise ImportError('the pymoo adapter needs pymoo: pip install "cpm3prc[moo]"') from exc
-    return PymooProblem, Repair
+    what = "the pymoo adapter"
+    return (require("pymoo.core.problem", "moo", what).Problem, require("pymoo.core.repair", "moo", what).Repair)
 
 
 def to_pymoo(problem: Problem, *, reduce: bool = False):

@@ -137,7 +137,7 @@ class ParetoResult:
 
     def to_pandas(self):
         """One row per design: a .. w [mm], the objectives, g_<name>; needs pandas."""
-        import pandas as pd
+        pd = require("pandas", "pandas", "ParetoResult.to_pandas()")
 
         data = {n: self.X[:, j] for j, n in enumerate(VARIABLES)}
         data.update({n: self.F[:, j] for j, n in enumerate(self.objectives)})

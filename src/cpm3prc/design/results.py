@@ -15,6 +15,7 @@ from typing import Literal
 
 import numpy as np
 
+from .._optional import require
 from .. import _validate as v
 from .._io import write_json_atomic
 from ..params import CPMParameters
@@ -161,10 +162,7 @@ class RunList(list):
 
     def to_pandas(self):
         """One row per run (columns as :meth:`OptimizationResult.to_pandas`); needs pandas."""
-        try:
-            import pandas as pd
-        except ImportError as exc:  # pragma: no cover
-            raise ImportError("to_pandas() needs pandas: pip install pandas") from exc
+        pd = require("pandas", "pandas", "RunList.to_pandas()")
         return pd.DataFrame([r._row() for r in self])
 
     def best(self) -> OptimizationResult:

@@ -59,6 +59,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .._optional import require
 from . import _chunks
 from .. import _kernels, _validate
 from .._io import write_atomic
@@ -114,7 +115,7 @@ class SweepResult:
         """A long pandas DataFrame: one row per design, one column per swept axis (grid) or
         given column (sample), then one column per output and ``valid``.  SI units; the
         unit of each output is in ``df.attrs["units"]`` (needs pandas: the ``[pandas]`` extra)."""
-        import pandas as pd
+        pd = require("pandas", "pandas", "SweepResult.to_pandas()")
 
         res = self.compute()
         if res.dims == ("sample",):

@@ -57,6 +57,7 @@ from typing import TYPE_CHECKING, Callable, Literal, Mapping, NamedTuple, Sequen
 
 import numpy as np
 
+from .._optional import require
 from . import _chunks
 from .. import _validate
 from .._io import write_json_atomic
@@ -219,7 +220,7 @@ class ToleranceResult:
         max, percentiles), ``"p_violation"`` (one row per constraint: g at the nominal
         design, P(g > 0)) or ``"sensitivities"`` (fields x outputs, d ln y / d ln x).
         """
-        import pandas as pd
+        pd = require("pandas", "pandas", "ToleranceResult.to_pandas()")
 
         _validate.choice("what", what, ("stats", "p_violation", "sensitivities"))
         if what == "stats":

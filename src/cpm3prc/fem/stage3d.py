@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
+from .._optional import require
 from .. import _validate as v
 from .. import solid as _solid
 from .._rigid import MOTIONS
@@ -162,7 +163,7 @@ class Stage3DResult:
     def to_pandas(self):
         """One row per limb (stiffness, amplification, parasitic motion at full stroke,
         peak stress) as a pandas DataFrame (needs pandas)."""
-        import pandas as pd
+        pd = require("pandas", "pandas", "Stage3DResult.to_pandas()")
 
         rows = []
         for k in range(3):

@@ -28,6 +28,7 @@ from typing import Any, Iterator, Literal
 
 import numpy as np
 
+from .._optional import require
 from .. import _validate as v
 from .._io import probe_writable, publish, temp_beside
 from ..errors import CPMValueError, GeometryError
@@ -338,11 +339,7 @@ def profile_outline(profile: Any) -> list[Loop]:
 
 
 def _require_ezdxf():
-    try:
-        import ezdxf
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(f"DXF export needs ezdxf: pip install 'cpm3prc[cad]' (import failed: {exc})") from exc
-    return ezdxf
+    return require("ezdxf", "cad", "DXF export")
 
 
 def _profile_doc(profile: Any):

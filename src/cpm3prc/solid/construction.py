@@ -44,6 +44,7 @@ from typing import Any, Mapping, cast
 
 import numpy as np
 
+from .._optional import require
 from .. import _kernels
 from ..errors import GeometryWarning, ParameterError
 from ..params import CPMParameters
@@ -138,7 +139,7 @@ class StageGeometry:
 
     def to_pandas(self):
         """:meth:`mass_table` as a pandas DataFrame (needs pandas)."""
-        import pandas as pd
+        pd = require("pandas", "pandas", "StageGeometry.to_pandas()")
 
         return pd.DataFrame(self.mass_table()).set_index("name")
 
