@@ -5,7 +5,7 @@ import pytest
 
 import warnings
 
-from cpm3prc import TABLE1, TABLE2, TABLE2_LEVER, GeometryWarning, ParameterError, dynamics, statics
+from cpm3prc import TABLE1, TABLE2, TABLE2_LEVER, GeometryWarning, ParameterError, dynamics, paper, statics
 from cpm3prc._rigid import MOTIONS
 from cpm3prc.compliance import stage
 from cpm3prc.compliance.network import Joint, Network
@@ -118,7 +118,8 @@ def test_bad_options():
 # --- the goals against the paper's FEA (Sec. 3.2, 7.3, Fig. 17) --------------------
 
 FEA_STIFFNESS = {"TABLE1": 136.0e3, "TABLE2": 128.6e3}  # N/m
-FEA_PARASITIC_UX, FEA_PARASITIC_UZ, FEA_WORKSPACE = 10.9e-6, 0.6e-6, 141e-6  # m, Table 2
+FEA_PARASITIC_UX, FEA_PARASITIC_UZ, FEA_WORKSPACE = (  # m, Table 2, from the paper's table
+    paper.get(k).si for k in ("fea_table2_parasitic_ux", "fea_table2_parasitic_uz", "fea_table2_workspace_edge"))
 
 
 def test_compliance_model_stiffness_within_10_percent_of_fea():
