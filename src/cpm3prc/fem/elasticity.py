@@ -430,7 +430,7 @@ def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: in
         r, c = R.ravel().astype(np.int32 if N < 2**31 else np.int64), C.ravel().astype(np.int32 if N < 2**31 else np.int64)
         Ks.append(sparse.coo_matrix((Ke.ravel(), (r, c)), shape=(N, N)).tocsr())
         if mass:
-            phi = np.stack([sb.basis[i][0].value for i in range(10)])  # (10, nel, nqp)
+            phi = np.stack([np.asarray(sb.basis[i][0]) for i in range(10)])  # (10, nel, nqp); skfem >= 12 fields are arrays
             Me = np.einsum("ieq,jeq,eq->ije", phi, phi, dx * rho_e[els][:, None], optimize=True)
             Ms.append(sparse.coo_matrix(((Me[:, :, None, None, :] * eye3[None, None, :, :, None]).ravel(), (r, c)),
                                         shape=(N, N)).tocsr())
