@@ -98,7 +98,6 @@ EQUALITIES = ("l1_minus_a",)
 #: The numbered statement of every constraint (:attr:`Constraint.text`), by name: the
 #: inequalities (the columns of G), the equality (H) and the bounds (the report's labels).
 CONSTRAINT_LABELS: dict[str, str] = {c.name: c.text for c in CONSTRAINT_TABLE}
-#: The columns of g returned by :meth:`Problem.evaluate`: the inequalities (kept under its old
 #: The models of the problem (see :class:`Problem`).
 PROBLEM_MODELS = ("paper", "geometric")
 #: Fitness offset of infeasible designs in Deb's rules (the PSO's and the adapters' costs,
