@@ -107,10 +107,7 @@ def unit_fitness(problem, offset: float):
     _paper_only(problem)
     fit = _compile()[1]
     consts = np.array(problem.constants)
-    lo, hi = problem.bounds_mm
-    span = hi - lo
-    l1_lo, l1_hi = problem.l1_bounds_mm
-    problem.check_bounds()
+    lo, span, l1_lo, l1_hi = problem.unit_cube()
 
     def run(U):
         return fit(np.ascontiguousarray(U, dtype=float), lo, span, l1_lo, l1_hi, consts, offset)

@@ -397,10 +397,7 @@ class Problem(FrozenModel):
         repaired designs (:func:`cpm3prc._kernels.repair`); for the paper's model one fused kernel,
         :func:`cpm3prc._kernels.paper_fitness`.  The lean path for small swarms: no per-call checks
         (the unit cube maps into the bounds, which :meth:`check_bounds` checks once)."""
-        lo, hi = self.bounds_mm
-        span = hi - lo
-        l1_lo, l1_hi = self.l1_bounds_mm
-        self.check_bounds()
+        lo, span, l1_lo, l1_hi = self.unit_cube()
         if self.model == "paper":  # one fused kernel: repair, paper_outputs, deb_fitness
             c = self._c
 
@@ -415,6 +412,14 @@ class Problem(FrozenModel):
             return K.deb_fitness(out[0], np.stack(out[1:6], axis=1), offset)
 
         return cost_model
+
+    def unit_cube(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """What maps the PSO's unit cube onto the designs, once the bounds are checked
+        (:meth:`check_bounds`): (lower bounds, ranges) of ``[a, l1, t, r, w]`` [mm], shape (5,)
+        each, a design being ``lo + U span``, and l1's bounds [mm] for the repair l1 := a."""
+        lo, hi = self.bounds_mm
+        self.check_bounds()
+        return (lo, hi - lo, *self.l1_bounds_mm)
 
     def check_bounds(self) -> None:
         """Raise (FormulaDomainError) unless every design inside the bounds is in the formulas'
