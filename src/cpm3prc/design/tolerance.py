@@ -64,7 +64,7 @@ from .._io import write_json_atomic
 from .._text import text_table
 from ..errors import ParameterError
 from ..params import CPMParameters
-from ..units import TO_DISPLAY
+from ..units import DISPLAY_UNITS, TO_DISPLAY
 from .problem import INEQUALITIES, Problem, as_problem
 from .sweep import OUTPUTS
 
@@ -317,9 +317,11 @@ class ToleranceResult:
         return "\n".join(lines)
 
 
-#: SI unit of an output -> (display unit, factor from SI, :data:`cpm3prc.units.TO_DISPLAY`) for the text report.
-_DISPLAY = {si: (unit, TO_DISPLAY[unit]) for si, unit in {"m": "um", "N/m": "N/mm", "m^2": "mm^2", "Pa": "MPa",
-                                                          "1": "-"}.items()}
+#: SI unit of an output -> (display unit, factor from SI) for the text report: the family of
+#: :data:`cpm3prc.units.DISPLAY_UNITS` each output's unit stands for (lengths are strokes and
+#: parasitic motions, N/m the stage's stiffness, Pa a stress), dimensionless as "-".
+_DISPLAY = {si: (DISPLAY_UNITS[family][0], TO_DISPLAY[DISPLAY_UNITS[family][0]]) for si, family in {
+    "m": "m_stroke", "N/m": "N/m_stage", "m^2": "m^2", "Pa": "Pa_strength"}.items()} | {"1": ("-", 1.0)}
 
 
 def _describe(d, name):
