@@ -28,6 +28,7 @@ __all__ = [
     "ConvergenceError",
     "LoadStepFailure",
     "GeometryError",
+    "ReliabilityInfeasible",
     "FormulaValidityWarning",
     "GeometryWarning",
     "UnitsWarning",
@@ -53,6 +54,20 @@ class UnreachablePositionError(CPMValueError):
 class GeometryError(CPMValueError):
     """A stage geometry is physically wrong: parts overlap, a notch does not fit its body,
     a wall is too thin or an arm is shorter than its stroke (:mod:`cpm3prc.solid.checks`)."""
+
+
+class ReliabilityInfeasible(CPMValueError):
+    """No design within the bounds meets a reliability target under the tolerances given
+    (:func:`cpm3prc.design.robust.robust`): ``constraint`` names the constraint that cannot be met,
+    ``beta_reached`` the best reliability index found for it [-] and ``beta_target`` the one
+    needed [-] (the CLI exits 3 with the message)."""
+
+    def __init__(self, message: str, *, constraint: str | None = None, beta_reached: float = float("nan"),
+                 beta_target: float = float("nan")) -> None:
+        super().__init__(message)
+        self.constraint = constraint
+        self.beta_reached = beta_reached
+        self.beta_target = beta_target
 
 
 class ConvergenceError(RuntimeError):
