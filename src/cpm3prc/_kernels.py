@@ -203,6 +203,13 @@ def objective(l, l1, a, t, r, w, d):
 INEQUALITIES = ("stiffness", "freq_low", "freq_high", "elastic", "validity")
 
 
+def actuation_g(Kq, fm, k_pzt, eta, f_ctrl, f_max):
+    """The normalised constraints (1) and (2) of Sec. 7 on an actuation stiffness Kq [N/m] and a first
+    natural frequency fm [Hz]: (g_stiffness, g_freq_low, g_freq_high), feasible where <= 0, i.e.
+    K_q / eta <= K_PZT and 2 f_ctrl <= eta f_mech <= f_max / 15 (every model's, and the 3D FE's)."""
+    return Kq / (eta * k_pzt) - 1.0, 1.0 - eta * fm / (2.0 * f_ctrl), eta * fm / (f_max / 15.0) - 1.0
+
+
 def assemble(a, l1, t, r, w, l, l2, ap, stroke, E, sigma_y, k, M, k_pzt, eta, f_ctrl, f_max, n_a, eq24_output):
     """The Section 7 problem at designs (a, l1, t, r, w) [m] given the model's l2 [m], k [N m/rad], M [kg].
 
@@ -218,11 +225,12 @@ def assemble(a, l1, t, r, w, l, l2, ap, stroke, E, sigma_y, k, M, k_pzt, eta, f_
     aa = alpha_max(E, sigma_y, t, r, n_a)
     lmin = l_min(eq24_displacement(stroke, ap, eq24_output), aa)
     short = shortest_arm(l, l1, a)
+    g_stiffness, g_freq_low, g_freq_high = actuation_g(K33, fm, k_pzt, eta, f_ctrl, f_max)
     return (
         f,
-        K33 / (eta * k_pzt) - 1.0,
-        1.0 - eta * fm / (2.0 * f_ctrl),
-        eta * fm / (f_max / 15.0) - 1.0,
+        g_stiffness,
+        g_freq_low,
+        g_freq_high,
         lmin / short - 1.0,
         t / (2.0 * r) / VALIDITY_LIMIT - 1.0,
         K39, K33, fm, aa, lmin, short,

@@ -29,7 +29,7 @@ _COMPILED = None
 #: The kernels compiled, in dependency order (a kernel calling another gets the compiled one).
 _KERNELS = ("k_rot", "stiffness_eq39", "stiffness_eq33", "part_masses", "mass_coefficients", "mass_sum", "effective_mass", "frequency",
             "arm_error_um", "eps1", "f_beta", "stress_per_rad", "alpha_max", "l2_rule", "eq24_displacement",
-            "l_min", "shortest_arm", "eps2", "objective_terms", "objective", "assemble", "paper_model",
+            "l_min", "shortest_arm", "eps2", "objective_terms", "objective", "actuation_g", "assemble", "paper_model",
             "paper_outputs", "repair", "violation", "deb_fitness")
 
 

@@ -5,6 +5,11 @@ A versioned JSON file (:data:`SCHEMA`, :data:`VERSION`) holding the problem and 
 :func:`save_design_file` writes it, :func:`load_design_file` reads it back as a
 :class:`DesignFile`, :func:`read_design` gives the design of one run (what the CLI's
 ``--design-file FILE --run K`` reads).
+
+Version 2 adds an optional ``"evidence"``: what checked the design beyond its model, e.g.
+``"fe_verification"``, the record of the FE-verified loop (:meth:`cpm3prc.design.verified.VerifiedResult.evidence`:
+every 3D FE check with its design, outputs, correction and mesh level), read back as
+:attr:`DesignFile.fe_checks`.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import json
 import os
 import re
 import stat
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal, Optional, Union
 
 import numpy as np
@@ -31,7 +36,7 @@ __all__ = ["DesignFile", "save_design_file", "load_design_file", "read_design", 
 
 #: Identifier and version of the design-file schema written by :func:`save_design_file`.
 SCHEMA = "cpm3prc.design-file"
-VERSION = 1
+VERSION = 2
 #: Units of the design file.
 UNITS = {"x": "mm", "a": "mm", "l1": "mm", "t": "mm", "r": "mm", "w": "mm", "cost": "1 (Eq. 45)",
                      "g": "1 (normalised, feasible <= 0)", "problem": "SI", "design": "SI"}
@@ -45,6 +50,16 @@ class DesignFile:
     schema_version: int
     problem: Problem
     runs: tuple[OptimizationResult, ...]
+    #: the file's evidence (version 2; {} when none): ``"fe_verification"`` etc.
+    evidence: dict = field(default_factory=dict)
+
+    @property
+    def fe_checks(self) -> tuple:
+        """The 3D FE checks of the FE-verified loop recorded in the file
+        (:class:`cpm3prc.design.verified.FECheck`, in the order run; () when none)."""
+        from .verified import FECheck
+
+        return tuple(FECheck.from_dict(c) for c in self.evidence.get("fe_verification", {}).get("checks", ()))
 
     def run(self, run: int | None = None) -> OptimizationResult:
         """Run number ``run`` (0-based, in file order); None: the best by the verdict
@@ -68,12 +83,14 @@ class DesignFile:
         return RunList(self.runs).to_pandas()
 
 
-def save_design_file(path: str | os.PathLike, results, problem: Problem | None = None) -> None:
+def save_design_file(path: str | os.PathLike, results, problem: Problem | None = None, *,
+                     evidence: dict[str, Any] | None = None) -> None:
     """Write the runs ``results`` of ``problem`` as a versioned design file (JSON, atomic).
 
     Layout: ``{"schema": SCHEMA, "schema_version": VERSION, "cpm3prc_version",
-    "units", "problem" (SI), "runs": [{"run": K, "design" (CPMParameters, SI), ...as_dict()}]}``.
-    ``problem`` defaults to the first run's.
+    "units", "problem" (SI), "runs": [{"run": K, "design" (CPMParameters, SI), ...as_dict()}],
+    "evidence": {...}}``.  ``problem`` defaults to the first run's; ``evidence`` is the FE-verified
+    loop's record (``{"fe_verification": VerifiedResult.evidence()}``) or None.
     """
     from .. import __version__
 
@@ -93,6 +110,7 @@ def save_design_file(path: str | os.PathLike, results, problem: Problem | None =
         "units": UNITS,
         "problem": problem.model_dump(mode="json"),
         "runs": runs,
+        **({"evidence": evidence} if evidence else {}),
     })
 
 
@@ -150,6 +168,7 @@ class _File(BaseModel):
     units: Optional[dict[str, str]] = None
     problem: Optional[dict[str, Any]] = None
     runs: list[_Run] = Field(min_length=1)
+    evidence: Optional[dict[str, Any]] = None  # version 2
 
 
 def _refuse(path, why: str) -> ParameterError:
@@ -284,4 +303,9 @@ def load_design_file(path: str | os.PathLike) -> DesignFile:
         if r.run is not None and r.run != k:
             raise _refuse(path, f"run {k} is numbered {r.run}: the runs are numbered 0, 1, ... in file order")
     runs = tuple(_result(path, k, r, problem) for k, r in enumerate(file.runs))
-    return DesignFile(path=str(path), schema_version=version, problem=problem, runs=runs)
+    out = DesignFile(path=str(path), schema_version=version, problem=problem, runs=runs, evidence=file.evidence or {})
+    try:
+        out.fe_checks  # the evidence is read once here, so that a damaged record is refused now
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise _refuse(path, f"holds FE evidence that is not valid: {type(exc).__name__}: {exc}") from None
+    return out

@@ -30,7 +30,7 @@ supplies l2, the hinge stiffness and the effective mass (:data:`PROBLEM_MODELS`)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, Optional
 
 import numpy as np
 from pydantic import Field, PrivateAttr
@@ -45,6 +45,7 @@ from ..params import CPMParameters
 from ..presets import TABLE2
 from ..solid.checks import FIT_RULES
 from ..units import DISPLAY_UNITS, MM, TO_DISPLAY
+from .correction import FECorrection, corrected
 
 __all__ = [
     "Problem",
@@ -168,6 +169,10 @@ class Problem(FrozenModel):
     * ``"lever"`` -- l2 = l1 / A_p, keeping the lever ratio at A_p.
 
     ``model="geometric"`` and ``"network"`` always use ``"lever"``.
+
+    ``fe_correction`` (models with a solid only): the model's outputs mapped onto the 3D FE's at one
+    design, with a margin (:class:`cpm3prc.design.correction.FECorrection`, output space mapping);
+    :func:`cpm3prc.design.verified.verified` sets it.  None (default): the model alone.
     """
 
     base: CPMParameters = Field(description="non-optimised parameters, material and actuator (default: TABLE2)")
@@ -190,6 +195,8 @@ class Problem(FrozenModel):
     eq24_displacement: Literal["stroke", "output"] = Field(
         "stroke", description="displacement in Eq. 24: 'stroke' Q as printed, or 'output' A_p Q"
     )
+    fe_correction: Optional[FECorrection] = Field(
+        None, description="the model mapped onto the 3D FE, with a margin (models with a solid; None: the model alone)")
 
     _c: tuple = PrivateAttr(default=())
     _fields: dict = PrivateAttr(default_factory=dict)
@@ -209,6 +216,10 @@ class Problem(FrozenModel):
                 )
             data["l2_rule"] = "lever"
         data.setdefault("base", TABLE2)
+        if data.get("fe_correction") is not None and model not in SOLID_MODELS:
+            raise ParameterError(
+                f"fe_correction with model={model!r}: an FE correction maps a model with a solid onto the "
+                f"3D FE of that solid; give model= one of {', '.join(SOLID_MODELS)}")
         super().__init__(*args, **data)
         for name in VARIABLES:
             lo, hi = getattr(self, f"{name}_min"), getattr(self, f"{name}_max")
@@ -315,13 +326,40 @@ class Problem(FrozenModel):
         under this problem's model (:meth:`model_terms`): the tuple (f, the five g, K39 [N/m],
         K33 [N/m], f_mech [Hz], alpha_allow [rad], L_min [m], the shortest arm [m]).  ``cols``
         (field -> column, SI) overrides fields of ``base``."""
+        out, _ = self._assemble_with_stroke(a, l1, t, r, w, cols)
+        return out
+
+    def _assemble_with_stroke(self, a, l1, t, r, w, cols: dict | None = None):
+        """(:meth:`assemble`'s tuple, the output stroke d of Eq. 45 [m]): the model's, then mapped by
+        ``fe_correction`` when set (:func:`cpm3prc.design.correction.corrected`)."""
         c = self._fields if cols is None else cols
         if self.model == "network":
-            return self._network_assemble(a, l1, t, r, w, K.l2_rule(l1, c["amplification"], c["l2"], True), c)
-        l2, k, M = self.model_terms(a, l1, t, r, w, cols)
-        return K.assemble(a, l1, t, r, w, c["l"], l2, c["amplification"], c["stroke"], c["E"], c["sigma_y"],
-                          k, M, c["k_pzt"], self.eta, self.f_ctrl, self.f_max, self.n_a,
-                          self.eq24_displacement == "output")
+            out, d = self._network_assemble(a, l1, t, r, w, K.l2_rule(l1, c["amplification"], c["l2"], True), c)
+        else:
+            l2, k, M = self.model_terms(a, l1, t, r, w, cols)
+            out = K.assemble(a, l1, t, r, w, c["l"], l2, c["amplification"], c["stroke"], c["E"], c["sigma_y"],
+                             k, M, c["k_pzt"], self.eta, self.f_ctrl, self.f_max, self.n_a,
+                             self.eq24_displacement == "output")
+            d = c["amplification"] * c["stroke"]
+        if self.fe_correction is not None:
+            out = corrected(out, d, self.fe_correction, c["l"], l1, a, t, r, w, c["k_pzt"], self.eta, self.f_ctrl,
+                            self.f_max)
+            d = d * self.fe_correction.stroke
+        return out, d
+
+    def model_outputs(self, x_mm) -> dict[str, float]:
+        """The outputs of one design x = [a, l1, t, r, w] [mm] that the 3D FE also gives, by this
+        problem's model (and its ``fe_correction``): ``K_q`` [N/m], the stiffness of constraint (1)
+        (Eq. 33, or the network's largest actuation stiffness), ``K_act`` [N/m] (Eq. 39, or the
+        network's), ``f_mech`` [Hz], ``stroke`` [m] (the output stroke of Eq. 45) and the normalised
+        ``g_<name>`` of every column of G."""
+        x = self._checked(np.asarray(x_mm, dtype=float).reshape(5))
+        a, l1, t, r, w = (np.array([xi * MM]) for xi in x)
+        out, d = self._assemble_with_stroke(a, l1, t, r, w)
+        _, g = self._evaluate_checked(x[None, :])
+        res = {"K_q": float(out[7][0]), "K_act": float(out[6][0]), "f_mech": float(out[8][0]),
+               "stroke": float(np.ravel(d)[0])}
+        return res | {f"g_{n}": float(gi) for n, gi in zip(self.inequalities, g[0])}
 
     def network(self, X, cols: dict | None = None):
         """The batched compliance network (:class:`cpm3prc.compliance.batch.BatchResult`) of designs
@@ -367,9 +405,9 @@ class Problem(FrozenModel):
         aa = K.alpha_max(c["E"], c["sigma_y"], t, r, self.n_a)
         lmin = K.l_min(K.eq24_displacement(stroke, c["amplification"], self.eq24_displacement == "output"), aa)
         short = K.shortest_arm(c["l"], l1, a)
-        return (f, Kq / (eta * c["k_pzt"]) - 1.0, 1.0 - eta * fm / (2.0 * self.f_ctrl),
-                eta * fm / (self.f_max / 15.0) - 1.0, lmin / short - 1.0,
-                t / (2.0 * r) / K.VALIDITY_LIMIT - 1.0, Kq, Kq, fm, aa, lmin, short)
+        g_st, g_lo, g_hi = K.actuation_g(Kq, fm, c["k_pzt"], eta, self.f_ctrl, self.f_max)
+        return (f, g_st, g_lo, g_hi, lmin / short - 1.0, t / (2.0 * r) / K.VALIDITY_LIMIT - 1.0,
+                Kq, Kq, fm, aa, lmin, short), d
 
     @property
     def inequalities(self) -> tuple[str, ...]:
