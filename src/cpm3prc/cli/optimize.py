@@ -7,6 +7,7 @@ import sys
 import time
 
 from . import _common as C
+from . import _verify
 
 __all__ = ["configure_parser", "run", "estimate_runtime"]
 
@@ -30,7 +31,84 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
                    help="evaluate the particles with numpy (default) or compiled by numba (cpm3prc[fast])")
     C.add_output_argument(p, help="write a design file (JSON, schema 'cpm3prc.design-file' v1: the problem, "
                                   "every run with its history and full design; read by --design-file FILE --run K)")
+    _add_robust_arguments(p)
+    _verify.add_arguments(p)
     return p
+
+
+# --- robust design (--tol, --reliability): cpm3prc.design.robust from the best run -------------------
+
+
+def _add_robust_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("robust design under tolerances (cpm3prc.design.robust; docs/robust.md)")
+    g.add_argument("--tol", action="append", metavar="FIELD=VALUE[:KIND]",
+                   help="tolerance of a design variable (a, l1, t, r, w) in mm, the syntax of `cpm3prc tolerance "
+                        "--tol` (KIND uniform, 3sigma or sigma; bare: uniform). Repeatable. With --tol or "
+                        "--reliability, the best run is made robust and saved as an extra run (method 'robust'); "
+                        "default t=0.01")
+    g.add_argument("--reliability", type=C.real(0.0, 1.0), metavar="R",
+                   help="target probability that every constraint holds together, 0 < R < 1 (default 0.95 "
+                        "with --tol)")
+    g.add_argument("--tol-samples", type=C.whole(1, 100_000_000), default=100_000, metavar="N",
+                   help="samples of the Monte Carlo check of the robust design (default 100000)")
+
+
+def _robust_tolerances(args):
+    """The --tol tolerances (SI), checked before any work (exit 2 for a bad one), or None without
+    --tol / --reliability."""
+    if not args.tol and args.reliability is None:
+        return None
+    from ..design.robust import check_tolerances
+    from .tolerance import _parse_tolerances
+
+    return check_tolerances(_parse_tolerances(args.tol, "uniform"))
+
+
+def _robust(args, problem, results, tolerances):
+    """With --tol / --reliability: the robust design from the best run -> (RobustResult | None, the
+    reason the target is out of reach | None, interrupted)."""
+    if tolerances is None:
+        return None, None, False
+    from ..design.results import RunList
+    from ..design.robust import robust
+    from ..errors import ReliabilityInfeasible
+
+    reliability = 0.95 if args.reliability is None else args.reliability
+    best = RunList(results).best()
+    if not best.feasible:
+        return None, "no feasible run to make robust (the deterministic problem has no feasible design found)", False
+    C.announce(args, f"robust design from the best run (seed {best.seed}): R = {reliability:g}, "
+                     f"Monte Carlo check of {args.tol_samples} samples")
+    try:
+        return robust(problem, tolerances, reliability, x0=best, samples=args.tol_samples, seed=args.seed), None, False
+    except ReliabilityInfeasible as exc:
+        return None, f"reliability target out of reach: {exc}", False
+    except KeyboardInterrupt:
+        return None, None, True
+
+
+def _print_robust(rob) -> None:
+    from ..design.problem import VARIABLES
+
+    print(f"\nrobust design (method 'robust', SORA + PMA, Bonferroni allotment; docs/robust.md), "
+          f"R = {rob.reliability:g} under {', '.join(rob.tolerances)}:")
+    for label, r in (("deterministic", rob.deterministic), ("robust", rob.result)):
+        print(f"  {label:<13} " + "  ".join(f"{n} = {x:.4f}" for n, x in zip(VARIABLES, r.x)) + f"  cost {r.cost:.6f}")
+    print(f"  allotted: " + ", ".join(f"{n} (beta {b:.3g})" for n, b in rob.beta.items()) + f"; {rob.cycles} cycle(s), "
+          f"{rob.tightenings} tightening(s)")
+    c = rob.check
+    worst = sorted(c.p_violation.items(), key=lambda kv: -kv[1])[:3]
+    print(f"  Monte Carlo check ({c.samples} samples, seed {c.seed}): P(any violation) = {c.p_any:.4g} "
+          f"(95 % upper bound {c.p_any_upper95:.4g}) <= {1 - rob.reliability:.4g}; "
+          + ", ".join(f"P({n}) = {p:.4g}" for n, p in worst)
+          + f"; cost of robustness {100 * rob.cost_increase_relative:+.3g} %")
+
+
+def _robust_summary(rob) -> dict:
+    if rob is None:
+        return {}
+    d = rob.as_dict()
+    return {"robust": {k: v for k, v in d.items() if k not in ("result", "deterministic")}}
 
 
 def _problem(items, model: str = "paper"):
@@ -109,9 +187,9 @@ def _figures(result) -> tuple[float, float]:
     return float(np.ravel(out["f_mech"])[0]), float(np.ravel(out["K_act"])[0]) * TO_DISPLAY["N/mm"]
 
 
-def _print(args, results, verdicts) -> None:
+def _print(args, results, verdicts, rob=None) -> None:
     if args.json:
-        C.emit_json(_summary(results, verdicts))
+        C.emit_json({**_summary(results, verdicts), **_robust_summary(rob)})
         return
     from ..design.results import RunList
 
@@ -140,6 +218,8 @@ def _print(args, results, verdicts) -> None:
 
     print(f"\nTable 2 (paper): a = l1 = {T2['a']:.2f}, t = {T2['t']:.2f}, r = {T2['r']:.2f}, w = {T2['w']:.2f}; "
           f"Fig. 15 cost {FIG15_COST:g}")
+    if rob is not None:
+        _print_robust(rob)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -148,17 +228,19 @@ def run(args: argparse.Namespace) -> int:
                            f"0 .. 2**32-1 = {2**32 - 1}; give --seed <= {2**32 - args.runs}", "seed")
     problem = _problem(args.set, args.model)
     out = C.check_output_path(args.out, "--out")  # now, not after the runs
-    results = []
+    tolerances = _robust_tolerances(args)
+    given = _verify.start_runs(args, problem)  # --start FILE: its best run, no PSO
+    results = list(given or [])
     interrupted = False
     try:
         from ..design.optimize import optimize  # imports pyswarms: Ctrl-C here is handled too
 
         max_iter, per_run = estimate_runtime(problem, args.backend)
-        if args.runs > 1 or per_run > 10:
+        if not given and (args.runs > 1 or per_run > 10):
             C.announce(args, f"{args.runs} PSO run(s) of at most {max_iter} iterations each; "
                              f"at most ~{C.human_seconds(per_run * args.runs)} (most runs stop earlier)")
         with C.progress(args, args.runs * max_iter, "optimize", unit="it") as bar:
-            for i in range(args.runs):
+            for i in range(0 if given else args.runs):
                 bar.set_description(f"run {i + 1}/{args.runs}")
                 start = bar.n
 
@@ -178,8 +260,17 @@ def run(args: argparse.Namespace) -> int:
     if not results:
         print("interrupted (Ctrl-C) before the first run finished: no result", file=sys.stderr)
         return C.EXIT_INTERRUPTED
+    rob, failure, stopped = _robust(args, problem, results, tolerances) if not interrupted else (None, None, False)
+    interrupted = interrupted or stopped
+    if rob is not None:
+        results.append(rob.result)
     verdicts = _verdicts(results)
-    _print(args, results, verdicts)
+    if failure is None or not args.json:  # under --json an unreachable target prints its JSON error only
+        _print(args, results, verdicts, rob)
+    if args.verify and not interrupted and failure is None:  # the loop writes the design file itself
+        from ..design.results import RunList
+
+        return _verify.run(args, problem, rob.result if rob is not None else RunList(results).best(), out)
     code = C.EXIT_OK
     if out is not None:
         from ..design.designfile import save_design_file
@@ -188,8 +279,10 @@ def run(args: argparse.Namespace) -> int:
             code = C.EXIT_WRITE
     if interrupted:
         print(f"interrupted (Ctrl-C): {len(results)} of {args.runs} run(s) shown, the last one partial "
-              "(best design so far)", file=sys.stderr)
+              "(best design so far)" + ("; the robust design was not finished" if stopped else ""), file=sys.stderr)
         return C.EXIT_INTERRUPTED
+    if failure is not None and code == C.EXIT_OK:
+        raise C.InvalidAnswer(failure + " (the deterministic runs are saved)" * (out is not None), "reliability")
     if code == C.EXIT_OK and not any(r.feasible for r in results):
         print("no run found a feasible design (exit 3)", file=sys.stderr)
         return C.EXIT_INVALID

@@ -16,8 +16,9 @@ Method
   [a, t, r, w] with l1 = a built in, in the unit cube of the bounds.  The first cycle starts from
   the deterministic optimum (``x0``).  The reliability step finds each allotted constraint's
   inverse most probable point (MPP) at its target index beta_i.  The shift is s_i = x - x_MPP,i.
-  The cycles stop once no shift has moved by more than :data:`SHIFT_TOL` of its variable's
-  spread and every performance measure is <= :data:`PM_TOL`.
+  The cycles stop once every performance measure is <= :data:`PM_TOL` and no shift of a
+  constraint near active at its MPP has moved by more than :data:`SHIFT_TOL` of its variable's
+  spread (the shift of a constraint with slack there does not bind the deterministic step).
 * **Inverse MPP by the performance-measure approach** (PMA; Tu, Choi & Park 1999, J. Mech.
   Des. 121:557-564): maximise g_i(u) on the sphere ||u|| = beta_i of the standard normal space.
   The search is the advanced mean value iteration u <- beta n(u), n = grad g / ||grad g||
@@ -87,11 +88,11 @@ from ..params import CPMParameters
 from ..units import MM
 from . import adapters
 from . import tolerance as T
-from .optimize import FEASIBILITY_TOL, _result, solve_slsqp
+from .optimize import ACTIVE_TOL, FEASIBILITY_TOL, _result, solve_slsqp
 from .problem import VARIABLES, Problem, as_problem
 from .results import OptimizationResult
 
-__all__ = ["robust", "RobustResult", "MonteCarloCheck", "NEGLIGIBLE_SHARE", "MAX_CYCLES", "MAX_TIGHTEN",
+__all__ = ["robust", "RobustResult", "check_tolerances", "MonteCarloCheck", "NEGLIGIBLE_SHARE", "MAX_CYCLES", "MAX_TIGHTEN",
            "SHIFT_TOL", "PM_TOL"]
 
 #: The share of the risk budget 1 - R left to the negligible constraints, together: a constraint is
@@ -102,7 +103,8 @@ NEGLIGIBLE_SHARE = 1e-3
 MAX_CYCLES = 20
 #: Largest number of times the risk budget is tightened after a failed Monte Carlo check.
 MAX_TIGHTEN = 3
-#: The cycles have converged when no shift moved by more than this fraction of its variable's spread.
+#: The cycles have converged when no shift of a constraint near active at its MPP (g >= -ACTIVE_TOL of
+#: :mod:`~cpm3prc.design.optimize`) moved by more than this fraction of its variable's spread.
 SHIFT_TOL = 1e-3
 #: ... and every allotted constraint's performance measure (normalised g at its MPP) is <= this.
 PM_TOL = 1e-6
@@ -446,7 +448,10 @@ class _Shifted:
 # --- the method -----------------------------------------------------------------------------
 
 
-def _check_input(problem, tolerances, reliability, samples) -> tuple[dict, float, int]:
+def check_tolerances(tolerances) -> dict:
+    """``tolerances`` as a dict, checked for :func:`robust`: a non-empty mapping of design variables
+    (a, l1, t, r, w) to :class:`~cpm3prc.design.tolerance.Uniform` / :class:`~cpm3prc.design.tolerance.Normal`
+    [m] with a spread > 0 (ParameterError otherwise, naming what is wrong)."""
     if not isinstance(tolerances, Mapping) or not tolerances:
         raise ParameterError(f"tolerances = {tolerances!r} is invalid: give a non-empty mapping design variable -> "
                              "tolerance.Uniform / tolerance.Normal [m], e.g. {'t': tolerance.plus_minus(0.01e-3)}")
@@ -459,13 +464,18 @@ def _check_input(problem, tolerances, reliability, samples) -> tuple[dict, float
         if (d.half_width if isinstance(d, T.Uniform) else d.sigma) <= 0:
             raise ParameterError(f"tolerance of {name!r} = {d!r} has no spread: give a spread > 0 [m], or leave "
                                  f"{name!r} out of the tolerances")
+    return dict(tolerances)
+
+
+def _check_input(tolerances, reliability, samples) -> tuple[dict, float, int]:
+    tolerances = check_tolerances(tolerances)
     if isinstance(reliability, bool) or not isinstance(reliability, (int, float, np.floating)) or not (
             0.0 < float(reliability) < 1.0):
         raise ParameterError(f"reliability = {reliability!r} is invalid: allowed range is 0 < reliability < 1 "
                              "(the probability that every constraint holds, e.g. 0.95)")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise ParameterError(f"samples = {samples!r} is invalid: the Monte Carlo check needs a whole number >= 1")
-    return dict(tolerances), float(reliability), int(samples)
+    return tolerances, float(reliability), int(samples)
 
 
 def _start(problem: Problem, x0, seed) -> OptimizationResult:
@@ -545,7 +555,7 @@ def robust(
         constraint, the best reliability index reached and the target.
     """
     problem = as_problem(problem)
-    tolerances, reliability, samples = _check_input(problem, tolerances, reliability, samples)
+    tolerances, reliability, samples = _check_input(tolerances, reliability, samples)
     if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
         raise ParameterError(f"restarts = {restarts!r} is invalid: give a whole number >= 0")
     det = _start(problem, x0, seed)
@@ -615,9 +625,11 @@ def _cycles(problem, space, x, det, spread, allotted, budget, starts, history):
         shifts = {c: -space.deviation(u) for c, u in zip(allotted, U)}  # s = x - x_MPP [mm]
         betas, risks = {c: beta_t for c in allotted}, {c: share for c in allotted}
         perf_d = dict(zip(allotted, perf))
+        # converged: every allotted constraint holds at its MPP, and the shifts of those near active there
+        # (the ones that bind the deterministic step) have stopped moving
         moved = [np.max(np.abs(shifts[c] - previous[c])[space.index] / space.scale) if c in previous else np.inf
-                 for c in allotted]
-        if max(moved) <= SHIFT_TOL and max(perf) <= PM_TOL:
+                 for c, p in zip(allotted, perf) if p >= -ACTIVE_TOL]
+        if max(moved, default=0.0) <= SHIFT_TOL and max(perf) <= PM_TOL:
             return x, shifts, perf_d, betas, risks, kinds, True, cycle - 1
         previous = shifts
         step = _Shifted(problem, {c: -s for c, s in shifts.items()})  # g_i(x - s_i) = g_i(x + d_i)
@@ -640,10 +652,11 @@ def _refuse(problem, space, best, beta_t, names):
     xs, viol, col = best
     g_nom = float(_evaluate(problem, xs)[1][col])
     reached = _reliability_index(problem, space, xs, col, beta_t)
-    where = ("even at the nominal design" if g_nom > 0 else
-             f"at its inverse MPP: the best design found reaches beta = {reached:.3g}")
+    where = ("at its nominal value" if g_nom > 0 else f"at its inverse MPP (the beta it reaches there: {reached:.3g})")
+    design = ", ".join(f"{n} = {x:.4g}" for n, x in zip(VARIABLES, xs))
     raise ReliabilityInfeasible(
-        f"no design within the bounds meets the reliability target: constraint {names[col]!r} is violated by "
-        f"{viol:.3g} (normalised) {where}, against the target beta = {beta_t:.3g} (P(g > 0) <= "
-        f"{float(ndtr(-beta_t)):.3g}); the tolerances are wider than the feasible region allows, or R is too "
-        "close to 1", constraint=names[col], beta_reached=reached, beta_target=beta_t)
+        f"no design within the bounds meets the reliability target: at the least violating design found "
+        f"({design} mm) constraint {names[col]!r} is violated by {viol:.3g} (normalised) {where}, against the "
+        f"target beta = {beta_t:.3g} (P(g > 0) <= {float(ndtr(-beta_t)):.3g}); the tolerances are wider than the "
+        "feasible region allows, or R is too close to 1", constraint=names[col], beta_reached=reached,
+        beta_target=beta_t)
