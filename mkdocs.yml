@@ -36,6 +36,7 @@ nav:
   - 3D finite-element model: fe3d.md
   - Fields for ParaView, 3D views: fields.md
   - Optimisation: optimisation.md
+  - Robust design under tolerances: robust.md
   - Performance: performance.md
   - "Section 3: why the stage looks the way it does": section3.md
   - Validation: validation.md
