@@ -156,3 +156,23 @@ def test_the_paper_model_has_no_solid_to_check():
 def test_a_stand_in_result_serialises():
     s = StandIn(np.ones(3), np.array([40.0]), np.array([1.0]), 2.0, 1e-4)
     assert json.loads(json.dumps(s.to_dict()))["frequencies_Hz"] == [40.0]
+
+
+def test_a_correction_varying_with_the_design_converges_to_the_stand_ins_own_optimum():
+    """The truth is the geometric model under a known correction that varies with a and t (log-linear,
+    exactly what a correction with a gradient represents): with Broyden's secant update the loop ends
+    at that truth's own optimum (measured: cost equal to 4e-15, a at its bound 160 mm, 5 checks); zeroth
+    order stops at a fixed point of the values only (measured: a = 107.6 mm, cost +24 %)."""
+    known = FECorrection(stiffness=0.9, frequency=0.85, stroke=1.0, elastic=0.01, anchor=(120.0, 120.0, 0.92, 2.3, 10.0),
+                         gradient=((0.0, 0.0, 0.3, 0.0, 0.0), (0.004, 0.0, 0.2, 0.0, 0.0), (0.0,) * 5, (0.0,) * 5))
+    truth = GEO.replace(fe_correction=known)
+    own = local_solve(truth.replace(fe_correction=known.replace(margin=0.012)), X_GEO)
+    f_own = float(truth.evaluate(own)[0])
+    res = verified(GEO, X_GEO, truth=problem_truth(truth), margin=0.01, max_checks=8)
+    assert res.converged
+    x = np.array(res.result.x)
+    g = dict(zip(truth.inequalities, truth.evaluate(x)[1]))
+    assert max(g[n] for n in FE_JUDGED) <= -0.01
+    assert float(truth.evaluate(x)[0]) == pytest.approx(f_own, rel=1e-6)
+    zeroth = verified(GEO, X_GEO, truth=problem_truth(truth), margin=0.01, max_checks=8, update="zeroth")
+    assert float(truth.evaluate(np.array(zeroth.result.x))[0]) > 1.1 * f_own  # why the secant update is the default

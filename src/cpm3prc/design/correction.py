@@ -12,7 +12,11 @@ Sec. IV-B; Koziel, Bandler & Madsen 2006, Eq. 6):
 
 with the ratios :math:`c = y_{FE}(x_k)/y(x_k)` and the difference
 :math:`\Delta_{el} = g_{elastic,FE}(x_k) - g_{elastic}(x_k)`, so that the corrected model equals the
-FE at the anchor (zeroth-order consistency).  K_q is the actuation stiffness of constraint (1),
+FE at the anchor (zeroth-order consistency).  With a ``gradient`` J (4 x 5, [1/mm]) the terms vary
+about the anchor, :math:`\ln c_i(x) = \ln c_i + J_i (x - x_k)` (and :math:`\Delta_{el} + J_4 (x - x_k)`):
+the loop estimates J from its successive checks by Broyden's rank-one secant update (Broyden
+1965; the update of Bandler et al. 2004, Sec. III-C), so that the correction tends to first-order
+consistency without the FE's gradients.  K_q is the actuation stiffness of constraint (1),
 f_mech the first natural frequency of constraint (2), d the output stroke in Eq. 45's parasitic
 motions; the FE's elastic constraint is its notch-neck stress at full stroke against
 sigma_y / n_a (:func:`fe_constraints`).  Constraints (1), (2) and (4) are recomputed from the
@@ -32,6 +36,7 @@ from pydantic import Field
 
 from .. import _kernels as K
 from .._frozen import FrozenModel
+from ..units import MM
 
 __all__ = ["FECorrection", "FE_JUDGED", "fe_constraints", "identify"]
 
@@ -58,17 +63,47 @@ class FECorrection(FrozenModel):
     anchor: Optional[tuple[float, float, float, float, float]] = Field(
         None, description="the design [a, l1, t, r, w] where the correction was identified [mm]")
     level: Optional[int] = Field(None, ge=0, le=8, description="the FE mesh level it was identified at [-]")
+    gradient: Optional[tuple[tuple[float, float, float, float, float], ...]] = Field(
+        None, description="d(ln c_K, ln c_f, ln c_d, elastic)/dx about the anchor, 4 rows x [a, l1, t, r, w] [1/mm]")
+
+    def terms(self, a, l1, t, r, w):
+        """(c_K, c_f, c_d, Delta_el) at designs a, l1, t, r, w [m] (arrays broadcast): the constants,
+        or, with a gradient, their first-order variation about the anchor."""
+        if self.gradient is None or self.anchor is None:
+            return self.stiffness, self.frequency, self.stroke, self.elastic
+        J = np.asarray(self.gradient, dtype=float)
+        dx = [np.asarray(xi) / MM - x0 for xi, x0 in zip((a, l1, t, r, w), self.anchor)]
+        lin = [sum(J[i, j] * dx[j] for j in range(5)) for i in range(4)]
+        return (self.stiffness * np.exp(lin[0]), self.frequency * np.exp(lin[1]), self.stroke * np.exp(lin[2]),
+                self.elastic + lin[3])
+
+    def secant(self, previous: "FECorrection") -> "FECorrection":
+        """This correction (identified at its anchor) with the gradient of ``previous`` (identified at its
+        own anchor) updated by Broyden's rank-one secant rule, J += (y - J s) s^T / (s^T s), s the step
+        between the anchors [mm] and y the change of (ln c_K, ln c_f, ln c_d, elastic)."""
+        if previous.anchor is None or self.anchor is None:
+            return self
+        s = np.asarray(self.anchor) - np.asarray(previous.anchor)
+        ss = float(s @ s)
+        if not ss > 0:
+            return self
+        y = np.array([np.log(self.stiffness / previous.stiffness), np.log(self.frequency / previous.frequency),
+                      np.log(self.stroke / previous.stroke), self.elastic - previous.elastic])
+        J = np.zeros((4, 5)) if previous.gradient is None else np.asarray(previous.gradient, dtype=float)
+        J = J + np.outer(y - J @ s, s) / ss
+        return self.replace(gradient=tuple(tuple(float(v) for v in row) for row in J))
 
 
 def corrected(out: tuple, d, correction: FECorrection, l, l1, a, t, r, w, k_pzt, eta, f_ctrl, f_max) -> tuple:
     """:func:`cpm3prc._kernels.assemble`'s tuple ``out`` of a model, its output stroke ``d`` [m], mapped
     by ``correction``: f of Eq. 45 with the corrected stroke, g (1), (2), (4) corrected and held to
     the margin, K39, K33 [N/m] and f_mech [Hz] corrected; validity (5) and the rest unchanged."""
-    c, m = correction, correction.margin
-    K39, K33, fm = out[6] * c.stiffness, out[7] * c.stiffness, out[8] * c.frequency
+    m = correction.margin
+    cK, cf, cd, de = correction.terms(a, l1, t, r, w)
+    K39, K33, fm = out[6] * cK, out[7] * cK, out[8] * cf
     g_st, g_lo, g_hi = K.actuation_g(K33, fm, k_pzt, eta, f_ctrl, f_max)
-    f = K.objective(l, l1, a, t, r, w, np.asarray(d) * c.stroke)
-    return (f, g_st + m, g_lo + m, g_hi + m, out[4] + c.elastic + m, out[5], K39, K33, fm, *out[9:])
+    f = K.objective(l, l1, a, t, r, w, np.asarray(d) * cd)
+    return (f, g_st + m, g_lo + m, g_hi + m, out[4] + de + m, out[5], K39, K33, fm, *out[9:])
 
 
 def fe_constraints(problem, fe) -> dict[str, float]:

@@ -344,7 +344,7 @@ class Problem(FrozenModel):
         if self.fe_correction is not None:
             out = corrected(out, d, self.fe_correction, c["l"], l1, a, t, r, w, c["k_pzt"], self.eta, self.f_ctrl,
                             self.f_max)
-            d = d * self.fe_correction.stroke
+            d = d * self.fe_correction.terms(a, l1, t, r, w)[2]
         return out, d
 
     def model_outputs(self, x_mm) -> dict[str, float]:

@@ -251,6 +251,7 @@ def verified(
     x_tol: float = 0.01,
     g_tol: float = 2e-3,
     f_tol: float = 1e-3,
+    update: Literal["broyden", "zeroth"] = "broyden",
     finer: bool = False,
     client=None,
     truth: Callable[..., Any] | None = None,
@@ -284,6 +285,10 @@ def verified(
     f_tol : float
         Fixed-point tolerance on the cost [-]: the re-optimised design lowers the corrected cost
         (Eq. 45) by less than this fraction (default 1e-3).
+    update : str
+        ``"broyden"`` (default): from the second check on, the correction's gradient is estimated
+        from the successive checks by Broyden's secant update
+        (:meth:`cpm3prc.design.correction.FECorrection.secant`); ``"zeroth"``: constant terms only.
     finer : bool
         Also check each candidate at ``fe_level + 1`` (with a client, in parallel; without, only the
         returned design, after the loop): the evidence of the discretisation error.
@@ -321,6 +326,7 @@ def verified(
     max_checks = v.whole("max_checks (FE budget)", max_checks, 1, 50)
     x_tol = float(v.positive("x_tol", x_tol, "mm"))
     f_tol = float(v.positive("f_tol", f_tol, "1"))
+    v.choice("update", update, ("broyden", "zeroth"))
     g_tol = float(v.finite("g_tol", g_tol, "1"))
     if not 0.0 <= g_tol < 0.1:
         raise ParameterError(f"g_tol = {g_tol!r} (normalised, -) must be in [0, 0.1)")
@@ -372,6 +378,9 @@ def verified(
             wall = time.perf_counter() - t0
             g_fe = fe_constraints(plain, fe)
             found = identify(plain, x, fe, margin=design_margin, level=level)
+            previous = [c for c in checks if c.role == "candidate"]
+            if update == "broyden" and previous:
+                found = found.secant(FECorrection(**previous[-1].correction_found))
             check = FECheck(len(checks), tuple(float(xi) for xi in x), level, getattr(fe, "source", "fe3d"), g_fe,
                             {n: predicted[f"g_{n}"] - design_margin for n in FE_JUDGED},
                             correction.model_dump(mode="json"), found.model_dump(mode="json"),

@@ -1,0 +1,118 @@
+"""``cpm3prc optimize --verify fe3d``: the FE-verified loop (:func:`cpm3prc.design.verified.verified`)
+from the best run, or from a design file's best run (``--start FILE``, no PSO)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import _common as C
+
+__all__ = ["add_arguments", "start_runs", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("FE-verified optimisation (cpm3prc.design.verified; docs/optimisation.md)")
+    g.add_argument("--verify", choices=("fe3d",),
+                   help="check the best design with the 3D FE of the whole stage and re-optimise the model "
+                        "corrected by it (output space mapping) until the FE confirms it; needs --model network "
+                        "or geometric and the [fe] extra. The design file then holds [start, verified] under "
+                        "the corrected problem and every FE check as evidence, written after each check")
+    g.add_argument("--fe-level", type=C.whole(0, 4), default=None, metavar="N",
+                   help="mesh level of the FE checks (default the FE's default, 1)")
+    g.add_argument("--margin", type=C.real(0.0, 0.5), default=0.01, metavar="M",
+                   help="margin on every FE-judged constraint, normalised (default 0.01: f1 1 %% above its bound)")
+    g.add_argument("--fe-budget", type=C.whole(1, 50), default=6, metavar="N",
+                   help="most FE checks (default 6); past it, exit 3 with the best FE-checked design saved")
+    g.add_argument("--finer", action="store_true",
+                   help="also check the verified design at the next finer mesh level (the discretisation error)")
+    g.add_argument("--start", metavar="FILE",
+                   help="start from the best run of this design file instead of running the PSO")
+
+
+def start_runs(args, problem):
+    """The runs of ``--start FILE`` (its best run first), or None without ``--start``; UsageError when
+    the file's model is not the one asked for."""
+    if not getattr(args, "start", None):
+        return None
+    from ..design.designfile import load_design_file
+    from ..errors import CPMValueError
+
+    if not args.verify:
+        raise C.UsageError("--start FILE needs --verify fe3d (without it there is nothing to do)", "start")
+    try:
+        f = load_design_file(args.start)
+    except CPMValueError as exc:
+        raise C.UsageError(f"--start: {exc}", "start") from None
+    if f.problem.model != problem.model:
+        raise C.UsageError(f"--start {args.start!r} holds a design of model {f.problem.model!r}, not --model "
+                           f"{problem.model!r}: give --model {f.problem.model}", "start")
+    return [f.run(None)]
+
+
+def run(args, problem, start, out) -> int:
+    """The loop from ``start`` (an OptimizationResult); writes ``out`` after every FE check."""
+    import numpy as np
+
+    from ..design.correction import FE_JUDGED
+    from ..design.problem import SOLID_MODELS
+    from ..design.verified import verified
+
+    if problem.model not in SOLID_MODELS:
+        raise C.UsageError(f"--verify fe3d needs --model network or geometric (a model with a solid), not "
+                           f"{problem.model!r}", "verify")
+    from ..fem.resources import require_fe
+
+    require_fe(gmsh=True)
+    C.announce(args, f"FE-verified loop from a = {start.x[0]:.3f}, t = {start.x[2]:.4f}, r = {start.x[3]:.4f}, "
+                     f"w = {start.x[4]:.3f} mm: at most {args.fe_budget} 3D FE checks, margin {args.margin:g}"
+                     + (f"; the design file {str(out)!r} is written after each check" if out else ""))
+    state = {"written": True}
+
+    def on_check(check, partial):
+        g = "  ".join(f"{n} {check.g_fe[n]:+.4f}" for n in FE_JUDGED)
+        C.announce(args, f"  FE check {check.index} (level {check.level}, {check.wall_seconds:.0f} s): "
+                         f"a = {check.x[0]:.3f}, t = {check.x[2]:.4f}, r = {check.x[3]:.4f}, w = {check.x[4]:.3f} mm; "
+                         f"g by the FE: {g}; {'meets' if check.meets else 'fails'} the margin")
+        if out is not None:
+            state["written"] = C.write_output(out, partial.save, what="FE checks")
+
+    res = verified(problem, np.asarray(start.x), fe_level=args.fe_level, margin=args.margin,
+                   max_checks=args.fe_budget, finer=args.finer, on_check=on_check)
+    if out is not None:
+        state["written"] = C.write_output(out, res.save, what="FE checks")
+    _print(args, res)
+    if res.stop_reason == "interrupted":
+        print(f"interrupted (Ctrl-C): {res.n_checks} finished FE check(s) kept" + (f" in {str(out)!r}" if out else ""),
+              file=sys.stderr)
+        return C.EXIT_INTERRUPTED
+    if not state["written"]:
+        return C.EXIT_WRITE
+    if not res.converged:
+        worst = min((c for c in res.checks if c.role == "candidate"), key=lambda c: c.worst)
+        raise C.InvalidAnswer(
+            f"FE verification did not converge in {res.n_checks} FE check(s) (--fe-budget {args.fe_budget}): the best "
+            f"FE-checked design has its worst FE constraint at {worst.worst:+.4g} (needs <= -{args.margin:g})"
+            + ("; it is saved" if out else ""), "verify")
+    return C.EXIT_OK
+
+
+def _print(args, res) -> None:
+    from ..design.correction import FE_JUDGED
+
+    if args.json:
+        ev = res.evidence()
+        ev["checks"] = [{k: v for k, v in c.items() if k != "fe"} for c in ev["checks"]]
+        C.emit_json({"verified": {"x_mm": list(res.result.x), "cost": res.result.cost,
+                                  "feasible": res.result.feasible, "n_checks": res.n_checks, **ev}})
+        return
+    a, l1, t, r, w = res.result.x
+    print(f"\nFE-verified design ({res.stop_reason}, {res.n_checks} FE check(s) at level {res.fe_level}, "
+          f"{res.wall_seconds / 60:.1f} min): a = l1 = {a:.3f}, t = {t:.4f}, r = {r:.4f}, w = {w:.3f} mm, cost "
+          f"{res.result.cost:.6f} (the model corrected by the FE at it)")
+    print(f"  {'check':>5} {'level':>5} {'a':>9} {'t':>7} {'r':>7} " + " ".join(f"{n:>10}" for n in FE_JUDGED)
+          + "  meets")
+    for c in res.checks:
+        print(f"  {c.index:>5} {c.level:>5} {c.x[0]:9.3f} {c.x[2]:7.4f} {c.x[3]:7.4f} "
+              + " ".join(f"{c.g_fe[n]:+10.4f}" for n in FE_JUDGED) + f"  {'yes' if c.meets else 'NO'}"
+              + (" (finer level)" if c.role == "finer" else ""))
