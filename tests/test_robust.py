@@ -156,3 +156,14 @@ def test_bad_samples_and_start_are_refused(problem, optimum):
         RB.robust(problem, EDM, 0.95, x0=optimum, samples=0)
     with pytest.raises(ParameterError, match="x0"):
         RB.robust(problem, EDM, 0.95, x0=[1.0, 2.0], samples=10)
+
+
+def test_start_from_a_design_or_an_equal_problem(problem, optimum):
+    """x0 as a design (5,) [mm] is polished by SLSQP first; a result of an equal Problem object is taken
+    as is; a result of another problem is refused."""
+    res = RB.robust(problem, {"t": T.plus_minus(0.01e-3)}, 0.95, x0=np.array(optimum.x) * 1.01, samples=5000)
+    assert res.deterministic.cost == pytest.approx(optimum.cost, rel=1e-6) and res.met
+    same = RB.robust(Problem(model="geometric"), {"t": T.plus_minus(0.01e-3)}, 0.95, x0=optimum, samples=5000)
+    assert same.deterministic is optimum and same.x == pytest.approx(res.x, rel=1e-6)
+    with pytest.raises(ParameterError, match="another problem"):
+        RB.robust(Problem(model="paper"), EDM, 0.95, x0=optimum, samples=10)

@@ -559,7 +559,7 @@ def robust(
     if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
         raise ParameterError(f"restarts = {restarts!r} is invalid: give a whole number >= 0")
     det = _start(problem, x0, seed)
-    if det.problem is not problem and det.problem != problem:
+    if det.problem is not problem and det.problem.model_dump() != problem.model_dump():
         raise ParameterError("x0 is a result of another problem: give a result of this problem, or its design x")
     space = _Space(tolerances)
     names = problem.inequalities
