@@ -12,6 +12,7 @@ from .errors import (
     GeometryError,
     GeometryWarning,
     ParameterError,
+    ReliabilityInfeasible,
     UnitsWarning,
     UnreachablePositionError,
 )
@@ -56,6 +57,7 @@ __all__ = [
     "FormulaValidityWarning",
     "GeometryWarning",
     "GeometryError",
+    "ReliabilityInfeasible",
     "UnitsWarning",
     "__version__",
 ]
