@@ -167,3 +167,17 @@ def test_start_from_a_design_or_an_equal_problem(problem, optimum):
     assert same.deterministic is optimum and same.x == pytest.approx(res.x, rel=1e-6)
     with pytest.raises(ParameterError, match="another problem"):
         RB.robust(Problem(model="paper"), EDM, 0.95, x0=optimum, samples=10)
+
+
+def test_docs_table_row_matches_the_computed_design(robust_edm):
+    """docs/robust.md's geometric row (t, r, w, R = 0.95) against this run: dimensions and cost to a
+    relative 1e-4 (SLSQP's end point), P(any) to 0.5 % absolute (5 standard errors of 1e5 samples)."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "robust.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| geometric | t, r, w | 0.95 | robust |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    a, t, r, w = (float(c) for c in cells[4:8])
+    assert (a, t, r, w) == pytest.approx((robust_edm.x[0], *robust_edm.x[2:]), rel=1e-4)
+    assert float(cells[8].split()[0]) == pytest.approx(robust_edm.result.cost, rel=1e-4)
+    assert float(cells[9].split()[0]) / 100 == pytest.approx(robust_edm.check.p_any, abs=0.005)
