@@ -94,7 +94,7 @@ def _print_robust(rob) -> None:
           f"R = {rob.reliability:g} under {', '.join(rob.tolerances)}:")
     for label, r in (("deterministic", rob.deterministic), ("robust", rob.result)):
         print(f"  {label:<13} " + "  ".join(f"{n} = {x:.4f}" for n, x in zip(VARIABLES, r.x)) + f"  cost {r.cost:.6f}")
-    print(f"  allotted: " + ", ".join(f"{n} (beta {b:.3g})" for n, b in rob.beta.items()) + f"; {rob.cycles} cycle(s), "
+    print("  allotted: " + ", ".join(f"{n} (beta {b:.3g})" for n, b in rob.beta.items()) + f"; {rob.cycles} cycle(s), "
           f"{rob.tightenings} tightening(s)")
     c = rob.check
     worst = sorted(c.p_violation.items(), key=lambda kv: -kv[1])[:3]

@@ -504,7 +504,7 @@ def _checked(problem, x, tolerances, samples, seed) -> MonteCarloCheck:
 
     st = T.study(problem.design(x), tolerances, samples=samples, seed=seed, problem=problem,
                  outputs=("objective",), sensitivity_fields=())
-    n_fail = int(round(st.p_any_violation * st.n_valid)) + st.n_invalid if st.n_valid else st.n_samples
+    n_fail = round(st.p_any_violation * st.n_valid) + st.n_invalid if st.n_valid else st.n_samples
     upper = 1.0 if n_fail >= st.n_samples else float(beta_dist.ppf(0.95, n_fail + 1, st.n_samples - n_fail))
     return MonteCarloCheck(samples=st.n_samples, seed=st.seed, n_invalid=st.n_invalid, p_any=n_fail / st.n_samples,
                            p_any_upper95=upper, p_violation=dict(st.p_violation))
