@@ -70,7 +70,9 @@ def test_case4_bool_or_string_where_a_number_is_stored_is_refused(saved, tmp_pat
 def test_case4_schema_version_must_be_a_whole_number_in_range(saved, tmp_path, version):
     _, data = saved
     path = _write(tmp_path, {**data, "schema_version": version})
-    with pytest.raises(ParameterError, match=r"schema_version .* a version is a whole number 0 \.\. 1"):
+    from cpm3prc.design.designfile import VERSION
+
+    with pytest.raises(ParameterError, match=rf"schema_version .* a version is a whole number 0 \.\. {VERSION}"):
         load_design_file(path)
 
 

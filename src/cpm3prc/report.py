@@ -171,8 +171,19 @@ def _check_problem(problem, params: CPMParameters) -> Problem:
 
 
 def _model_problem(problem: Problem, model: str) -> Problem:
-    """``problem`` (the design's own: targets, factors, l2 rule) under PRB ``model``."""
-    return problem if problem.model == model else problem.replace(model=model)
+    """``problem`` (the design's own: targets, factors, l2 rule) under PRB ``model`` (another model
+    without the design's FE correction: that maps the design's own model only)."""
+    return problem if problem.model == model else problem.replace(model=model, fe_correction=None)
+
+
+def model_label(model: str, problem: Problem | None = None) -> str:
+    """The column label of ``model`` (:data:`MODEL_LABELS`); the design's own model with an FE
+    correction (:class:`cpm3prc.design.correction.FECorrection`) says so, with its level and margin."""
+    label = MODEL_LABELS.get(model, model)
+    c = problem.fe_correction if problem is not None and problem.model == model else None
+    if c is None:
+        return label
+    return label + f" + 3D FE correction (level {c.level}, margin {c.margin:g})"
 
 
 def _x_mm(params: CPMParameters) -> np.ndarray:
@@ -211,7 +222,7 @@ def performance(params: CPMParameters, model: str = "paper", *, problem: Problem
     if model in ("paper", "geometric"):
         return _prb(params, _model_problem(problem, model))
     if model == "network":
-        return _network(params)
+        return _corrected(_network(params), params, problem)
     if fe is None:
         raise ParameterError("model='fe3d' needs fe, a saved 3D FE result of this design (cpm3prc fe --out)")
     return _fe(params, fe)
@@ -270,6 +281,19 @@ def _network(params: CPMParameters) -> dict[str, float]:
                             res.parasitic_at_full_stroke(1), params)}
 
 
+def _corrected(perf: dict[str, float], params: CPMParameters, problem: Problem) -> dict[str, float]:
+    """The network's numbers under the problem's FE correction, when it has one (the model the design
+    was designed with): stiffness, first frequency and the stroke's rows scaled by its terms."""
+    c = problem.fe_correction if problem.model == "network" else None
+    if c is None:
+        return perf
+    cK, cf, cd, _ = (float(np.ravel(x)[0]) for x in c.terms(*(getattr(params, n) for n in VARIABLES)))
+    out = dict(perf)
+    out.update(K_act=perf["K_act"] * cK, f1=perf["f1"] * cf, amplification=perf["amplification"] * cd,
+               **_stroke(params, perf["amplification"] * cd))
+    return out
+
+
 def _fe(params: CPMParameters, fe) -> dict[str, float]:
     design = getattr(fe, "design", None)
     if not isinstance(design, Mapping):
@@ -292,16 +316,17 @@ SIDE_BY_SIDE = ("K_act", "amplification", "workspace_edge", "resolution", "f1", 
 
 
 def side_by_side(columns: Mapping[str, Mapping[str, float]], keys=SIDE_BY_SIDE, *,
-                 own: str | None = None) -> list[str]:
+                 own: str | None = None, labels: Mapping[str, str] | None = None) -> list[str]:
     """Lines of a text table: one row per quantity ``keys``, one column per model.
 
     ``columns``: model name (a key of :data:`MODEL_LABELS`) -> its :func:`performance`;
-    ``own``: the model the design was designed with (marked so).  A model that does not
+    ``own``: the column of the model the design was designed with (marked so); ``labels``: column ->
+    label where it is not :data:`MODEL_LABELS`' (e.g. :func:`model_label`'s).  A model that does not
     give a quantity shows "-"; display units as the page's.
     """
     from ._text import text_table
 
-    head = ["quantity", "unit", *(MODEL_LABELS.get(m, m) + (" (designed with)" if m == own else "")
+    head = ["quantity", "unit", *((labels or {}).get(m, MODEL_LABELS.get(m, m)) + (" (designed with)" if m == own else "")
                                   for m in columns)]
     body = []
     for key in keys:
@@ -407,7 +432,7 @@ def assess(params: CPMParameters, problem: Problem | None = None, *, fe=None,
     tol = ({m: run(m, tolerance_summary, params, p, samples=tolerance_samples) for m, p in judged.items()
             if m in TOLERANCE_MODELS} if tolerance_samples else {})
     return {"designed_with": problem.model, "performance": perf, "constraint_margins": margins,
-            "tolerance": tol, "warnings": notes}
+            "tolerance": tol, "warnings": notes, "labels": {m: model_label(m, problem) for m in COLUMN_MODELS}}
 
 
 def _png(fig) -> str:
@@ -505,11 +530,17 @@ def html_report(designs: Mapping[str, CPMParameters], path: str | os.PathLike, *
     return out
 
 
-def _header(names: list[str], models: Mapping[str, list[str]], own: Mapping[str, str], first: str) -> str:
+def _labels(assessed, names) -> dict[str, dict[str, str]]:
+    return {n: assessed[n].get("labels", {}) for n in names}
+
+
+def _header(names: list[str], models: Mapping[str, list[str]], own: Mapping[str, str], first: str,
+            labels: Mapping[str, Mapping[str, str]] | None = None) -> str:
     top = "".join(f"<th class='design' colspan='{len(models[n])}'>{html.escape(n)}</th>" for n in names)
     sub = "".join(
         f"<th class='model{' own' if m == own[n] else ''}' data-design='{html.escape(n)}' data-model='{m}'>"
-        f"{html.escape(MODEL_LABELS[m])}{'<br><small>designed with</small>' if m == own[n] else ''}</th>"
+        f"{html.escape(labels[n].get(m, MODEL_LABELS[m]) if labels else MODEL_LABELS[m])}"
+        f"{'<br><small>designed with</small>' if m == own[n] else ''}</th>"
         for n in names for m in models[n])
     return (f"<table><tr><th rowspan='2'>{first}</th><th rowspan='2'>unit</th>{top}</tr>"
             f"<tr>{sub}</tr>")
@@ -580,6 +611,7 @@ def html_page(designs: Mapping[str, CPMParameters], *, title: str = "cpm3prc des
     parts += _performance(assessed, names, perf_models, own)
     parts += _constraints(assessed, names, judged_models, own)
     parts += _tolerance(assessed, names, {n: list(assessed[n]["tolerance"]) for n in names}, own)
+    parts += _evidence(assessed, names)
     parts += _warnings(assessed, names)
     if figures:
         parts.append("<h2>Figures</h2>")
@@ -632,7 +664,7 @@ def _parameters(designs: Mapping[str, CPMParameters], names: list[str]) -> list[
 
 
 def _performance(assessed, names, models, own) -> list[str]:
-    out = ["<h2>Performance, each model's own numbers</h2>", _header(names, models, own, "quantity")]
+    out = ["<h2>Performance, each model's own numbers</h2>", _header(names, models, own, "quantity", _labels(assessed, names))]
     for key, (label, _, unit, factor, fmt) in QUANTITIES.items():
         row = []
         for n in names:
@@ -649,7 +681,7 @@ def _performance(assessed, names, models, own) -> list[str]:
 
 def _constraints(assessed, names, models, own) -> list[str]:
     out = ["<h2>Constraints of Section 7: margin -g under each model of the problem</h2>",
-           _header(names, models, own, "constraint")]
+           _header(names, models, own, "constraint", _labels(assessed, names))]
     shown = {k for n in names for m in models[n] for k in assessed[n]["constraint_margins"][m]}
     for key, text in {**CONSTRAINT_LABELS, **{k: t for k, t in FIT_LABELS.items() if k in shown}}.items():
         row = []
@@ -673,7 +705,7 @@ def _tolerance(assessed, names, models, own) -> list[str]:
            "wire-EDM tolerance), every constraint judged by the model of its column. The compliance "
            "network's study solves one network per sample (minutes per thousand): "
            "<code>cpm3prc tolerance --design-file</code> runs it.</p>"),
-           _header(names, models, own, "constraint")]
+           _header(names, models, own, "constraint", _labels(assessed, names))]
     fit = [k for k in FIT_LABELS if any(k in assessed[n]["tolerance"][m]["p_violation"] for n in names for m in models[n])]
     for key in (*INEQUALITIES, *fit, "any"):
         row = []
@@ -685,6 +717,32 @@ def _tolerance(assessed, names, models, own) -> list[str]:
         label = "any constraint" if key == "any" else {**CONSTRAINT_LABELS, **FIT_LABELS}[key]
         out.append(f"<tr><th>{html.escape(label)}</th><td class='unit'>P</td>{''.join(row)}</tr>")
     out.append("</table><p>Red: above 5 %. An active constraint is violated by about half the parts.</p>")
+    return out
+
+
+def _evidence(assessed, names) -> list[str]:
+    """The FE checks of each design's FE-verified loop (``assessed[name]["fe_evidence"]``: the design
+    file's :class:`cpm3prc.design.verified.FECheck` dicts), one table per design that has them."""
+    from .design.correction import FE_JUDGED
+
+    out = []
+    for n in names:
+        checks = assessed[n].get("fe_evidence") or []
+        if not checks:
+            continue
+        head = "".join(f"<th>{h}</th>" for h in ("check", "role", "level", "a", "t", "r", "w",
+                                                   *(f"g {k}" for k in FE_JUDGED), "meets the margin"))
+        rows = []
+        for c in checks:
+            x = c["x_mm"]
+            g = "".join(f"<td class='{margin_class(-c['g_fe'][k])}'>{c['g_fe'][k]:+.4f}</td>" for k in FE_JUDGED)
+            rows.append(f"<tr><td>{c['index']}</td><td>{html.escape(c['role'])}</td><td>{c['level']}</td>"
+                        + "".join(f"<td>{xi:.4f}</td>" for xi in (x[0], x[2], x[3], x[4])) + g
+                        + f"<td class='{'ok' if c['meets'] else 'bad'}'>{'yes' if c['meets'] else 'no'}</td></tr>")
+        out += [f"<h2>FE evidence: {html.escape(n)}</h2><p>Every 3D FE check of the FE-verified loop "
+                "(cpm3prc.design.verified) recorded in the design file: the candidate [mm], the mesh level, "
+                "each FE-judged constraint by the FE (normalised, feasible &le; 0, without the margin) and "
+                "whether it meets the margin.</p>", f"<table><tr>{head}</tr>{''.join(rows)}</table>"]
     return out
 
 

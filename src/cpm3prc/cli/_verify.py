@@ -31,8 +31,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def start_runs(args, problem):
-    """The runs of ``--start FILE`` (its best run first), or None without ``--start``; UsageError when
-    the file's model is not the one asked for."""
+    """The runs of ``--start FILE`` (its best run first), or None without ``--start``; UsageError now,
+    before any PSO, for ``--verify`` of a model without a solid or a file of another model."""
+    from ..design.problem import SOLID_MODELS
+
+    if args.verify and problem.model not in SOLID_MODELS:
+        raise C.UsageError(f"--verify fe3d needs --model network or geometric (a model with a solid), not "
+                           f"{problem.model!r}", "verify")
     if not getattr(args, "start", None):
         return None
     from ..design.designfile import load_design_file
@@ -50,17 +55,13 @@ def start_runs(args, problem):
     return [f.run(None)]
 
 
-def run(args, problem, start, out) -> int:
-    """The loop from ``start`` (an OptimizationResult); writes ``out`` after every FE check."""
+def run(args, problem, start, out, summary: dict | None = None) -> int:
+    """The loop from ``start`` (an OptimizationResult); writes ``out`` after every FE check; under
+    ``--json`` one document, ``summary`` (the runs') with the loop's ``"verified"``."""
     import numpy as np
 
     from ..design.correction import FE_JUDGED
-    from ..design.problem import SOLID_MODELS
     from ..design.verified import verified
-
-    if problem.model not in SOLID_MODELS:
-        raise C.UsageError(f"--verify fe3d needs --model network or geometric (a model with a solid), not "
-                           f"{problem.model!r}", "verify")
     from ..fem.resources import require_fe
 
     require_fe(gmsh=True)
@@ -81,7 +82,7 @@ def run(args, problem, start, out) -> int:
                    max_checks=args.fe_budget, finer=args.finer, on_check=on_check)
     if out is not None:
         state["written"] = C.write_output(out, res.save, what="FE checks")
-    _print(args, res)
+    _print(args, res, summary)
     if res.stop_reason == "interrupted":
         print(f"interrupted (Ctrl-C): {res.n_checks} finished FE check(s) kept" + (f" in {str(out)!r}" if out else ""),
               file=sys.stderr)
@@ -97,13 +98,13 @@ def run(args, problem, start, out) -> int:
     return C.EXIT_OK
 
 
-def _print(args, res) -> None:
+def _print(args, res, summary=None) -> None:
     from ..design.correction import FE_JUDGED
 
     if args.json:
         ev = res.evidence()
         ev["checks"] = [{k: v for k, v in c.items() if k != "fe"} for c in ev["checks"]]
-        C.emit_json({"verified": {"x_mm": list(res.result.x), "cost": res.result.cost,
+        C.emit_json({**(summary or {}), "verified": {"x_mm": list(res.result.x), "cost": res.result.cost,
                                   "feasible": res.result.feasible, "n_checks": res.n_checks, **ev}})
         return
     a, l1, t, r, w = res.result.x
@@ -116,3 +117,34 @@ def _print(args, res) -> None:
         print(f"  {c.index:>5} {c.level:>5} {c.x[0]:9.3f} {c.x[2]:7.4f} {c.x[3]:7.4f} "
               + " ".join(f"{c.g_fe[n]:+10.4f}" for n in FE_JUDGED) + f"  {'yes' if c.meets else 'NO'}"
               + (" (finer level)" if c.role == "finer" else ""))
+
+
+def evidence(args) -> tuple:
+    """The FE checks recorded in ``--design-file`` (:attr:`cpm3prc.design.designfile.DesignFile.fe_checks`);
+    () for a preset or a file without evidence."""
+    path = getattr(args, "design_file", None)
+    if path is None:
+        return ()
+    from ..design.designfile import load_design_file
+
+    return load_design_file(path).fe_checks
+
+
+def evidence_json(checks) -> list[dict]:
+    """The checks for a command's JSON (without each FE result's full record)."""
+    return [{k: v for k, v in c.as_dict().items() if k != "fe"} for c in checks]
+
+
+def print_evidence(checks, command: str) -> None:
+    """The design file's FE evidence as a table (nothing when there is none)."""
+    if not checks:
+        return
+    from ..design.correction import FE_JUDGED
+
+    print(f"\n  FE evidence in the design file ({len(checks)} check(s) of the FE-verified loop; g by the 3D FE, "
+          "normalised, feasible <= 0; `cpm3prc report` shows it too):")
+    print(f"    {'check':>5} {'role':<9} {'level':>5} {'a':>9} {'t':>7} {'r':>7} {'w':>7} "
+          + " ".join(f"{n:>10}" for n in FE_JUDGED) + "  meets margin")
+    for c in checks:
+        print(f"    {c.index:>5} {c.role:<9} {c.level:>5} {c.x[0]:9.3f} {c.x[2]:7.4f} {c.x[3]:7.4f} {c.x[4]:7.3f} "
+              + " ".join(f"{c.g_fe[n]:+10.4f}" for n in FE_JUDGED) + f"  {'yes' if c.meets else 'NO'}")

@@ -104,8 +104,11 @@ def run(args: argparse.Namespace) -> int:
         fe_numbers = performance(design, "fe3d", problem=problem, fe=res)  # refuses another design's FE
     data = {"design_label": label, **res.to_dict(), "warnings": notes,
             "design_model": {"model": own_model, "performance": own}}
+    from . import _verify
+
+    checks = _verify.evidence(args)  # the design file's FE checks (the FE-verified loop's evidence)
     if args.json:
-        C.emit_json(data)
+        C.emit_json({**data, "fe_evidence": _verify.evidence_json(checks)})
     else:
         k = res.actuation_stiffness * TO_DISPLAY["N/mm"]
         par = {name: x * TO_DISPLAY["um" if name.startswith("u") else "deg"]
@@ -124,8 +127,13 @@ def run(args: argparse.Namespace) -> int:
               f"sigma_y/n_a = {res.sigma_allowed * mpa:.1f} MPa ({'ok' if res.stress_ok else 'EXCEEDED'})")
         print(f"  cost                  {res.wall_seconds:.1f} s wall, {res.peak_memory_bytes / 2**30:.2f} GiB peak")
         print(f"\n  beside the model the design was designed with ({own_model!r}; each model's own numbers):")
-        for line in side_by_side({"fe3d": fe_numbers, own_model: own}, own=own_model):
+        from ..report import model_label
+
+        own_key = own_model if problem is None or problem.fe_correction is None else own_model + "+fe"
+        labels = {own_key: model_label(own_model, problem)}
+        for line in side_by_side({"fe3d": fe_numbers, own_key: own}, own=own_key, labels=labels):
             print("    " + line)
+        _verify.print_evidence(checks, "fe")
     code = C.EXIT_OK
     if vtu is not None:
         def write_vtu(path):

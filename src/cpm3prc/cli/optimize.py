@@ -29,7 +29,7 @@ def configure_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--polish", action="store_true", help="refine each PSO result with SLSQP")
     p.add_argument("--backend", choices=("numpy", "numba"), default="numpy",
                    help="evaluate the particles with numpy (default) or compiled by numba (cpm3prc[fast])")
-    C.add_output_argument(p, help="write a design file (JSON, schema 'cpm3prc.design-file' v1: the problem, "
+    C.add_output_argument(p, help="write a design file (JSON, schema 'cpm3prc.design-file' v2: the problem, "
                                   "every run with its history and full design; read by --design-file FILE --run K)")
     _add_robust_arguments(p)
     _verify.add_arguments(p)
@@ -265,12 +265,14 @@ def run(args: argparse.Namespace) -> int:
     if rob is not None:
         results.append(rob.result)
     verdicts = _verdicts(results)
-    if failure is None or not args.json:  # under --json an unreachable target prints its JSON error only
+    verify_json = bool(args.verify and args.json)  # one JSON document: the loop's, with the runs in it
+    if (failure is None or not args.json) and not verify_json:  # under --json an unreachable target prints its JSON error only
         _print(args, results, verdicts, rob)
     if args.verify and not interrupted and failure is None:  # the loop writes the design file itself
         from ..design.results import RunList
 
-        return _verify.run(args, problem, rob.result if rob is not None else RunList(results).best(), out)
+        return _verify.run(args, problem, rob.result if rob is not None else RunList(results).best(), out,
+                           {**_summary(results, verdicts), **_robust_summary(rob)} if verify_json else None)
     code = C.EXIT_OK
     if out is not None:
         from ..design.designfile import save_design_file

@@ -132,6 +132,7 @@ def _designs(args) -> tuple[dict, dict, dict]:
     designs = {}
     problems = {}
     fes = {}
+    evidence = {}
     for kind, value, run_k, fe_path in sources:
         if kind == "preset":
             label, design = ("Table 1", TABLE1) if value == "table1" else ("Table 2", TABLE2)
@@ -148,9 +149,21 @@ def _designs(args) -> tuple[dict, dict, dict]:
         designs[label] = design
         if kind != "preset" and file.problem is not None:  # judged by the file's own problem (its model)
             problems[label] = file.problem
+        if kind != "preset" and file.fe_checks:  # the FE-verified loop's evidence
+            import numpy as np
+
+            from ..design.problem import VARIABLES
+            from ..fem.stage3d import Stage3DResult
+            from ._verify import evidence_json
+
+            evidence[label] = evidence_json(file.fe_checks)
+            same = [c for c in file.fe_checks if np.allclose(c.x, [getattr(design, n) * 1e3 for n in VARIABLES],
+                                                             rtol=1e-12, atol=0.0) and c.fe and c.source == "fe3d"]
+            if fe_path is None and same:  # its own FE check is the report's 3D FE column
+                fes[label] = Stage3DResult.from_dict(min(same, key=lambda c: c.level).fe)
         if fe_path is not None:
             fes[label] = _load_fe(fe_path)
-    return designs, problems, fes
+    return designs, problems, fes, evidence
 
 
 def run(args: argparse.Namespace) -> int:
@@ -160,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = C.check_output_path(args.html, "--html")
     suffix, apply = _catalogue_changes(args.set)
-    found, found_problems, found_fe = _designs(args)
+    found, found_problems, found_fe, found_evidence = _designs(args)
     designs = {label + suffix: apply(d) for label, d in found.items()}
     # a design file's problem holds its model and targets; with --set the material changes, so its
     # base follows the changed design
@@ -180,6 +193,8 @@ def run(args: argparse.Namespace) -> int:
         raise C.UsageError(str(exc), "fe") from None
     for n, verdict in verdicts.items():
         assessed[n]["verdict"] = verdict.as_dict()
+    for label, checks in found_evidence.items():
+        assessed[label + suffix]["fe_evidence"] = checks
     page = html_page(designs, figures=not args.no_figures, assessed=assessed).encode("utf-8")
     assert out is not None  # --html is required
 

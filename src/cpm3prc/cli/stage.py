@@ -112,8 +112,11 @@ def run(args: argparse.Namespace) -> int:
         "design_model": {"model": own_model, "from": "design file" if problem is not None else "paper (preset)",
                          "performance": own},
     }
+    from . import _verify
+
+    checks = _verify.evidence(args)  # the design file's FE checks, shown beside the network's numbers
     if args.json:
-        C.emit_json(out)
+        C.emit_json({**out, "fe_evidence": _verify.evidence_json(checks)})
         return C.EXIT_OK
     k = res.actuation_stiffness * TO_DISPLAY["N/mm"]
     um, nm, deg = TO_DISPLAY["um"], TO_DISPLAY["nm"], TO_DISPLAY["deg"]
@@ -131,6 +134,11 @@ def run(args: argparse.Namespace) -> int:
           f"effective {out['effective_mass_kg']:.4g} kg")
     print(f"  mobility              {mob.dof} DOF ({', '.join(mob.kinds)})")
     print(f"\n  beside the model the design was designed with ({own_model!r}; each model's own numbers):")
-    for line in side_by_side({"network": network, own_model: own}, own=own_model):
+    from ..report import model_label
+
+    own_key = own_model if problem is None or problem.fe_correction is None else own_model + "+fe"
+    labels = {own_key: model_label(own_model, problem)}
+    for line in side_by_side({"network": network, own_key: own}, own=own_key, labels=labels):
         print("    " + line)
+    _verify.print_evidence(checks, "stage")
     return C.EXIT_OK
