@@ -117,3 +117,18 @@ def test_stage_and_report_show_the_evidence(start, stand_in, tmp_path, capsys):
                           "--tolerance-samples", "0"], capsys)
     page = html.read_text()
     assert code == 0 and "FE evidence: v.json" in page and "3D FE correction" in page
+
+
+def test_tol_with_verify_makes_the_verified_design_robust(start, stand_in, tmp_path, capsys):
+    out = tmp_path / "v.json"
+    code, printed, err = run_cli(["optimize", "--model", "geometric", "--start", str(start), "--verify", "fe3d",
+                                  "--tol", "t=0.01", "--tol", "r=0.01", "--tol", "w=0.01", "--reliability", "0.95",
+                                  "--tol-samples", "5000", "--out", str(out)], capsys)
+    assert code == 0, err
+    assert "robust design of the corrected model" in err
+    f = load_design_file(out)
+    from cpm3prc.design import tolerance as T
+
+    mc = T.study(f.design(None), {n: T.plus_minus(0.01e-3) for n in ("t", "r", "w")}, samples=20_000, seed=2,
+                 problem=f.problem)
+    assert mc.p_any_violation <= 0.05

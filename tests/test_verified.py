@@ -176,3 +176,25 @@ def test_a_correction_varying_with_the_design_converges_to_the_stand_ins_own_opt
     assert float(truth.evaluate(x)[0]) == pytest.approx(f_own, rel=1e-6)
     zeroth = verified(GEO, X_GEO, truth=problem_truth(truth), margin=0.01, max_checks=8, update="zeroth")
     assert float(truth.evaluate(np.array(zeroth.result.x))[0]) > 1.1 * f_own  # why the secant update is the default
+
+
+def test_the_robust_optimum_is_fe_verified_too():
+    """--tol with --verify: each candidate is the robust design (SORA) of the corrected model; the
+    returned design meets the truth's constraints with the margin at the nominal, and the truth's own
+    Monte Carlo finds P(any violation) <= 1 - R under the tolerances (measured: 1.4 % at 1e5 samples)."""
+    from cpm3prc.design import tolerance as T
+    from cpm3prc.design.verified import robust_solver
+
+    truth = _scaled_truth()
+    tol = {n: T.plus_minus(0.01e-3) for n in ("t", "r", "w")}
+    solve = robust_solver(tol, 0.95, samples=5000)
+    res = verified(GEO, X_GEO, truth=problem_truth(truth), solve=solve)
+    assert res.converged and solve.last is not None and solve.last.met
+    x = np.array(res.result.x)
+    g = dict(zip(truth.inequalities, truth.evaluate(x)[1]))
+    assert max(g[n] for n in FE_JUDGED) <= -0.01
+    mc = T.study(truth.design(x), tol, samples=20_000, seed=1, problem=truth)
+    assert mc.p_any_violation <= 0.05
+    plain = verified(GEO, X_GEO, truth=problem_truth(truth))  # the deterministic verified design is not robust
+    assert T.study(truth.design(np.array(plain.result.x)), tol, samples=20_000, seed=1,
+                   problem=truth).p_any_violation > 0.3

@@ -78,8 +78,22 @@ def run(args, problem, start, out, summary: dict | None = None) -> int:
         if out is not None:
             state["written"] = C.write_output(out, partial.save, what="FE checks")
 
-    res = verified(problem, np.asarray(start.x), fe_level=args.fe_level, margin=args.margin,
-                   max_checks=args.fe_budget, finer=args.finer, on_check=on_check)
+    solve = None
+    if getattr(args, "tol", None) or getattr(args, "reliability", None) is not None:  # the robust optimum, verified
+        from ..design.verified import robust_solver
+        from .tolerance import _parse_tolerances
+
+        solve = robust_solver(_parse_tolerances(args.tol, "uniform"), 0.95 if args.reliability is None
+                              else args.reliability, samples=args.tol_samples, seed=args.seed)
+        C.announce(args, "each candidate is the robust design of the corrected model (SORA; --tol, --reliability)")
+    from ..errors import ReliabilityInfeasible
+
+    try:
+        res = verified(problem, np.asarray(start.x), fe_level=args.fe_level, margin=args.margin,
+                       max_checks=args.fe_budget, finer=args.finer, on_check=on_check, solve=solve)
+    except ReliabilityInfeasible as exc:  # the corrected model has no robust design: exit 3, checks kept
+        raise C.InvalidAnswer(f"reliability target out of reach under the FE-corrected model: {exc}"
+                              + ("; the finished FE checks are saved" if out else ""), "reliability") from None
     if out is not None:
         state["written"] = C.write_output(out, res.save, what="FE checks")
     _print(args, res, summary)

@@ -260,7 +260,9 @@ def run(args: argparse.Namespace) -> int:
     if not results:
         print("interrupted (Ctrl-C) before the first run finished: no result", file=sys.stderr)
         return C.EXIT_INTERRUPTED
-    rob, failure, stopped = _robust(args, problem, results, tolerances) if not interrupted else (None, None, False)
+    # with --verify the loop makes each candidate robust itself (cli/_verify.py): no robust step before it
+    rob, failure, stopped = (_robust(args, problem, results, tolerances) if not interrupted and not args.verify
+                             else (None, None, False))
     interrupted = interrupted or stopped
     if rob is not None:
         results.append(rob.result)

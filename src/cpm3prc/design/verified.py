@@ -54,7 +54,8 @@ from .optimize import FEASIBILITY_TOL, _result
 from .problem import SOLID_MODELS, VARIABLES, Problem, as_problem
 from .results import OptimizationResult
 
-__all__ = ["verified", "VerifiedResult", "FECheck", "StandIn", "problem_truth", "fe3d_truth", "StopReason"]
+__all__ = ["verified", "VerifiedResult", "FECheck", "StandIn", "problem_truth", "fe3d_truth", "robust_solver",
+           "StopReason"]
 
 #: Why the loop stopped: "converged" (the FE-checked design meets every constraint with the margin
 #: and is a fixed point to x_tol), "budget" (``max_checks`` FE checks without that), "interrupted" (Ctrl-C).
@@ -256,6 +257,7 @@ def verified(
     client=None,
     truth: Callable[..., Any] | None = None,
     reuse: Any = None,
+    solve: Callable[[Problem, np.ndarray], np.ndarray] | None = None,
     on_check: Callable[[FECheck, "VerifiedResult"], None] | None = None,
 ) -> VerifiedResult:
     """Optimise ``problem``'s fast model corrected by the 3D FE until the FE confirms the design.
@@ -300,6 +302,11 @@ def verified(
         (default :func:`fe3d_truth`, the 3D FE; :func:`problem_truth` makes a stand-in).
     reuse : optional
         Passed to the 3D FE as ``reuse=`` (a mesh-reuse cache, when the FE supports one).
+    solve : callable, optional
+        ``solve(corrected_problem, x_start)`` -> the design [mm] the loop checks next: the
+        optimiser of the corrected model (default :func:`cpm3prc.design._local.local_solve`, SLSQP
+        from x_start); :func:`robust_solver` makes it the robust design under tolerances, so that
+        the robust optimum is FE-verified too.
     on_check : callable, optional
         Called as ``on_check(check, partial_result)`` after each FE check (the CLI saves the design
         file there, so that Ctrl-C keeps every finished check).
@@ -351,7 +358,8 @@ def verified(
 
     correction = FECorrection(margin=design_margin)
     start = _result(plain, np.asarray(x_start, dtype=float), "converged", 0, None, (), "start")
-    x = local_solve(problem.replace(fe_correction=correction), x_start)
+    solve = solve or local_solve
+    x = np.asarray(solve(problem.replace(fe_correction=correction), x_start), dtype=float)
     checks: list[FECheck] = []
     stop: StopReason = "budget"
     accepted: np.ndarray | None = None
@@ -389,7 +397,7 @@ def verified(
             if len(jobs) > 1:
                 checks.append(_finer_check(plain, x, gather(jobs[1]), level + 1, margin, len(checks), found))
             correction = found
-            x_next = local_solve(problem.replace(fe_correction=correction), x)
+            x_next = np.asarray(solve(problem.replace(fe_correction=correction), x), dtype=float)
             if on_check is not None:
                 on_check(check, partial("budget"))
             corrected = problem.replace(fe_correction=correction)
@@ -414,6 +422,24 @@ def verified(
         if on_check is not None:
             on_check(checks[-1], out)
     return out
+
+
+def robust_solver(tolerances, reliability: float = 0.95, *, samples: int = 20_000, seed: int | None = 0):
+    """A ``solve`` for :func:`verified`: the robust design (:func:`cpm3prc.design.robust.robust`, SORA
+    with the PMA inverse MPP, its Monte Carlo check of ``samples`` samples) of the corrected problem,
+    from the corrected model's deterministic optimum near x_start (:func:`cpm3prc.design._local.local_solve`).
+    ``tolerances`` as :func:`~cpm3prc.design.robust.robust`'s ([m]); ``reliability`` R [-].  The
+    last :class:`~cpm3prc.design.robust.RobustResult` is kept in ``solver.last``."""
+    from .robust import robust
+
+    def solve(problem: Problem, x_start) -> np.ndarray:
+        det = _result(problem, local_solve(problem, x_start), "converged", 0, None, (), "slsqp")
+        res = robust(problem, tolerances, reliability, x0=det, samples=samples, seed=seed)
+        solve.last = res  # type: ignore[attr-defined]
+        return np.asarray(res.x, dtype=float)
+
+    solve.last = None  # type: ignore[attr-defined]
+    return solve
 
 
 def _fe_dict(fe) -> dict[str, Any]:
