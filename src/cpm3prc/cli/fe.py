@@ -106,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
             "design_model": {"model": own_model, "performance": own}}
     from . import _verify
 
-    checks = _verify.evidence(args)  # the design file's FE checks (the FE-verified loop's evidence)
+    fe_checks = _verify.evidence(args)  # the design file's FE checks (the FE-verified loop's evidence)
     if args.json:
-        C.emit_json({**data, "fe_evidence": _verify.evidence_json(checks)})
+        C.emit_json({**data, "fe_evidence": _verify.evidence_json(fe_checks)})
     else:
         k = res.actuation_stiffness * TO_DISPLAY["N/mm"]
         par = {name: x * TO_DISPLAY["um" if name.startswith("u") else "deg"]
@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         labels = {own_key: model_label(own_model, problem)}
         for line in side_by_side({"fe3d": fe_numbers, own_key: own}, own=own_key, labels=labels):
             print("    " + line)
-        _verify.print_evidence(checks, "fe")
+        _verify.print_evidence(fe_checks, "fe")
     code = C.EXIT_OK
     if vtu is not None:
         def write_vtu(path):

@@ -123,7 +123,7 @@ def _load_fe(path: str):
         raise C.UsageError(f"--fe {path!r}: not a result of `cpm3prc fe --out` ({exc})", "fe") from None
 
 
-def _designs(args) -> tuple[dict, dict, dict]:
+def _designs(args) -> tuple[dict, dict, dict, dict]:
     from pathlib import Path
 
     from ..presets import TABLE1, TABLE2
