@@ -16,9 +16,10 @@ Method
   [a, t, r, w] with l1 = a built in, in the unit cube of the bounds.  The first cycle starts from
   the deterministic optimum (``x0``).  The reliability step finds each allotted constraint's
   inverse most probable point (MPP) at its target index beta_i.  The shift is s_i = x - x_MPP,i.
-  The cycles stop once every performance measure is <= :data:`PM_TOL` and no shift of a
+  The cycles stop once every performance measure is <= :data:`PM_TOL` and either no shift of a
   constraint near active at its MPP has moved by more than :data:`SHIFT_TOL` of its variable's
-  spread (the shift of a constraint with slack there does not bind the deterministic step).
+  spread (the shift of a constraint with slack there does not bind the deterministic step), or
+  the cost has changed by at most :data:`COST_RTOL` between two deterministic steps.
 * **Inverse MPP by the performance-measure approach** (PMA; Tu, Choi & Park 1999, J. Mech.
   Des. 121:557-564): maximise g_i(u) on the sphere ||u|| = beta_i of the standard normal space.
   The search is the advanced mean value iteration u <- beta n(u), n = grad g / ||grad g||
@@ -93,7 +94,7 @@ from .problem import VARIABLES, Problem, as_problem
 from .results import OptimizationResult
 
 __all__ = ["robust", "RobustResult", "check_tolerances", "MonteCarloCheck", "NEGLIGIBLE_SHARE", "MAX_CYCLES", "MAX_TIGHTEN",
-           "SHIFT_TOL", "PM_TOL"]
+           "SHIFT_TOL", "COST_RTOL", "PM_TOL"]
 
 #: The share of the risk budget 1 - R left to the negligible constraints, together: a constraint is
 #: negligible when its FORM probability of violation is below NEGLIGIBLE_SHARE (1 - R) / n (n: the
@@ -106,6 +107,9 @@ MAX_TIGHTEN = 3
 #: The cycles have converged when no shift of a constraint near active at its MPP (g >= -ACTIVE_TOL of
 #: :mod:`~cpm3prc.design.optimize`) moved by more than this fraction of its variable's spread.
 SHIFT_TOL = 1e-3
+#: ... or the cost has changed by at most this (relative) between two deterministic steps (Du & Chen's
+#: objective criterion: a model with round-off in its outputs, e.g. the network, makes the MPPs jitter) ...
+COST_RTOL = 1e-5
 #: ... and every allotted constraint's performance measure (normalised g at its MPP) is <= this.
 PM_TOL = 1e-6
 #: Largest iterations of one inverse-MPP search.
@@ -604,6 +608,7 @@ def _cycles(problem, space, x, det, spread, allotted, budget, starts, history):
     Returns (x, shifts, performance, betas, risks, kinds, converged, cycles)."""
     names = problem.inequalities
     previous: dict[int, np.ndarray] = {}
+    costs: list[float] = []  # after each deterministic step of these cycles
     for cycle in range(1, MAX_CYCLES + 1):
         spread |= _depends(problem, space, x)  # a constraint may start to depend on them at a new design
         candidates = np.flatnonzero(spread)
@@ -629,7 +634,8 @@ def _cycles(problem, space, x, det, spread, allotted, budget, starts, history):
         # (the ones that bind the deterministic step) have stopped moving
         moved = [np.max(np.abs(shifts[c] - previous[c])[space.index] / space.scale) if c in previous else np.inf
                  for c, p in zip(allotted, perf) if p >= -ACTIVE_TOL]
-        if max(moved, default=0.0) <= SHIFT_TOL and max(perf) <= PM_TOL:
+        settled = len(costs) >= 2 and abs(costs[-1] - costs[-2]) <= COST_RTOL * abs(costs[-1])
+        if max(perf) <= PM_TOL and (max(moved, default=0.0) <= SHIFT_TOL or settled):
             return x, shifts, perf_d, betas, risks, kinds, True, cycle - 1
         previous = shifts
         step = _Shifted(problem, {c: -s for c, s in shifts.items()})  # g_i(x - s_i) = g_i(x + d_i)
@@ -644,7 +650,8 @@ def _cycles(problem, space, x, det, spread, allotted, budget, starts, history):
         if best[1] > HELD_TOL:
             _refuse(problem, space, best, beta_t, names)
         x = best[0]
-        history.append(float(_evaluate(problem, x)[0]))
+        costs.append(float(_evaluate(problem, x)[0]))
+        history.append(costs[-1])
     return x, shifts, perf_d, betas, risks, kinds, False, MAX_CYCLES
 
 
