@@ -29,6 +29,7 @@ module works without it.  A master's motion and load are ordered [u (m); theta (
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
@@ -138,6 +139,12 @@ class Model:
         Assemble the consistent mass matrix too (for :meth:`modes`).
     intorder : int, optional
         Quadrature order (default 2 on straight MeshTet, 3 on curved MeshTet2).
+    pattern : optional
+        The assembly pattern of a mesh of the same topology (``model._pattern`` of an earlier
+        model: a morphed mesh, :mod:`cpm3prc.fem.reuse`); made here when not given.
+    analysis : LinearSolver, optional
+        A direct solver made on a model of the same topology: PARDISO keeps its symbolic
+        factorisation (:class:`cpm3prc.fem.solvers.PardisoSolver`).
 
     Notes
     -----
@@ -147,7 +154,7 @@ class Model:
     """
 
     def __init__(self, solid: Solid, clamped_faces: Sequence[str] = (), couplings: Sequence[tuple] = (),
-                 *, mass: bool = False, intorder: int | None = None):
+                 *, mass: bool = False, intorder: int | None = None, pattern: Any = None, analysis: Any = None):
         skfem = require_fe()
         from scipy import sparse
 
@@ -157,20 +164,21 @@ class Model:
         elem = skfem.ElementVector(skfem.ElementTetP2())
         order = intorder if intorder is not None else (2 if isinstance(mesh, skfem.MeshTet1) and
                                                        not isinstance(mesh, skfem.MeshTet2) else 3)
-        self.basis = skfem.Basis(mesh, elem, intorder=order)
-        N = self.basis.N
-        K, M = _assemble_p2(skfem, mesh, solid, order, mass)
-        self.K = K.tocsr()
+        self._elem, self._intorder = elem, order
+        self._dofs = _P2Dofs(skfem, mesh)
+        N = self._dofs.N
+        if pattern is None:
+            pattern = _Pattern(np.asarray(self._dofs.scalar.element_dofs), int(self._dofs.scalar.N))
+        self._pattern = pattern
+        self._analysis = analysis
+        K, M = _assemble_p2(skfem, mesh, solid, order, mass, dofs=self._dofs, pattern=pattern)
+        self.K = K
         self.M = M
         self.assembly_seconds = time.perf_counter() - t0
 
         # DOF bookkeeping: component and location of every DOF
-        self.doflocs = self.basis.doflocs  # (3, N)
-        comp = np.empty(N, dtype=int)
-        for c in range(3):
-            comp[self.basis.nodal_dofs[c]] = c
-            comp[self.basis.edge_dofs[c]] = c
-        self.comp = comp
+        self.doflocs = self._dofs.doflocs  # (3, N)
+        self.comp = self._dofs.comp
         held = np.zeros(N, dtype=bool)
         for name in clamped_faces:
             held[self.face_dofs(name)] = True
@@ -213,18 +221,24 @@ class Model:
         self.n_q = col
         self.P = sparse.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                                    shape=(N, col)).tocsr()
-        self.Kq = (self.P.T @ self.K @ self.P).tocsc()
+        self.Kq = _reduce(self.K, free, self.P[:, free.size:])
         self._solvers: dict[str, LinearSolver] = {}  # one direct, one AMG: made on first use
         self._held = False
         self._add_to_diagonal(*self._spring_columns({cp.name: cp.stiffness for cp in self.couplings}))
-        self.Mq = (self.P.T @ self.M @ self.P).tocsc() if mass else None
+        self.Mq = _reduce(self.M, free, self.P[:, free.size:]) if mass else None
         self.setup_seconds = time.perf_counter() - t0
 
     # --- look-ups ---------------------------------------------------------------
     @property
     def n_dofs(self) -> int:
         """Displacement unknowns of the mesh (3 per P2 node)."""
-        return int(self.basis.N)
+        return int(self._dofs.N)
+
+    @functools.cached_property
+    def basis(self) -> Any:
+        """The scikit-fem ``Basis`` of the vector P2 field (built on first use: the model's own
+        assembly and post-processing do not need it)."""
+        return require_fe().Basis(self.solid.mesh, self._elem, intorder=self._intorder)
 
     @property
     def factor_bytes(self) -> int:
@@ -236,12 +250,12 @@ class Model:
         """DOF numbers of the face ``name`` of ``solid.faces``."""
         if name not in self.solid.faces:
             raise ParameterError(f"no face named {name!r}; faces: {', '.join(self.solid.faces)}")
-        return np.unique(self.basis.get_dofs(facets=self.solid.faces[name]).flatten())
+        return np.unique(self._dofs.vector.get_facet_dofs(self.solid.faces[name]).flatten())
 
     def region_dofs(self, names) -> np.ndarray:
         """DOF numbers of the elements of regions ``names``."""
         els = self.solid.elements_of(names)
-        return np.unique(self.basis.element_dofs[:, els])
+        return np.unique(self._dofs.vector.element_dofs[:, els])
 
     # --- springs --------------------------------------------------------------------
     def add_springs(self, springs: Mapping[str, Sequence[float]]) -> None:
@@ -277,11 +291,16 @@ class Model:
         return idx, vals
 
     def _add_to_diagonal(self, idx: list[int], vals: list[float]) -> None:
-        if idx:
-            from scipy import sparse
-
-            i = np.array(idx)
-            self.Kq = (self.Kq + sparse.csc_matrix((np.array(vals), (i, i)), shape=self.Kq.shape)).tocsc()
+        """Add vals to the diagonal entries idx of Kq in place (they are in its pattern: the
+        masters' block is stored whole, :func:`_reduce`), so the pattern never changes."""
+        Kq = self.Kq.copy()
+        for i, val in zip(idx, vals):
+            lo, hi = Kq.indptr[i], Kq.indptr[i + 1]
+            pos = lo + np.nonzero(Kq.indices[lo:hi] == i)[0]
+            if pos.size != 1:  # pragma: no cover - _reduce stores the whole masters' block
+                raise FESolveError(f"reduced stiffness has no diagonal entry at {i}")
+            Kq.data[pos[0]] += val
+        self.Kq = Kq
 
     # --- loads ----------------------------------------------------------------------
     def master_load(self, name: str, load: np.ndarray) -> np.ndarray:
@@ -334,7 +353,8 @@ class Model:
             self._held = True
         s = self._solvers.get(kind)
         if s is None or (solver not in ("direct", "amg") and s.name != solver):
-            s = self._solvers[kind] = make_solver(solver, self.Kq, self.near_null_space)
+            s = self._solvers[kind] = make_solver(solver, self.Kq, self.near_null_space, reuse=self._analysis)
+            self._analysis = None
         return s
 
     def solve(self, F: np.ndarray, *, solver: str = "direct", tol: float = 1e-10,
@@ -359,17 +379,27 @@ class Model:
         return StaticSolution(u=u, master=masters, solver=s.name, seconds=time.perf_counter() - t0,
                               iterations=iters)
 
-    def modes(self, n: int = 6, *, solver: str = "direct", tol: float = 1e-8) -> ModalSolution:
+    def modes(self, n: int = 6, *, solver: str = "direct", tol: float = 1e-8,
+              start: np.ndarray | None = None) -> ModalSolution:
         """Lowest ``n`` natural frequencies [Hz]: K phi = omega^2 M phi (``solver`` as
-        :meth:`solve`; ``tol`` [-] the eigen-solver's tolerance)."""
+        :meth:`solve`; ``tol`` [-] the eigen-solver's tolerance).  ``start`` (n_q, p >= n): the
+        reduced modes of a model of the same topology (a morphed mesh), from which a direct
+        solver iterates a block (:func:`cpm3prc.fem.solvers.subspace_modes`).  ``last_subspace``
+        then holds the reduced Ritz vectors (n_q, p) (else the n modes): the next start."""
         if self.Mq is None:
             raise ParameterError("this Model was built without mass=True; cannot compute modes")
         v.choice("solver", solver, SOLVERS)
         t0 = time.perf_counter()
         s = self._solver(solver)
         n = int(n)
-        lam, phi = s.lowest_modes(self.Mq, n, tol=tol)
-        order = np.argsort(lam)
+        if start is not None and solver in DIRECT:
+            from .solvers import subspace_modes
+
+            lam, phi = subspace_modes(s._solve, self.Kq, self.Mq, n, start, tol=tol)  # type: ignore[attr-defined]
+        else:
+            lam, phi = s.lowest_modes(self.Mq, n, tol=tol)
+        self.last_subspace = phi
+        order = np.argsort(lam)[:n]
         lam, phi = lam[order], phi[:, order]
         if np.any(~np.isfinite(lam)):
             raise FESolveError("the eigen-solve produced non-finite eigenvalues")
@@ -386,23 +416,83 @@ class Model:
         return float(np.max(von_mises(self, u, elements)))
 
 
-def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: int = 4000):
-    """Stiffness (and consistent mass) of 3D linear elasticity on P2 tetrahedra, by blocks.
+class _P2Dofs:
+    """The P2 DOFs of a tetrahedral mesh without a scikit-fem ``Basis`` (which builds the
+    isoparametric mapping of every element): the scalar numbering ``scalar`` (skfem ``Dofs`` of
+    ``ElementTetP2``), the vector one ``vector`` (``ElementVector``: 3 * scalar + component),
+    ``N`` vector DOFs, ``comp`` (N,) the component of each, ``doflocs`` (3, N) [m] and
+    ``nodes`` (3, N / 3) the scalar nodes' locations, ``nodal_dofs`` (3, n_vertices)."""
 
-    The same bilinear forms as ``skfem.models.elasticity.linear_elasticity`` and
-    ``rho u . v``, assembled from the scalar P2 gradients: for shape functions i, j and
-    components a, b, K[(i,a),(j,b)] = int lam d_a phi_i d_b phi_j + mu (delta_ab grad phi_i .
-    grad phi_j + d_b phi_i d_a phi_j) (a test checks it against ``skfem.asm``).  Vector DOF
-    numbering of ``ElementVector``: 3 * scalar DOF + component."""
-    from scipy import sparse
+    def __init__(self, skfem, mesh) -> None:
+        from skfem.assembly import Dofs
+
+        self.scalar = Dofs(mesh, skfem.ElementTetP2())
+        self.vector = Dofs(mesh, skfem.ElementVector(skfem.ElementTetP2()))
+        ns = int(self.scalar.N)
+        self.N = 3 * ns
+        if isinstance(mesh, skfem.MeshTet2):
+            nodes = np.asarray(mesh.doflocs, float)
+        else:  # straight mesh: the vertices and the edge midpoints
+            nodes = np.empty((3, ns))
+            nodes[:, self.scalar.nodal_dofs[0]] = mesh.p
+            nodes[:, self.scalar.edge_dofs[0]] = 0.5 * (mesh.p[:, mesh.edges[0]] + mesh.p[:, mesh.edges[1]])
+        self.nodes = nodes
+        self.doflocs = np.repeat(nodes, 3, axis=1)
+        self.comp = np.tile(np.arange(3), ns)
+        self.nodal_dofs = self.vector.nodal_dofs
+
+
+def _p2_gradients(skfem, nodes: np.ndarray, element_dofs: np.ndarray, X: np.ndarray):
+    """Physical gradients of the 10 P2 shape functions of isoparametric tetrahedra at the
+    reference points X (3, nq): ``(grad (10, 3, nel, nq) [1/m], det J (nel, nq) [m^3])``;
+    ``nodes`` (3, n) the scalar nodes [m], ``element_dofs`` (10, nel) each element's nodes in
+    scikit-fem's ``ElementTetP2`` order (the same map as skfem's ``MappingIsoparametric``)."""
+    elem = skfem.ElementTetP2()
+    dref = np.stack([elem.lbasis(X, i)[1] for i in range(10)])  # (10, 3, nq) d phi_i / d xi_b
+    xe = nodes[:, element_dofs]  # (3, 10, nel)
+    J = np.einsum("aie,ibq->eqab", xe, dref, optimize=True)  # (nel, nq, 3, 3) d x_a / d xi_b
+    det = np.linalg.det(J)
+    invJ = np.linalg.inv(J)  # (nel, nq, 3, 3): d xi_b / d x_a = invJ[b, a]
+    grad = np.einsum("ibq,eqba->iaeq", dref, invJ, optimize=True)
+    return grad, det
+
+
+class _Pattern:
+    """Where each entry of the element matrices of a P2 mesh lands in the global matrix: the
+    scalar node pairs of all elements (``element_dofs`` (10, nel)) give one CSR pattern
+    (``indptr``, ``indices``, ``n`` nodes) and each pair's slot in it; the vector matrices are
+    block CSR with 3x3 blocks on that pattern (vector DOF = 3 * node + component).  Made once
+    per mesh topology: a morphed mesh reuses it (:mod:`cpm3prc.fem.reuse`)."""
+
+    def __init__(self, element_dofs: np.ndarray, n: int) -> None:
+        ed = np.asarray(element_dofs, dtype=np.int64)
+        nel = ed.shape[1]
+        rows = np.broadcast_to(ed.T[:, :, None], (nel, 10, 10)).ravel()  # element-major: (e, i, j)
+        cols = np.broadcast_to(ed.T[:, None, :], (nel, 10, 10)).ravel()
+        keys = rows * n + cols
+        uniq, self.slot = np.unique(keys, return_inverse=True)
+        self.n = n
+        self.indices = (uniq % n).astype(np.int32)
+        self.indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+        self.nnz = int(uniq.size)
+
+    def scatter(self, Ae: np.ndarray, start: int = 0) -> np.ndarray:
+        """Sum the element matrices Ae (10, 10, nel) of the elements start, start + 1, ... into
+        the pattern's data (nnz,)."""
+        sel = slice(100 * start, 100 * (start + Ae.shape[2]))
+        return np.bincount(self.slot[sel], weights=Ae.transpose(2, 0, 1).ravel(), minlength=self.nnz)
+
+    def matrix(self, blocks: np.ndarray) -> Any:
+        """The (3n, 3n) CSR matrix of the 3x3 blocks (nnz, 3, 3) on this pattern."""
+        from scipy import sparse
+
+        return sparse.bsr_matrix((blocks, self.indices, self.indptr), shape=(3 * self.n, 3 * self.n)).tocsr()
+
+
+def _element_constants(solid: Solid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """lambda, mu [Pa] and rho [kg/m^3] of every element from its region's E, nu, rho."""
     from skfem.models.elasticity import lame_parameters
 
-    from skfem.assembly import Dofs
-
-    elem = skfem.ElementTetP2()
-    dofs_all = Dofs(mesh, elem)  # numbered once (a Basis per chunk would renumber the whole mesh)
-    mapping = mesh._mapping()
-    N = 3 * int(dofs_all.N)
     lam_e = np.empty(solid.n_elements)
     mu_e = np.empty(solid.n_elements)
     rho_e = np.empty(solid.n_elements)
@@ -410,39 +500,76 @@ def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: in
         lam, mu = lame_parameters(float(solid.E[k]), float(solid.nu[k]))
         sel = solid.region == k
         lam_e[sel], mu_e[sel], rho_e[sel] = lam, mu, float(solid.rho[k])
-    eye3 = np.eye(3)
-    Ks, Ms = [], []  # per-chunk CSR matrices: the triplets of one chunk at a time (peak memory)
-    for start in range(0, solid.n_elements, chunk):
-        els = np.arange(start, min(start + chunk, solid.n_elements))
-        sb = skfem.CellBasis(mesh, elem, mapping=mapping, elements=els, intorder=intorder, dofs=dofs_all,
-                             disable_doflocs=True)
-        dx = sb.dx  # (nel, nqp), quadrature weights times |det J|
-        grad = np.stack([sb.basis[i][0].grad for i in range(10)])  # (10, 3, nel, nqp)
+    return lam_e, mu_e, rho_e
+
+
+def _assemble_p2(skfem, mesh, solid: Solid, intorder: int, mass: bool, chunk: int = 20000, *,
+                 dofs: _P2Dofs | None = None, pattern: _Pattern | None = None):
+    """Stiffness (and consistent mass) of 3D linear elasticity on P2 tetrahedra, vectorised.
+
+    The same bilinear forms as ``skfem.models.elasticity.linear_elasticity`` and
+    ``rho u . v``, assembled from the scalar P2 gradients (:func:`_p2_gradients`, scikit-fem's
+    quadrature of order ``intorder``): for shape functions i, j and components a, b,
+    K[(i,a),(j,b)] = int lam d_a phi_i d_b phi_j + mu (delta_ab grad phi_i . grad phi_j +
+    d_b phi_i d_a phi_j) (a test checks it against ``skfem.asm``).  Vector DOF numbering of
+    ``ElementVector``: 3 * scalar DOF + component.  The element matrices are summed into the
+    3x3-block pattern of the scalar node pairs (``pattern``, made here when not given)."""
+    from skfem.quadrature import get_quadrature
+    from skfem.refdom import RefTet
+
+    dofs = _P2Dofs(skfem, mesh) if dofs is None else dofs
+    ed = np.asarray(dofs.scalar.element_dofs)
+    pattern = _Pattern(ed, int(dofs.scalar.N)) if pattern is None else pattern
+    X, W = get_quadrature(RefTet, intorder)
+    lam_e, mu_e, rho_e = _element_constants(solid)
+    nel = solid.n_elements
+    Kb = np.zeros((pattern.nnz, 3, 3))
+    Mb = np.zeros(pattern.nnz) if mass else None
+    for start in range(0, nel, chunk):
+        els = np.arange(start, min(start + chunk, nel))
+        grad, det = _p2_gradients(skfem, dofs.nodes, ed[:, els], X)
+        dx = np.abs(det) * W[None, :]  # (nel, nq)
         # G[i, j, a, b, e] = int d_a phi_i d_b phi_j
         G = np.einsum("iaeq,jbeq,eq->ijabe", grad, grad, dx, optimize=True)
-        lap = np.einsum("ijaae->ije", G)
-        Ke = (lam_e[els] * G + mu_e[els] * np.swapaxes(G, 2, 3)
-              + mu_e[els] * lap[:, :, None, None, :] * eye3[None, None, :, :, None])  # (i, j, a, b, e)
-        dofs = sb.element_dofs  # (10, nel) scalar DOFs
-        vd = 3 * dofs[:, None, :] + np.arange(3)[None, :, None]  # (i, a, e)
-        R = np.broadcast_to(vd[:, None, :, None, :], Ke.shape)
-        C = np.broadcast_to(vd[None, :, None, :, :], Ke.shape)
-        r, c = R.ravel().astype(np.int32 if N < 2**31 else np.int64), C.ravel().astype(np.int32 if N < 2**31 else np.int64)
-        Ks.append(sparse.coo_matrix((Ke.ravel(), (r, c)), shape=(N, N)).tocsr())
-        if mass:
-            phi = np.stack([np.asarray(sb.basis[i][0]) for i in range(10)])  # (10, nel, nqp); skfem >= 12 fields are arrays
-            Me = np.einsum("ieq,jeq,eq->ije", phi, phi, dx * rho_e[els][:, None], optimize=True)
-            Ms.append(sparse.coo_matrix(((Me[:, :, None, None, :] * eye3[None, None, :, :, None]).ravel(), (r, c)),
-                                        shape=(N, N)).tocsr())
-    return _tree_sum(Ks), (_tree_sum(Ms) if mass else None)
+        lap = G[:, :, 0, 0] + G[:, :, 1, 1] + G[:, :, 2, 2]
+        for a in range(3):
+            for b in range(3):
+                Ke = lam_e[els] * G[:, :, a, b] + mu_e[els] * G[:, :, b, a] + (mu_e[els] * lap if a == b else 0.0)
+                Kb[:, a, b] += pattern.scatter(Ke, start)
+        if Mb is not None:
+            phi = np.stack([skfem.ElementTetP2().lbasis(X, i)[0] for i in range(10)])  # (10, nq)
+            Me = np.einsum("iq,jq,eq->ije", phi, phi, dx * rho_e[els][:, None], optimize=True)
+            Mb += pattern.scatter(Me, start)
+    K = pattern.matrix(Kb)
+    M = pattern.matrix(Mb[:, None, None] * np.eye(3)[None]) if Mb is not None else None
+    return K, M
 
 
-def _tree_sum(mats: list) -> Any:
-    """Sum of sparse matrices pairwise (a balanced tree: each entry is copied ~log2(n) times,
-    not n times as a running sum would)."""
-    while len(mats) > 1:
-        mats = [mats[i] + mats[i + 1] if i + 1 < len(mats) else mats[i] for i in range(0, len(mats), 2)]
-    return mats[0].tocsr()
+def _reduce(A, free: np.ndarray, Pm) -> Any:
+    """P^T A P (CSC) for u = P q, q = [u of the ``free`` DOFs; the masters' DOFs], Pm (n, n_m)
+    the masters' columns of P, stored on a pattern that depends on the mesh topology only:
+    the free block is A's, the masters' columns hold every row that touches a coupled DOF
+    (explicit zeros kept), so a morphed mesh gives the same pattern and PARDISO can keep its
+    symbolic factorisation (a sparse triple product would drop the entries that cancel)."""
+    from scipy import sparse
+
+    A = A.tocsr()
+    Pm = Pm.tocsc()
+    nf, nm = free.size, Pm.shape[1]
+    Aff = A[free][:, free].tocoo()
+    coupled = np.unique(Pm.tocoo().row)
+    APm = (A @ Pm).toarray() if nm else np.zeros((A.shape[0], 0))  # (n, n_m): few columns
+    # the rows of the free DOFs that share an element with a coupled DOF: the support of A[:, coupled]
+    touch = np.zeros(A.shape[0], dtype=bool)
+    touch[np.unique(A[:, coupled].tocoo().row)] = True
+    rows_f = np.nonzero(touch[free])[0]  # reduced row numbers
+    Afm = APm[free[rows_f]]  # (n_rows, n_m)
+    Amm = (Pm.T @ APm) if nm else np.zeros((0, 0))
+    r = [Aff.row, np.repeat(rows_f, nm), nf + np.tile(np.arange(nm), rows_f.size), np.repeat(nf + np.arange(nm), nm)]
+    c = [Aff.col, nf + np.tile(np.arange(nm), rows_f.size), np.repeat(rows_f, nm), nf + np.tile(np.arange(nm), nm)]
+    d = [Aff.data, Afm.ravel(), Afm.ravel(), np.asarray(Amm).ravel()]
+    out = sparse.coo_matrix((np.concatenate(d), (np.concatenate(r), np.concatenate(c))), shape=(nf + nm, nf + nm))
+    return out.tocsc()
 
 
 def _rigid_columns(x: np.ndarray, comp: np.ndarray) -> np.ndarray:
@@ -459,34 +586,36 @@ def _rigid_columns(x: np.ndarray, comp: np.ndarray) -> np.ndarray:
     return B
 
 
-def von_mises(model: Model, u: np.ndarray, elements: np.ndarray | None = None) -> np.ndarray:
+def von_mises(model: Model, u: np.ndarray, elements: np.ndarray | None = None, chunk: int = 20000) -> np.ndarray:
     """von Mises stress [Pa] at the 4 vertices of each element of ``elements`` (default
     all), shape (n_elements, 4), for the displacement field u [m] (n_dofs,) of ``model``
-    (its solid's regions give E and nu)."""
+    (its solid's regions give E and nu); for fields u (n_dofs, n_cases), (n_elements, 4, n_cases)."""
     skfem = require_fe()
-    from skfem.models.elasticity import lame_parameters
 
     solid = model.solid
     els = np.arange(solid.n_elements) if elements is None else np.asarray(elements)
+    u = np.asarray(u, float)
+    U = u.reshape(u.shape[0], -1)
     X = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-    out = np.empty((els.size, 4))
-    for k in range(len(solid.region_names)):
-        mask = solid.region[els] == k
-        sel = els[mask]
-        if sel.size == 0:
-            continue
-        b = skfem.Basis(solid.mesh, model.basis.elem, elements=sel, quadrature=(X, np.ones(4) / 24))
-        g = b.interpolate(u).grad  # (3, 3, nel, 4)
-        lam, mu = lame_parameters(float(solid.E[k]), float(solid.nu[k]))
+    lam_e, mu_e, _rho = _element_constants(solid)
+    dofs = model._dofs
+    ed = np.asarray(dofs.scalar.element_dofs)
+    out = np.empty((els.size, 4, U.shape[1]))
+    for start in range(0, els.size, chunk):
+        sel = els[start:start + chunk]
+        grad, _det = _p2_gradients(skfem, dofs.nodes, ed[:, sel], X)  # (10, 3, nel, 4)
+        ue = U[3 * ed[:, sel][:, None, :] + np.arange(3)[None, :, None]]  # (10, 3 comp, nel, n_cases)
+        g = np.einsum("icek,iaeq->caeqk", ue, grad, optimize=True)  # du_c / dx_a
         eps = 0.5 * (g + np.swapaxes(g, 0, 1))
         tr = eps[0, 0] + eps[1, 1] + eps[2, 2]
+        lam, mu = lam_e[sel][:, None, None], mu_e[sel][:, None, None]
         s = 2 * mu * eps
         for i in range(3):
             s[i, i] += lam * tr
-        vm = np.sqrt(0.5 * ((s[0, 0] - s[1, 1]) ** 2 + (s[1, 1] - s[2, 2]) ** 2 + (s[2, 2] - s[0, 0]) ** 2)
-                     + 3.0 * (s[0, 1] ** 2 + s[1, 2] ** 2 + s[0, 2] ** 2))
-        out[mask] = vm
-    return out
+        out[start:start + sel.size] = np.sqrt(
+            0.5 * ((s[0, 0] - s[1, 1]) ** 2 + (s[1, 1] - s[2, 2]) ** 2 + (s[2, 2] - s[0, 0]) ** 2)
+            + 3.0 * (s[0, 1] ** 2 + s[1, 2] ** 2 + s[0, 2] ** 2))
+    return out if u.ndim > 1 else out[:, :, 0]
 
 
 def rigid_fit(x: np.ndarray, u: np.ndarray, centre: np.ndarray) -> np.ndarray:

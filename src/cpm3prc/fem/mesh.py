@@ -31,7 +31,7 @@ from .elasticity import Solid
 from .resources import require_fe
 
 __all__ = ["hinge_section", "box_mesh", "hinge_mesh", "hinge_mesh_size", "hinge_divisions", "stage_size", "stage_mesh",
-           "stage_hinge_mesh", "STAGE_MAX_LEVEL", "STAGE_ACROSS_T", "STAGE_DEFAULT_LEVEL"]
+           "stage_hinge_mesh", "node_entities", "STAGE_MAX_LEVEL", "STAGE_ACROSS_T", "STAGE_DEFAULT_LEVEL"]
 
 
 def hinge_section(t: float, r: float, ny: int, block_length: float) -> tuple[np.ndarray, np.ndarray]:
@@ -540,7 +540,7 @@ def _read_gmsh(gmsh, groups, surfaces, E, nu, rho) -> Solid:
 
     faces = {name: facets_of(s) for name, s in surfaces.items()}
     return Solid(mesh, region, tuple(g[0] for g in groups), faces, np.asarray(E, float), np.asarray(nu, float),
-                 np.asarray(rho, float))
+                 np.asarray(rho, float), info={"gmsh_node_tags": tags[used], "t10": t10, "points": pts})
 
 
 def stage_hinge_mesh(E, nu, t, r, w, *, level: int = 0, block_stiffness_factor: float = 1.0,
@@ -665,28 +665,64 @@ def _mesh_options(gmsh, curved: bool) -> None:
 
 def _generate(gmsh, curved: bool) -> bool:
     """Generate the 3D mesh and make it second order; with ``curved``, mid-side nodes on the
-    curved surfaces, untangled by gmsh's high-order optimisers where they fold an element,
-    else straight edges.  Returns whether the mesh is curved."""
+    curved surfaces, untangled by gmsh's high-order optimiser where they fold an element,
+    else straight edges.  Returns whether the mesh is curved.
+
+    A curved mesh folds where a notch meets its hinge's end face: the notch circle is tangent
+    to the end face there, so the corner cells of the structured block are cusps, and the
+    mid-node of their arc edge turns ~36 tetrahedra per hinge inside out (level 0).  gmsh's
+    ``HighOrder`` optimiser moves the mid-nodes of the elements below its quality threshold
+    (scaled Jacobian 0.1) and of ``Mesh.HighOrderNumLayers`` layers of neighbours; one layer
+    (gmsh's default is 6) untangles them all and keeps the notch surfaces exact (the mesh's
+    volume within 1e-5 of the solid's), at a fifth of the cost; the elastic pre-pass, which
+    untangled none of them, is skipped.  When an element stays invalid the mesh is remade with
+    straight edges."""
     gmsh.model.mesh.generate(3)
     gmsh.model.mesh.setOrder(2)
     if curved:
         _types, etags, _n = gmsh.model.mesh.getElements(3)
         etags = np.concatenate(etags)
-        for method in ("", "HighOrderElastic", "HighOrder"):
-            if method:
-                gmsh.model.mesh.optimize(method)
-            q = gmsh.model.mesh.getElementQualities(etags, "minSJ")
-            if np.min(q) > 0.0:
-                break
-        else:
-            gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
-            gmsh.model.mesh.setOrder(1)
-            gmsh.model.mesh.setOrder(2)
-            curved = False
+        if np.min(gmsh.model.mesh.getElementQualities(etags, "minSJ")) <= 0.0:
+            gmsh.option.setNumber("Mesh.HighOrderNumLayers", 1)
+            gmsh.model.mesh.optimize("HighOrder")
+            if np.min(gmsh.model.mesh.getElementQualities(etags, "minSJ")) <= 0.0:
+                gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
+                gmsh.model.mesh.setOrder(1)
+                gmsh.model.mesh.setOrder(2)
+                curved = False
     return curved
 
 
-def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True) -> Solid:
+def node_entities(gmsh, solid: Solid) -> dict[str, Any]:
+    """Inside the gmsh session of :func:`stage_mesh`: each mesh point's
+    geometric entity (dim, tag) and its parameters on it normalised to [0, 1], and the
+    model's entities (dim, type) in tag order.  Stored in ``solid.info["nodes"]``."""
+    tags = np.asarray(solid.info["gmsh_node_tags"], dtype=np.int64)
+    where = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+    where[tags] = np.arange(tags.size)
+    dim = np.full(tags.size, 3, dtype=np.int8)
+    tag = np.zeros(tags.size, dtype=np.int64)
+    par = np.zeros((tags.size, 2))
+    entities = []
+    for d, t in gmsh.model.getEntities():
+        entities.append((int(d), str(gmsh.model.getType(d, t))))
+        if d == 3:
+            continue
+        ntags, _xyz, prm = gmsh.model.mesh.getNodes(d, t, includeBoundary=False, returnParametricCoord=True)
+        ntags = np.asarray(ntags, dtype=np.int64)
+        keep = ntags <= tags.max()
+        idx = np.where(keep, where[np.minimum(ntags, tags.max())], -1)
+        ok = idx >= 0
+        dim[idx[ok]], tag[idx[ok]] = d, t
+        if d in (1, 2) and len(prm):
+            prm = np.asarray(prm, float).reshape(-1, d)
+            lo, hi = (np.asarray(b, float) for b in gmsh.model.getParametrizationBounds(d, t))
+            par[idx[ok], :d] = (prm[ok] - lo) / np.where(hi > lo, hi - lo, 1.0)
+    return {"dim": dim, "tag": tag, "param": par, "entities": entities}
+
+
+def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bool = True,
+               record_nodes: bool = False) -> Solid:
     """Mesh the stage's solid (the OpenCASCADE model of :mod:`cpm3prc.solid`) with gmsh in 10-node
     tetrahedra: every notch hinge a structured transfinite block with
     ``STAGE_ACROSS_T[level]`` elements across t (:func:`hinge_divisions`, 6 tetrahedra per
@@ -700,6 +736,9 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
     curved : bool
         Mid-side nodes on the curved notch and hole surfaces (isoparametric); when gmsh
         leaves an element with a non-positive Jacobian the mesh is remade with straight edges.
+    record_nodes : bool
+        Also record each node's geometric entity and parameters (``info["nodes"]``,
+        :func:`node_entities`): what a later morph of this mesh needs (:mod:`cpm3prc.fem.reuse`).
 
     Returns
     -------
@@ -732,6 +771,8 @@ def stage_mesh(params, level: int = 0, layout=None, *, geometry=None, curved: bo
             _mesh_options(gmsh, curved)
             curved = _generate(gmsh, curved)
             solid = _gmsh_solid(gmsh, occm, geom)
+            if record_nodes:
+                solid.info["nodes"] = node_entities(gmsh, solid)
         except FESolveError:
             raise
         except Exception as exc:  # gmsh raises plain Exceptions

@@ -20,7 +20,7 @@ docs/fe3d.md gives the measurements behind the default.
 
 from __future__ import annotations
 
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 import numpy as np
 
@@ -76,11 +76,50 @@ class _Direct:
     def solve(self, F: np.ndarray, *, tol: float = 0.0, maxiter: int = 0) -> tuple[np.ndarray, list[int]]:
         return self._solve(F), []
 
-    def lowest_modes(self, M, n: int, *, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    def lowest_modes(self, M, n: int, *, tol: float, start: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """ARPACK's shift-invert Lanczos about 0 (``eigsh``); with ``start`` (n_q, p >= n), the
+        modes of a nearby model (a morphed mesh), block subspace iteration from them instead
+        (:func:`subspace_modes`): one solve of p right-hand sides per step."""
         from scipy.sparse.linalg import LinearOperator, eigsh
 
+        if start is not None:
+            lam, phi = subspace_modes(self._solve, self.K, M, n, start, tol=tol)
+            return lam[:n], phi[:, :n]
         op = LinearOperator(self.K.shape, matvec=self._solve, dtype=float)
         return eigsh(self.K, k=n, M=M, sigma=0.0, which="LM", OPinv=op, tol=tol)
+
+
+def subspace_modes(solve: Callable[[np.ndarray], np.ndarray], K, M, n: int, start: np.ndarray, *, tol: float,
+                   maxiter: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n`` lowest eigenpairs of K phi = lam M phi by subspace iteration with shift-invert
+    about 0 and Rayleigh-Ritz (Bathe & Wilson 1972; Bathe, *Finite Element Procedures*, 2014,
+    Sec. 11.6): X <- K^-1 M X, then the Ritz pairs of (X^T K X, X^T M X), from the ``start``
+    block (n_q, p), p >= n.  The Ritz values of mode i converge by the factor (lam_i /
+    lam_{p+1})^2 per step (~0.01 for the stage's six modes with p = 12); stops when the n
+    lowest change by less than ``tol`` (relative) from one step to the next, the error left
+    being about that factor times ``tol`` (the Ritz values' rounding noise is ~2e-9 relative,
+    so a ``tol`` below ~1e-8 may not be reached).  ``solve`` solves K Y = B for a block B.  Returns all p Ritz pairs, ascending
+    (lam (p,), phi (n_q, p)), phi M-orthonormal: the n lowest converged, the block the start of
+    a next, nearby model.  FESolveError after ``maxiter`` steps."""
+    import scipy.linalg
+
+    X = np.array(start, dtype=float, order="F")
+    if X.ndim != 2 or X.shape[1] < n:
+        raise FESolveError(f"the start block of the subspace iteration has {X.shape} columns, need >= {n}")
+    prev = None
+    for _ in range(maxiter):
+        MX = M @ X
+        Y = solve(MX)
+        Kr = Y.T @ MX  # = Y^T K Y, as K Y = M X
+        MY = M @ Y
+        Mr = Y.T @ MY
+        lam, c = scipy.linalg.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
+        X = Y @ c
+        if prev is not None and np.all(np.abs(lam[:n] - prev) <= tol * np.abs(lam[:n])):
+            return lam, X
+        prev = lam[:n]
+    raise FESolveError(f"the subspace iteration for {n} modes did not converge in {maxiter} steps")
 
 
 class SuperLUSolver(_Direct):
@@ -108,42 +147,93 @@ class SuperLUSolver(_Direct):
 class PardisoSolver(_Direct):
     """Sparse Cholesky (LL^T, real symmetric positive definite: PARDISO matrix type 2) by
     Intel MKL PARDISO through ``pypardiso``, METIS nested-dissection ordering (PARDISO's
-    default).  Only the upper triangle is passed, as PARDISO's symmetric types require."""
+    default).  Only the upper triangle is passed, as PARDISO's symmetric types require.
+
+    ``reuse``: a solver made earlier on a matrix of the same sparsity pattern (a morphed mesh,
+    :mod:`cpm3prc.fem.reuse`): its ordering and symbolic factorisation (PARDISO's phase 11)
+    are kept and only the numerical factorisation (phase 22) is redone; ``reuse`` is consumed
+    (its factors are replaced by this matrix's)."""
 
     name = "pardiso"
 
-    def __init__(self, K) -> None:
+    def __init__(self, K, reuse: "PardisoSolver | None" = None) -> None:
         import pypardiso
         from scipy import sparse
 
         super().__init__(K)
         self._A = sparse.triu(K, format="csr")
         self._A.sort_indices()
-        self._s = pypardiso.PyPardisoSolver(mtype=2)
+        # 1-based index arrays, made once (pypardiso's own call converts them on every solve)
+        self._ia = self._A.indptr.astype(np.int32) + 1
+        self._ja = self._A.indices.astype(np.int32) + 1
+        same = (reuse is not None and reuse._A.shape == self._A.shape and np.array_equal(reuse._ia, self._ia)
+                and np.array_equal(reuse._ja, self._ja))
+        self.reused_analysis = bool(same)
+        self._s: Any
+        if same:
+            assert reuse is not None
+            self._s = reuse._s
+            reuse._s = None  # the handle moves here: the old solver must not free it
+        else:
+            _remember_mkl(pypardiso)
+            self._s = pypardiso.PyPardisoSolver(mtype=2)
         try:
-            self._s.factorize(self._A)
+            if same:
+                self._call(22, np.zeros((self._A.shape[0], 1)))
+            else:
+                self._call(12, np.zeros((self._A.shape[0], 1)))
         except pypardiso.pardiso_wrapper.PyPardisoError as exc:  # -4: zero pivot (not positive definite)
             raise FESolveError(f"the stiffness matrix could not be factorised (PARDISO: {exc}): the model "
                                "is not held against a rigid-body motion") from None
-        # pypardiso keeps a copy of the matrix to recognise it in solve(); phase 33 below
-        # does not need it
-        self._s.remove_stored_factorization()
         # iparm(15..17), 1-based: peak memory of the analysis, permanent and factor memory [KB]
         ip = self._s.iparm
         self.factor_bytes = int(max(ip[14], ip[15] + ip[16])) * 1024
 
-    def _solve(self, b: np.ndarray) -> np.ndarray:
+    def _call(self, phase: int, b: np.ndarray) -> np.ndarray:
+        """One call of PARDISO on the stored upper triangle: ``phase`` 12 (analysis and
+        factorisation), 22 (factorisation, analysis kept) or 33 (solve b (n,) or (n, k))."""
+        import ctypes
+
+        import pypardiso
+
+        s = self._s
         b = np.asfortranarray(np.asarray(b, float))
-        # phase 33 (solve with the stored factors) directly: pypardiso's solve() would hash
-        # the whole matrix on every call to check it is the factorised one
-        self._s.set_phase(33)
-        return self._s._call_pardiso(self._A, b)
+        x = np.zeros_like(b)
+        err = ctypes.c_int32(0)
+        i32, f64 = ctypes.POINTER(ctypes.c_int32), ctypes.POINTER(ctypes.c_double)
+        s._mkl_pardiso(s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])), ctypes.byref(ctypes.c_int32(1)),
+                       ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(s.mtype)),
+                       ctypes.byref(ctypes.c_int32(phase)), ctypes.byref(ctypes.c_int32(self._A.shape[0])),
+                       self._A.data.ctypes.data_as(f64), self._ia.ctypes.data_as(i32), self._ja.ctypes.data_as(i32),
+                       s.perm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
+                       s.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(s.msglvl)),
+                       b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(err))
+        if err.value != 0:
+            raise pypardiso.pardiso_wrapper.PyPardisoError(err.value)
+        return np.ascontiguousarray(x)
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:
+        return self._call(33, b)
 
     def __del__(self) -> None:  # release MKL's memory: the factors and the analysis (phase -1)
         try:
-            self._s.free_memory(everything=True)
+            if self._s is not None:
+                self._s.free_memory(everything=True)
         except Exception:
             pass
+
+
+def _remember_mkl(pypardiso) -> None:
+    """Point pypardiso at the MKL library it loaded first (``PYPARDISO_MKL_RT``): each new
+    ``PyPardisoSolver`` otherwise searches the whole environment for it again (~1 s)."""
+    import os
+
+    if os.environ.get("PYPARDISO_MKL_RT"):
+        return
+    lib = getattr(getattr(pypardiso, "ps", None), "libmkl", None)
+    name = getattr(lib, "_name", None)
+    if name and os.path.exists(name):
+        os.environ["PYPARDISO_MKL_RT"] = name
 
 
 class AMGSolver:
@@ -198,7 +288,8 @@ class AMGSolver:
         return lam[:n], phi[:, :n]
 
 
-def make_solver(name: str, K, near_null_space: Callable[[], np.ndarray]) -> LinearSolver:
+def make_solver(name: str, K, near_null_space: Callable[[], np.ndarray], *,
+                reuse: LinearSolver | None = None) -> LinearSolver:
     """The solver ``name`` (one of :data:`SOLVERS`) of the SPD matrix K.
 
     Parameters
@@ -210,6 +301,9 @@ def make_solver(name: str, K, near_null_space: Callable[[], np.ndarray]) -> Line
         The reduced stiffness (n_q, n_q) [N/m, N m/rad].
     near_null_space : callable
         Returns the six rigid-body motions (n_q, 6) [m, rad] (called for ``"amg"`` only).
+    reuse : LinearSolver, optional
+        A PARDISO solver made on a matrix of K's sparsity pattern: its symbolic factorisation
+        is kept (:class:`PardisoSolver`); ignored by the other solvers.
 
     Raises
     ------
@@ -228,4 +322,4 @@ def make_solver(name: str, K, near_null_space: Callable[[], np.ndarray]) -> Line
     if not have_pardiso():
         raise ImportError("solver='pardiso' needs pypardiso, which the [fe] extra installs on x86-64 only "
                           "(Intel MKL): pip install 'cpm3prc[fe]'; elsewhere use solver='superlu'")
-    return PardisoSolver(K)
+    return PardisoSolver(K, reuse=reuse if isinstance(reuse, PardisoSolver) else None)

@@ -43,6 +43,7 @@ from .elasticity import Model, Solid, rigid_fit, von_mises
 from .hinge3d import solve_hinge3d
 from .mesh import STAGE_ACROSS_T, STAGE_DEFAULT_LEVEL, STAGE_MAX_LEVEL, stage_mesh, stage_size
 from .resources import require_fe, require_memory
+from .reuse import StageReuse
 from .solvers import SOLVERS
 
 if TYPE_CHECKING:
@@ -343,7 +344,7 @@ def _check_result(res: Stage3DResult) -> None:
         raise ParameterError(f"its stroke_m = {res.stroke!r} is not its design's stroke {res.design['stroke']!r} m")
 
 
-def _stage_model(geom, solid: Solid, *, mass: bool = True) -> Model:
+def _stage_model(geom, solid: Solid, *, mass: bool = True, pattern: Any = None, analysis: Any = None) -> Model:
     """The stage's boundary conditions on its mesh (:func:`solve_stage3d`, Notes): the six fixing holes'
     walls clamped; each PZT's contact face tied to a master at the contact point, its axes x
     along the PZT (free: the spring k_pzt is added by the caller), y out of the lever's plane
@@ -351,14 +352,14 @@ def _stage_model(geom, solid: Solid, *, mass: bool = True) -> Model:
     clamps = [f"hole:{h.name}" for h in geom.holes]
     couplings = [(f"pzt:{seat.limb}", seat.contact, np.array([0.0, np.inf, 0.0, np.inf, np.inf, np.inf]),
                   np.linalg.matrix_power(_solid.CYCLE, seat.limb)) for seat in geom.pzt]
-    return Model(solid, clamps, couplings, mass=mass)
+    return Model(solid, clamps, couplings, mass=mass, pattern=pattern, analysis=analysis)
 
 
 def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=None, solver: str = "direct",
                   n_modes: int = 6, pzt_modes: str = "free", n_a: float = SAFETY_FACTOR,
                   memory_fraction: float = 0.8, keep_fields: bool = False,
                   body_stiffness_factor: float | dict[str, float] = 1.0,
-                  progress: Callable[[str], None] | None = None) -> Stage3DResult:
+                  progress: Callable[[str], None] | None = None, reuse: StageReuse | None = None) -> Stage3DResult:
     """3D FE analysis of the whole stage (the paper's ANSYS check, Secs. 3.2, 5.2, 7.3).
 
     Parameters
@@ -442,14 +443,21 @@ def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=Non
     for k, f in factors.items():
         v.choice("body_stiffness_factor key", k, BODY_REGIONS)
         v.positive(f"body_stiffness_factor[{k}]", f, "")
-    solid = stage_mesh(p, level, geometry=geom)
+    if reuse is not None and not isinstance(reuse, StageReuse):
+        raise ParameterError(f"reuse must be a cpm3prc.fem.reuse.StageReuse, got {type(reuse).__name__}")
+    solid, reuse_info = (None, {"reuse": "fresh"}) if reuse is None else reuse.solid_for(geom, level)
+    morphed = solid is not None
+    if solid is None:
+        solid = stage_mesh(p, level, geometry=geom, record_nodes=reuse is not None)
     for k, f in factors.items():
         solid.E[solid.region_names.index(k)] *= float(f)
     timings["mesh"] = time.perf_counter() - t0
     if progress is not None:
         progress("mesh")
     t0 = time.perf_counter()
-    model = _stage_model(geom, solid, mass=True)
+    base = reuse.base if (reuse is not None and morphed) else None
+    model = _stage_model(geom, solid, mass=True, pattern=None if base is None else base.pattern,
+                         analysis=None if base is None else base.solver)
     timings["assembly"] = time.perf_counter() - t0
     if progress is not None:
         progress("assembly")
@@ -484,10 +492,7 @@ def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=Non
     neck_els = hinge_els[np.abs(np.einsum("ij,ij->i", cent.T - hc[near], along)) < 0.5 * p.r]
     stiffness = np.empty(3)
     transmission = np.empty((6, 3))
-    vm = np.empty(3)
-    vm_all = np.empty(3)
     full_stroke = np.empty((model.n_dofs, 3))  # the field of each load case at full stroke [m]
-    vm_fields = []
     for i in range(3):
         k_springs = np.full(3, p.k_pzt)
         k_springs[i] = 0.0
@@ -497,16 +502,15 @@ def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=Non
         stiffness[i] = 1.0 / delta
         transmission[:, i] = platform_motion(u) / delta
         full_stroke[:, i] = u * (p.stroke / delta)
-        vm[i] = model.von_mises_max(full_stroke[:, i], neck_els)
-        vm_field = von_mises(model, full_stroke[:, i])  # (n_elements, 4) at the vertices [Pa]
-        vm_all[i] = float(np.max(vm_field))
-        if keep_fields:
-            vm_fields.append(vm_field)
+    vm_fields = von_mises(model, full_stroke)  # (n_elements, 4, 3) at the vertices [Pa], all load cases at once
+    vm = vm_fields[neck_els].max(axis=(0, 1))
+    vm_all = vm_fields.max(axis=(0, 1))
     timings["post"] = time.perf_counter() - t0 - timings["static"]
     t0 = time.perf_counter()
     if pzt_modes == "spring":  # each PZT a spring of k_pzt along its axis (the master's local x)
         model.add_springs({f"pzt:{k}": [p.k_pzt, 0.0, 0.0, 0.0, 0.0, 0.0] for k in range(3)})
-    modal = model.modes(n_modes, solver=solver)
+    start = None if base is None else base.modal_start(model.n_q, n_modes)
+    modal = model.modes(n_modes, solver=solver, start=start)
     mode_platform = np.column_stack([platform_motion(modal.shapes[:, j]) for j in range(n_modes)])
     timings["modes"] = time.perf_counter() - t0
     if progress is not None:
@@ -518,15 +522,22 @@ def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=Non
                   "curved": bool(solid.info["curved"]), "estimated_n_dofs": est["n_dofs"],
                   "estimated_memory_bytes": est["memory_bytes"],
                   "factor_bytes": model.factor_bytes,
-                  "von_mises_max_anywhere_Pa": vm_all.tolist()}
+                  "von_mises_max_anywhere_Pa": vm_all.tolist(), **reuse_info,
+                  "modes_from_previous_design": start is not None,
+                  "symbolic_factorisation_reused": bool(getattr(model._solvers.get("direct"), "reused_analysis",
+                                                                False))}
+    fields_kept = kept_fields(model, modal.shapes, full_stroke, vm_fields) if keep_fields else None
+    if reuse is not None:  # the base for the next design: this fresh mesh, or this model's analysis
+        if morphed:
+            reuse.keep(model)
+        else:
+            reuse.remember(solid, level, geom, model)
     return Stage3DResult(design=_design_dict(p), level=level, across_t=STAGE_ACROSS_T[level], solver=modal.solver,
                       pzt_modes=pzt_modes, actuation_stiffness=stiffness, transmission=transmission,
                       frequencies=modal.frequencies, mode_platform=mode_platform, von_mises_max=vm,
                       sigma_allowed=p.sigma_y / n_a, stroke=p.stroke, pzt_resolution=p.pzt_resolution,
                       mesh=mesh_stats, n_dofs=model.n_dofs, wall_seconds=time.perf_counter() - t_start,
-                      peak_memory_bytes=_peak_rss(), timings=timings,
-                      fields=(kept_fields(model, modal.shapes, full_stroke, np.stack(vm_fields, axis=-1))
-                              if keep_fields else None))
+                      peak_memory_bytes=_peak_rss(), timings=timings, fields=fields_kept)
 
 
 def _stage_summary(params, level: int, solver: str = "direct") -> Stage3DResult:
