@@ -39,7 +39,7 @@ def test_a_constant_correction_converges_to_the_stand_ins_own_optimum():
     own = local_solve(truth.replace(fe_correction=FECorrection(margin=0.012)), X_GEO)
     f_own = float(truth.evaluate(own)[0])
     f_loop = float(truth.evaluate(np.array(res.result.x))[0])
-    assert f_loop == pytest.approx(f_own, rel=2e-4)
+    assert f_loop == pytest.approx(f_own, rel=1e-8)  # measured 2e-12
     np.testing.assert_allclose(res.result.x[2:], own[2:], atol=5e-3)  # t, r, w [mm]; a lies in the flat valley
     # the identified correction is the known one
     c = res.problem.fe_correction
@@ -198,3 +198,19 @@ def test_the_robust_optimum_is_fe_verified_too():
     plain = verified(GEO, X_GEO, truth=problem_truth(truth))  # the deterministic verified design is not robust
     assert T.study(truth.design(np.array(plain.result.x)), tol, samples=20_000, seed=1,
                    problem=truth).p_any_violation > 0.3
+
+
+def test_with_a_dask_client_the_checks_run_on_the_cluster_and_finer_ones_in_parallel():
+    """client=: each FE check is a task of the cluster, and with finer=True the next level's check of
+    each candidate runs beside it; the same design comes back as without a client."""
+    import distributed
+    truth = problem_truth(_scaled_truth())
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        res = verified(GEO, X_GEO, truth=truth, client=client, finer=True)
+    alone = verified(GEO, X_GEO, truth=truth)
+    assert res.result.x == alone.result.x and res.n_checks == alone.n_checks
+    finer = [c for c in res.checks if c.role == "finer"]
+    assert len(finer) == res.n_checks and all(c.level == 2 for c in finer)
+    assert [c.x for c in finer] == [c.x for c in res.checks if c.role == "candidate"]
+    serial = verified(GEO, X_GEO, truth=truth, finer=True)  # without a client: the returned design only
+    assert [(c.role, c.level, c.x) for c in serial.checks if c.role == "finer"] == [("finer", 2, serial.result.x)]
