@@ -132,3 +132,14 @@ def test_tol_with_verify_makes_the_verified_design_robust(start, stand_in, tmp_p
     mc = T.study(f.design(None), {n: T.plus_minus(0.01e-3) for n in ("t", "r", "w")}, samples=20_000, seed=2,
                  problem=f.problem)
     assert mc.p_any_violation <= 0.05
+
+
+def test_a_verified_design_file_can_start_another_loop(start, stand_in, tmp_path, capsys):
+    """Its best run has no seed (the loop's design): the runs' table prints it as '-'."""
+    first = tmp_path / "v1.json"
+    assert run_cli(["optimize", "--model", "geometric", "--start", str(start), "--verify", "fe3d", "--out", str(first),
+                    "--quiet"], capsys)[0] == 0
+    code, printed, err = run_cli(["optimize", "--model", "geometric", "--start", str(first), "--verify", "fe3d",
+                                  "--margin", "0.02", "--out", str(tmp_path / "v2.json")], capsys)
+    assert code == 0, err
+    assert "*     -" in printed and "FE-verified design (converged" in printed

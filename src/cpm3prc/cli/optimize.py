@@ -202,7 +202,8 @@ def _print(args, results, verdicts, rob=None) -> None:
     for r, v in zip(results, verdicts):
         a, l1, t, rr, w = r.x
         f1, K = _figures(r)
-        print(f"{'*' if r is best else ' '} {r.seed:>5} {a:9.3f} {l1:9.3f} {t:7.4f} {rr:7.4f} {w:7.3f} {r.cost:10.6f} "
+        seed = "-" if r.seed is None else r.seed  # a run read from a design file (--start) may have none
+        print(f"{'*' if r is best else ' '} {seed:>5} {a:9.3f} {l1:9.3f} {t:7.4f} {rr:7.4f} {w:7.3f} {r.cost:10.6f} "
               f"{f1:7.2f} {K:7.1f}  {str(r.feasible):<8} {str(v.buildable):<9} {r.stop_reason:<11} "
               f"{', '.join(r.active)}")
         if not r.feasible:
