@@ -29,6 +29,7 @@ from ..errors import CPMValueError, ParameterError
 from ..params import CPMParameters
 from .problem import Problem
 from .results import OptimizationResult, RunList, StopReason
+from .evidence import FECheck
 from .verdict import best
 
 __all__ = ["DesignFile", "save_design_file", "load_design_file", "read_design", "SCHEMA", "VERSION", "UNITS",
@@ -56,9 +57,7 @@ class DesignFile:
     @property
     def fe_checks(self) -> tuple:
         """The 3D FE checks of the FE-verified loop recorded in the file
-        (:class:`cpm3prc.design.verified.FECheck`, in the order run; () when none)."""
-        from .verified import FECheck
-
+        (:class:`cpm3prc.design.evidence.FECheck`, in the order run; () when none)."""
         return tuple(FECheck.from_dict(c) for c in self.evidence.get("fe_verification", {}).get("checks", ()))
 
     def run(self, run: int | None = None) -> OptimizationResult:
@@ -305,7 +304,7 @@ def load_design_file(path: str | os.PathLike) -> DesignFile:
     runs = tuple(_result(path, k, r, problem) for k, r in enumerate(file.runs))
     out = DesignFile(path=str(path), schema_version=version, problem=problem, runs=runs, evidence=file.evidence or {})
     try:
-        out.fe_checks  # the evidence is read once here, so that a damaged record is refused now
+        _ = out.fe_checks  # the evidence is read once here, so that a damaged record is refused now
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise _refuse(path, f"holds FE evidence that is not valid: {type(exc).__name__}: {exc}") from None
     return out
