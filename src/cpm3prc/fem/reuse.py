@@ -22,12 +22,13 @@ dimensions, and the assembly and the factorisation reuse what depends on the top
   :attr:`StageReuse.max_volume_ratio`;
 * the assembly pattern (:class:`cpm3prc.fem.elasticity._Pattern`) and PARDISO's ordering and
   symbolic factorisation (:class:`cpm3prc.fem.solvers.PardisoSolver` ``reuse=``);
-* the modes: the last design's Ritz vectors start a block subspace iteration
-  (:func:`cpm3prc.fem.solvers.subspace_modes`, to the same tolerance as the fresh ARPACK
-  solve), a few block solves instead of ~20 single ones.
+* optionally (``modes_from_previous``), the modes: the last design's Ritz vectors start a
+  block subspace iteration (:func:`cpm3prc.fem.solvers.subspace_modes`, to the same tolerance
+  as the fresh ARPACK solve).
 
-The mesh stays the first design's, moved: a design far from it (more than ``max_move`` of the
-stage's size, or a change of hinge divisions) gets a fresh mesh, which becomes the new base.
+The mesh stays the first design's, moved: a design far from it (a node moved by more than
+``max_move`` of the stage's size, or hinge divisions more than ``max_division_change`` cells
+from the base's) gets a fresh mesh, which becomes the new base.
 tests/test_fem_reuse.py and benchmarks/fe3d_speed.py compare a morphed answer with a fresh
 mesh's at the same level against that level's discretisation error.
 """
@@ -136,8 +137,12 @@ def _harmonic(L, X: np.ndarray, fixed: np.ndarray, D_fixed: np.ndarray) -> np.nd
     return out
 
 
-def morph_solid(base: _Base, geom) -> tuple[Solid | None, str, dict[str, Any]]:
+def morph_solid(base: _Base, geom, max_division_change: int = 0) -> tuple[Solid | None, str, dict[str, Any]]:
     """The base's mesh moved onto the solid ``geom`` (same topology), or ``(None, reason, {})``.
+
+    A fresh mesh of ``geom`` may have other hinge divisions (:func:`cpm3prc.fem.mesh.hinge_divisions`
+    rounds t, r, w to whole numbers of cells: a few per cent of t or r moves ``n_arc`` by one);
+    the morph keeps the base's when they differ by at most ``max_division_change`` cells.
 
     Returns the new :class:`Solid` (regions and faces of the base, E, nu, rho of ``geom``'s
     design), ``"morphed"`` and statistics: the largest node move [m], the worst element
@@ -146,8 +151,9 @@ def morph_solid(base: _Base, geom) -> tuple[Solid | None, str, dict[str, Any]]:
 
     skfem = require_fe()
     sig = _signature(geom, base.level)
-    if sig != base.divisions:
-        return None, f"hinge divisions (n_arc, n_t, n_w) {sig} differ from the base mesh's {base.divisions}", {}
+    if max(abs(a - b) for a, b in zip(sig, base.divisions)) > max_division_change:
+        return None, (f"hinge divisions (n_arc, n_t, n_w) {sig} differ from the base mesh's {base.divisions} "
+                      f"by more than {max_division_change}"), {}
     X = base.points.T.copy()  # (n, 3)
     new = X.copy()
     with gmsh_session("cpm3prc-fe3d-morph") as gmsh:
@@ -225,11 +231,24 @@ class StageReuse:
     max_move : float
         Refuse a morph that moves a node by more than this fraction of the stage's size [-],
         > 0 (default 0.1).
+    max_division_change : int
+        Morph onto a design whose fresh mesh would have up to this many cells more or fewer
+        along a hinge's arc, depth or width (:func:`cpm3prc.fem.mesh.hinge_divisions`) [-],
+        0 .. 2 (default 0: only designs whose fresh mesh has the base's divisions; with 1,
+        t + 3 % and r - 3 % on Table 2 at level 1 (16 arc cells kept, 15 fresh) give the neck
+        stress 0.72 % off a fresh mesh, more than the level's discretisation error of 0.46 %).
+    modes_from_previous : bool
+        Start the modal solve of a morphed design from the last design's modes (a block subspace
+        iteration, :func:`cpm3prc.fem.solvers.subspace_modes`, to ARPACK's tolerance) instead of
+        ARPACK's Lanczos (default False: on Table 2 at level 1 on the shared 2 cores it took 42 s
+        against ARPACK's 38 s, the modes of a design 3 % away being too far a start).
     """
 
     min_quality_ratio: float = 0.25
     max_volume_ratio: float = 2.0
     max_move: float = 0.1
+    max_division_change: int = 0
+    modes_from_previous: bool = False
     base: _Base | None = field(default=None, repr=False)
     history: list[str] = field(default_factory=list)
 
@@ -237,6 +256,7 @@ class StageReuse:
         self.min_quality_ratio = float(v.in_range("min_quality_ratio", self.min_quality_ratio, 1e-6, 1.0, ""))
         self.max_volume_ratio = float(v.in_range("max_volume_ratio", self.max_volume_ratio, 1.0 + 1e-9, 1e3, ""))
         self.max_move = float(v.in_range("max_move", self.max_move, 1e-9, 1.0, ""))
+        self.max_division_change = v.whole("max_division_change", self.max_division_change, 0, 2)
 
     def clear(self) -> None:
         """Forget the base mesh (the next call meshes afresh)."""
@@ -249,7 +269,7 @@ class StageReuse:
             return None, {"reuse": "fresh", "reuse_reason": "first design: no base mesh"}
         if self.base.level != level:
             return None, {"reuse": "fresh", "reuse_reason": f"level {level}, the base mesh is level {self.base.level}"}
-        solid, how, stats = morph_solid(self.base, geom)
+        solid, how, stats = morph_solid(self.base, geom, self.max_division_change)
         if solid is None:
             return None, {"reuse": "fresh", "reuse_reason": how}
         why = []

@@ -509,7 +509,8 @@ def solve_stage3d(params, level: int | None = None, layout=None, *, geometry=Non
     t0 = time.perf_counter()
     if pzt_modes == "spring":  # each PZT a spring of k_pzt along its axis (the master's local x)
         model.add_springs({f"pzt:{k}": [p.k_pzt, 0.0, 0.0, 0.0, 0.0, 0.0] for k in range(3)})
-    start = None if base is None else base.modal_start(model.n_q, n_modes)
+    start = (base.modal_start(model.n_q, n_modes) if base is not None and reuse is not None
+             and reuse.modes_from_previous else None)
     modal = model.modes(n_modes, solver=solver, start=start)
     mode_platform = np.column_stack([platform_motion(modal.shapes[:, j]) for j in range(n_modes)])
     timings["modes"] = time.perf_counter() - t0
