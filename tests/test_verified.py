@@ -214,3 +214,20 @@ def test_with_a_dask_client_the_checks_run_on_the_cluster_and_finer_ones_in_para
     assert [c.x for c in finer] == [c.x for c in res.checks if c.role == "candidate"]
     serial = verified(GEO, X_GEO, truth=truth, finer=True)  # without a client: the returned design only
     assert [(c.role, c.level, c.x) for c in serial.checks if c.role == "finer"] == [("finer", 2, serial.result.x)]
+
+
+def test_a_design_files_default_run_is_the_verified_one_even_when_its_start_is_cheaper(tmp_path):
+    """A robust-and-verified file starts from a cheaper feasible design: the default run is still the
+    one the file was made for (designfile.PREFERRED_METHODS)."""
+    from cpm3prc.design import tolerance as T
+    from cpm3prc.design.verified import robust_solver
+
+    truth = _scaled_truth()
+    plain = verified(GEO, X_GEO, truth=problem_truth(truth))
+    res = verified(GEO, np.array(plain.result.x), truth=problem_truth(truth),
+                   solve=robust_solver({"t": T.plus_minus(0.01e-3)}, 0.95, samples=2000))
+    res.save(tmp_path / "vr.json")
+    f = load_design_file(tmp_path / "vr.json")
+    assert [r.method for r in f.runs] == ["start", "fe-verified"]
+    assert f.runs[0].feasible and f.runs[0].cost < f.runs[1].cost  # the cheaper start, feasible by the file
+    assert f.run().method == "fe-verified" and f.run(0).method == "start"

@@ -377,7 +377,8 @@ def add_design_arguments(p: argparse.ArgumentParser, default: str = "table2") ->
     g.add_argument("--design-file", metavar="FILE",
                    help="nominal design from a file written by `cpm3prc optimize --out` (see --run)")
     p.add_argument("--run", type=whole(0), default=None, metavar="K",
-                   help="with --design-file: which run of the file (0-based; default: the best feasible)")
+                   help="with --design-file: which run of the file (0-based; default: its FE-verified run, "
+                        "else its robust run, else the best feasible)")
     p.set_defaults(_design_default=default)
 
 

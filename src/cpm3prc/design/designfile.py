@@ -33,8 +33,13 @@ from .evidence import FECheck
 from .verdict import best
 
 __all__ = ["DesignFile", "save_design_file", "load_design_file", "read_design", "SCHEMA", "VERSION", "UNITS",
+           "PREFERRED_METHODS",
            "MAX_BYTES", "MAX_DEPTH"]
 
+#: The methods of the runs a design file's default run (``run=None``) prefers, in order: the FE-verified
+#: design (:mod:`cpm3prc.design.verified`), then the robust one (:mod:`cpm3prc.design.robust`): the
+#: design the file was made for, not its cheaper deterministic start.
+PREFERRED_METHODS = ("fe-verified", "robust")
 #: Identifier and version of the design-file schema written by :func:`save_design_file`.
 SCHEMA = "cpm3prc.design-file"
 VERSION = 2
@@ -61,10 +66,15 @@ class DesignFile:
         return tuple(FECheck.from_dict(c) for c in self.evidence.get("fe_verification", {}).get("checks", ()))
 
     def run(self, run: int | None = None) -> OptimizationResult:
-        """Run number ``run`` (0-based, in file order); None: the best by the verdict
-        (:func:`cpm3prc.design.verdict.best`: feasible by the file's problem, recomputed, of least
-        cost, and buildable; else feasible; else the least violated)."""
+        """Run number ``run`` (0-based, in file order); None: the file's FE-verified run, else its
+        robust run (:data:`PREFERRED_METHODS`; each when feasible by the file's problem), else the best
+        by the verdict (:func:`cpm3prc.design.verdict.best`: feasible by the file's problem,
+        recomputed, of least cost, and buildable; else feasible; else the least violated)."""
         if run is None:
+            for method in PREFERRED_METHODS:  # the design the file was made for: verified, else robust
+                chosen = [r for r in self.runs if r.method == method and r.feasible]
+                if chosen:
+                    return best(chosen)
             return best(self.runs)
         if isinstance(run, bool) or not isinstance(run, (int, np.integer)) or not 0 <= run < len(self.runs):
             raise ParameterError(

@@ -208,7 +208,7 @@ def verified(
     finer: bool = False,
     client=None,
     truth: Callable[..., Any] | None = None,
-    reuse: Any = None,
+    reuse: Any = "auto",
     solve: Callable[[Problem, np.ndarray], np.ndarray] | None = None,
     on_check: Callable[[FECheck, "VerifiedResult"], None] | None = None,
 ) -> VerifiedResult:
@@ -252,8 +252,11 @@ def verified(
         ``truth(design: CPMParameters, level: int)`` -> an object with ``actuation_stiffness`` [N/m],
         ``frequencies`` [Hz], ``von_mises_max``, ``sigma_allowed`` [Pa], ``workspace_edge`` [m]
         (default :func:`fe3d_truth`, the 3D FE; :func:`problem_truth` makes a stand-in).
-    reuse : optional
-        Passed to the 3D FE as ``reuse=`` (a mesh-reuse cache, when the FE supports one).
+    reuse : StageReuse, "auto" or None
+        The 3D FE's reuse of a nearby design's mesh and factorisation
+        (:class:`cpm3prc.fem.reuse.StageReuse`, passed as ``solve_stage3d(..., reuse=)``): "auto"
+        (default) makes one for the loop when the truth is the 3D FE in this process (not on a
+        cluster, whose workers do not share it); None: every check meshes afresh.
     solve : callable, optional
         ``solve(corrected_problem, x_start)`` -> the design [mm] the loop checks next: the
         optimiser of the corrected model (default :func:`cpm3prc.design._local.local_solve`, SLSQP
@@ -296,6 +299,14 @@ def verified(
     if np.shape(x_start) != (5,):
         raise ParameterError(f"x0 has shape {np.shape(x_start)}; expected (5,) [a, l1, t, r, w] in mm")
     truth = truth or fe3d_truth
+    if isinstance(reuse, str):
+        v.choice("reuse", reuse, ("auto",))
+        if truth is fe3d_truth and client is None:
+            from ..fem.reuse import StageReuse
+
+            reuse = StageReuse()
+        else:
+            reuse = None
     t_start = time.perf_counter()
 
     def run_truth(x: np.ndarray, lev: int):
