@@ -254,7 +254,7 @@ def kept_fields(model: Model, mode_shapes: np.ndarray, full_stroke: np.ndarray, 
     load case at full stroke and ``von_mises`` (n_elements, 4, 3) [Pa] at each element's
     vertices per load case."""
     return {"solid": model.solid, "doflocs": model.doflocs, "comp": model.comp, "mode_shapes": mode_shapes,
-            "vertex_dofs": model.basis.nodal_dofs, "static": full_stroke, "von_mises": von_mises_vertices}
+            "vertex_dofs": model._dofs.nodal_dofs, "static": full_stroke, "von_mises": von_mises_vertices}
 
 
 def vtu_mesh(fields: dict[str, Any], meshio: Any) -> Any:
