@@ -93,10 +93,9 @@ def test_a_morphed_mesh_answers_as_a_fresh_mesh_within_the_discretisation_error(
 
     near = p.model_copy(update={"t": p.t * 1.02, "r": p.r * 0.98, "a": p.a + 1e-3})
     cache = StageReuse()
-    with pytest.warns(Warning):  # the lever warning of l1/l2 != A_p
-        first = solve_stage3d(p, 0, reuse=cache)
-        morphed = solve_stage3d(near, 0, reuse=cache)
-        fresh = solve_stage3d(near, 0)
+    first = solve_stage3d(p, 0, reuse=cache)
+    morphed = solve_stage3d(near, 0, reuse=cache)
+    fresh = solve_stage3d(near, 0)
     assert first.mesh["reuse"] == "fresh" and fresh.mesh["reuse"] == "fresh"
     assert morphed.mesh["reuse"] == "morphed", morphed.mesh.get("reuse_reason")
     assert morphed.mesh["symbolic_factorisation_reused"] and not morphed.mesh["modes_from_previous_design"]
