@@ -75,6 +75,12 @@ def _fe(spec) -> Stage3DResult | None:
     return Stage3DResult.load(path) if path.exists() else None
 
 
+def mc_problem(p: Problem) -> Problem:
+    """The problem a route's Monte Carlo judges by: its own, an FE correction without its margin (the
+    margin is a design allowance; a violation is g > 0 for every row of the column)."""
+    return p if p.fe_correction is None else p.replace(fe_correction=p.fe_correction.replace(margin=0.0))
+
+
 def row(route: dict, record: dict, samples: int) -> dict:
     p: Problem = route["problem"]
     d: CPMParameters = route["design"]
@@ -94,8 +100,9 @@ def row(route: dict, record: dict, samples: int) -> dict:
         print(f"Monte Carlo of {key!r} ({samples} samples, model {p.model}) ...", flush=True)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = T.study(d, {n: T.plus_minus(TOLERANCE_M) for n in TOLERATED}, samples=samples, seed=0, problem=p)
-        mc = {"x": list(x), "samples": res.n_valid, "p_any": res.p_any_violation,
+            res = T.study(d, {n: T.plus_minus(TOLERANCE_M) for n in TOLERATED}, samples=samples, seed=0,
+                          problem=mc_problem(p))
+        mc = {"x": list(x), "samples": res.n_samples, "valid": res.n_valid, "p_any": res.p_any_violation,
               "p_violation": {k: float(v) for k, v in res.p_violation.items()}}
         record[key] = mc
         RECORD.write_text(json.dumps(record, indent=1))

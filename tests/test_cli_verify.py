@@ -34,6 +34,15 @@ def start(tmp_path):
 
 
 @pytest.fixture
+def start_hard(tmp_path):
+    """A start designed under f_ctrl = 60 Hz (2 f_ctrl / eta = 141 Hz: no design in the bounds reaches it)."""
+    hard = GEO.replace(f_ctrl=60.0)
+    path = tmp_path / "start_hard.json"
+    save_design_file(path, [_result(hard, X_GEO, "converged", 0, 0, (), "slsqp")], hard)
+    return path
+
+
+@pytest.fixture
 def stand_in(monkeypatch):
     monkeypatch.setattr(V, "fe3d_truth", _truth())
 
@@ -58,10 +67,10 @@ def test_json_output(start, stand_in, capsys):
     assert all("fe" not in c for c in data["verified"]["checks"])
 
 
-def test_an_unreachable_frequency_exits_3_with_the_best_check_saved(start, monkeypatch, tmp_path, capsys):
+def test_an_unreachable_frequency_exits_3_with_the_best_check_saved(start_hard, monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(V, "fe3d_truth", _truth(GEO.replace(f_ctrl=60.0)))
     out = tmp_path / "v.json"
-    code, _, err = run_cli(["optimize", "--model", "geometric", "--set", "f_ctrl=60", "--start", str(start),
+    code, _, err = run_cli(["optimize", "--model", "geometric", "--set", "f_ctrl=60", "--start", str(start_hard),
                             "--verify", "fe3d", "--fe-budget", "2", "--out", str(out)], capsys)
     assert code == 3 and "did not converge in 2 FE check(s)" in err
     f = load_design_file(out)
@@ -143,3 +152,28 @@ def test_a_verified_design_file_can_start_another_loop(start, stand_in, tmp_path
                                   "--margin", "0.02", "--out", str(tmp_path / "v2.json")], capsys)
     assert code == 0, err
     assert "*     -" in printed and "FE-verified design (converged" in printed
+
+
+def test_json_past_the_budget_is_one_document_with_the_error(start_hard, monkeypatch, capsys):
+    monkeypatch.setattr(V, "fe3d_truth", _truth(GEO.replace(f_ctrl=60.0)))
+    code, printed, err = run_cli(["optimize", "--model", "geometric", "--set", "f_ctrl=60", "--start", str(start_hard),
+                                  "--verify", "fe3d", "--fe-budget", "2", "--json", "--quiet"], capsys)
+    data = json.loads(printed)  # one document
+    assert code == 3 and data["error"]["type"] == "InvalidAnswer" and "did not converge" in data["error"]["message"]
+    assert data["verified"]["stop_reason"] == "budget" and "did not converge" in err
+
+
+def test_finer_checks_are_saved(start, stand_in, tmp_path, capsys):
+    out = tmp_path / "v.json"
+    code, printed, err = run_cli(["optimize", "--model", "geometric", "--start", str(start), "--verify", "fe3d",
+                                  "--finer", "--out", str(out), "--json", "--quiet"], capsys)
+    assert code == 0, err
+    checks = load_design_file(out).fe_checks
+    assert [c.role for c in checks][-1] == "finer" and checks[-1].level == 2 and checks[-1].g_predicted == {}
+    assert json.loads(printed)["verified"]["checks"][-1]["role"] == "finer"
+
+
+def test_start_under_other_problem_fields_is_refused(start, stand_in, capsys):
+    code, _, err = run_cli(["optimize", "--model", "geometric", "--set", "f_ctrl=20", "--start", str(start),
+                            "--verify", "fe3d"], capsys)
+    assert code == 2 and "other problem fields (f_ctrl)" in err

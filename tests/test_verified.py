@@ -161,14 +161,15 @@ def test_a_stand_in_result_serialises():
 def test_a_correction_varying_with_the_design_converges_to_the_stand_ins_own_optimum():
     """The truth is the geometric model under a known correction that varies with a and t (log-linear,
     exactly what a correction with a gradient represents): with Broyden's secant update the loop ends
-    at that truth's own optimum (measured: cost equal to 4e-15, a at its bound 160 mm, 5 checks); zeroth
+    at that truth's own optimum when its cost tolerance is tightened to 1e-4 (measured: cost equal to 4e-16,
+    a at its bound 160 mm, 6 checks; at the default 1e-3 it stops 0.35 % above it in 5); zeroth
     order stops at a fixed point of the values only (measured: a = 107.6 mm, cost +24 %)."""
     known = FECorrection(stiffness=0.9, frequency=0.85, stroke=1.0, elastic=0.01, anchor=(120.0, 120.0, 0.92, 2.3, 10.0),
                          gradient=((0.0, 0.0, 0.3, 0.0, 0.0), (0.004, 0.0, 0.2, 0.0, 0.0), (0.0,) * 5, (0.0,) * 5))
     truth = GEO.replace(fe_correction=known)
     own = local_solve(truth.replace(fe_correction=known.replace(margin=0.012)), X_GEO)
     f_own = float(truth.evaluate(own)[0])
-    res = verified(GEO, X_GEO, truth=problem_truth(truth), margin=0.01, max_checks=8)
+    res = verified(GEO, X_GEO, truth=problem_truth(truth), margin=0.01, max_checks=10, f_tol=1e-4, x_tol=1e-3)
     assert res.converged
     x = np.array(res.result.x)
     g = dict(zip(truth.inequalities, truth.evaluate(x)[1]))
@@ -231,3 +232,21 @@ def test_a_design_files_default_run_is_the_verified_one_even_when_its_start_is_c
     assert [r.method for r in f.runs] == ["start", "fe-verified"]
     assert f.runs[0].feasible and f.runs[0].cost < f.runs[1].cost  # the cheaper start, feasible by the file
     assert f.run().method == "fe-verified" and f.run(0).method == "start"
+
+
+@pytest.mark.tier2
+def test_the_loop_on_the_real_3d_fe_at_the_coarse_level():
+    """The network verified by the 3D FE itself at level 0 (about a minute a check): the loop converges,
+    its last check meets the margin, each check's evidence is its FE result's, and the second check
+    reuses the first one's mesh or factorisation (fem.reuse.StageReuse)."""
+    from cpm3prc.fem.stage3d import Stage3DResult
+
+    net = Problem(model="network")
+    res = verified(net, [106.788, 106.788, 0.9378, 2.3446, 10.0], fe_level=0, margin=0.01, max_checks=4)
+    assert res.converged and res.checks[-1].meets
+    for c in res.checks:
+        fe = Stage3DResult.from_dict(c.fe)
+        assert fe_constraints(net, fe) == pytest.approx(c.g_fe, rel=1e-12)
+        assert c.source == "fe3d" and c.level == 0
+    if res.n_checks > 1:
+        assert res.checks[1].fe["mesh"]["reuse"] != "fresh" or res.checks[1].fe["mesh"]["symbolic_factorisation_reused"]

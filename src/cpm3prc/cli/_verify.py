@@ -52,6 +52,11 @@ def start_runs(args, problem):
     if f.problem.model != problem.model:
         raise C.UsageError(f"--start {args.start!r} holds a design of model {f.problem.model!r}, not --model "
                            f"{problem.model!r}: give --model {f.problem.model}", "start")
+    theirs, ours = f.problem.replace(fe_correction=None).model_dump(), problem.model_dump()
+    differ = [k for k in ours if theirs.get(k) != ours[k]]
+    if differ:  # one problem per design file: the start's, or refuse
+        raise C.UsageError(f"--start {args.start!r} was designed under other problem fields ({', '.join(differ)}) "
+                           "than this command's: give the same --set as its optimisation", "start")
     return [f.run(None)]
 
 
@@ -96,29 +101,36 @@ def run(args, problem, start, out, summary: dict | None = None) -> int:
                               + ("; the finished FE checks are saved" if out else ""), "reliability") from None
     if out is not None:
         state["written"] = C.write_output(out, res.save, what="FE checks")
-    _print(args, res, summary)
+    failure = None
+    if res.stop_reason == "budget":
+        own = [c for c in res.checks if c.role == "candidate" and c.x == res.result.x]
+        worst = f"{own[-1].worst:+.4g}" if own else "?"
+        failure = (f"FE verification did not converge in {res.n_checks} FE check(s) (--fe-budget {args.fe_budget}): "
+                   f"the best FE-checked design (the one returned) has its worst FE constraint at {worst} "
+                   f"(the margin needs <= -{args.margin:g}, and a fixed point)" + ("; it is saved" if out else ""))
+    _print(args, res, summary, failure)
     if res.stop_reason == "interrupted":
         print(f"interrupted (Ctrl-C): {res.n_checks} finished FE check(s) kept" + (f" in {str(out)!r}" if out else ""),
               file=sys.stderr)
         return C.EXIT_INTERRUPTED
     if not state["written"]:
         return C.EXIT_WRITE
-    if not res.converged:
-        worst = min((c for c in res.checks if c.role == "candidate"), key=lambda c: c.worst)
-        raise C.InvalidAnswer(
-            f"FE verification did not converge in {res.n_checks} FE check(s) (--fe-budget {args.fe_budget}): the best "
-            f"FE-checked design has its worst FE constraint at {worst.worst:+.4g} (needs <= -{args.margin:g})"
-            + ("; it is saved" if out else ""), "verify")
+    if failure is not None:
+        if args.json:  # the error is inside the one JSON document already printed
+            print(f"cpm3prc optimize: error: {failure}", file=sys.stderr)
+            return C.EXIT_INVALID
+        raise C.InvalidAnswer(failure, "verify")
     return C.EXIT_OK
 
 
-def _print(args, res, summary=None) -> None:
+def _print(args, res, summary=None, failure: str | None = None) -> None:
     from ..design.correction import FE_JUDGED
 
     if args.json:
         ev = res.evidence()
         ev["checks"] = [{k: v for k, v in c.items() if k != "fe"} for c in ev["checks"]]
-        C.emit_json({**(summary or {}), "verified": {"x_mm": list(res.result.x), "cost": res.result.cost,
+        error = {"error": {"type": "InvalidAnswer", "message": failure, "field": "verify"}} if failure else {}
+        C.emit_json({**(summary or {}), **error, "verified": {"x_mm": list(res.result.x), "cost": res.result.cost,
                                   "feasible": res.result.feasible, "n_checks": res.n_checks, **ev}})
         return
     a, l1, t, r, w = res.result.x

@@ -154,10 +154,11 @@ def _designs(args) -> tuple[dict, dict, dict, dict]:
 
             from ..design.problem import VARIABLES
             from ..fem.stage3d import Stage3DResult
+            from ..units import MM
             from ._verify import evidence_json
 
             evidence[label] = evidence_json(file.fe_checks)
-            same = [c for c in file.fe_checks if np.allclose(c.x, [getattr(design, n) * 1e3 for n in VARIABLES],
+            same = [c for c in file.fe_checks if np.allclose(c.x, [getattr(design, n) / MM for n in VARIABLES],
                                                              rtol=1e-12, atol=0.0) and c.fe and c.source == "fe3d"]
             if fe_path is None and same:  # its own FE check is the report's 3D FE column
                 fes[label] = Stage3DResult.from_dict(min(same, key=lambda c: c.level).fe)

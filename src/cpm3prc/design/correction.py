@@ -38,8 +38,14 @@ from .. import _kernels as K
 from .._frozen import FrozenModel
 from ..units import MM
 
-__all__ = ["FECorrection", "FE_JUDGED", "fe_constraints", "identify"]
+__all__ = ["FECorrection", "FE_JUDGED", "TRUST", "MIN_STEP", "fe_constraints", "identify"]
 
+#: How far the secant model of a correction is trusted about its anchor: each term's first-order change
+#: (ln c, or the elastic difference) is clipped to +-TRUST [-] (a 22 % change of a ratio at most).
+TRUST = 0.2
+#: The smallest step between two anchors, as a fraction of the variables' ranges [-], that updates the
+#: correction's gradient (smaller: the FE's discretisation noise would dominate the secant).
+MIN_STEP = 1e-3
 #: The constraints the 3D FE judges (their outputs come from the FE), in the order of G; the
 #: correction maps them and the margin holds them.  Validity (5) and the fit rules are geometry.
 FE_JUDGED = ("stiffness", "freq_low", "freq_high", "elastic")
@@ -73,24 +79,29 @@ class FECorrection(FrozenModel):
             return self.stiffness, self.frequency, self.stroke, self.elastic
         J = np.asarray(self.gradient, dtype=float)
         dx = [np.asarray(xi) / MM - x0 for xi, x0 in zip((a, l1, t, r, w), self.anchor)]
-        lin = [sum(J[i, j] * dx[j] for j in range(5)) for i in range(4)]
+        # the secant model is trusted to TRUST about the anchor: farther, its terms are held there
+        lin = [np.clip(sum(J[i, j] * dx[j] for j in range(5)), -TRUST, TRUST) for i in range(4)]
         return (self.stiffness * np.exp(lin[0]), self.frequency * np.exp(lin[1]), self.stroke * np.exp(lin[2]),
                 self.elastic + lin[3])
 
-    def secant(self, previous: "FECorrection") -> "FECorrection":
+    def secant(self, previous: "FECorrection", scale=None) -> "FECorrection":
         """This correction (identified at its anchor) with the gradient of ``previous`` (identified at its
-        own anchor) updated by Broyden's rank-one secant rule, J += (y - J s) s^T / (s^T s), s the step
-        between the anchors [mm] and y the change of (ln c_K, ln c_f, ln c_d, elastic)."""
+        own anchor) updated by Broyden's rank-one secant rule in the variables scaled by ``scale``
+        (their ranges [mm], e.g. the bounds' xu - xl; default 1 mm): J += (y - J s) (W s)^T / (s^T W s),
+        W = diag(1 / scale^2), s the step between the anchors [mm] and y the change of
+        (ln c_K, ln c_f, ln c_d, elastic).  A step below :data:`MIN_STEP` of the ranges (where the
+        FE's discretisation noise, ~0.5 %, would dominate y) keeps the previous gradient."""
         if previous.anchor is None or self.anchor is None:
             return self
         s = np.asarray(self.anchor) - np.asarray(previous.anchor)
-        ss = float(s @ s)
-        if not ss > 0:
-            return self
+        W = 1.0 / np.square(np.ones(5) if scale is None else np.asarray(scale, dtype=float))
+        ss = float(s @ (W * s))
+        if not np.sqrt(ss) > MIN_STEP:
+            return self.replace(gradient=previous.gradient)
         y = np.array([np.log(self.stiffness / previous.stiffness), np.log(self.frequency / previous.frequency),
                       np.log(self.stroke / previous.stroke), self.elastic - previous.elastic])
         J = np.zeros((4, 5)) if previous.gradient is None else np.asarray(previous.gradient, dtype=float)
-        J = J + np.outer(y - J @ s, s) / ss
+        J = J + np.outer(y - J @ s, W * s) / ss
         return self.replace(gradient=tuple(tuple(float(v) for v in row) for row in J))
 
 

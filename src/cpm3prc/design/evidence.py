@@ -20,7 +20,7 @@ class FECheck:
     level: int  #: the FE mesh level
     source: str  #: "fe3d" or the stand-in's name
     g_fe: dict[str, float]  #: the FE-judged constraints by the FE (:data:`cpm3prc.design.correction.FE_JUDGED`), no margin [-]
-    g_predicted: dict[str, float]  #: the same by the corrected model the candidate was designed with [-]
+    g_predicted: dict[str, float]  #: the same by the corrected model the candidate was designed with [-] ({} for a finer check)
     correction_used: dict[str, Any]  #: the correction the candidate was designed with (FECorrection, JSON)
     correction_found: dict[str, Any]  #: the correction identified at this candidate
     meets: bool  #: every FE-judged g_fe <= -margin and every geometric g <= 0

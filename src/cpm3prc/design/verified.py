@@ -48,6 +48,7 @@ from .._optional import require
 from .. import _validate as v
 from ..errors import ParameterError
 from ..params import CPMParameters
+from ..units import MM
 from ._local import local_solve
 from .correction import FE_JUDGED, FECorrection, fe_constraints, identify
 from .evidence import FECheck
@@ -92,7 +93,7 @@ def problem_truth(truth: Problem, name: str = "stand-in") -> Callable[[CPMParame
     truth = as_problem(truth)
 
     def check(design: CPMParameters, level: int) -> StandIn:
-        y = truth.model_outputs([getattr(design, n) * 1e3 for n in VARIABLES])
+        y = truth.model_outputs([getattr(design, n) / MM for n in VARIABLES])
         return StandIn(np.full(3, y["K_q"]), np.array([y["f_mech"]]), np.array([1.0 + y["g_elastic"]]), 1.0,
                        y["stroke"], name, level)
 
@@ -299,9 +300,12 @@ def verified(
     if np.shape(x_start) != (5,):
         raise ParameterError(f"x0 has shape {np.shape(x_start)}; expected (5,) [a, l1, t, r, w] in mm")
     truth = truth or fe3d_truth
+    import inspect
+
+    takes_reuse = "reuse" in inspect.signature(truth).parameters  # the 3D FE's truth does; a stand-in need not
     if isinstance(reuse, str):
         v.choice("reuse", reuse, ("auto",))
-        if truth is fe3d_truth and client is None:
+        if takes_reuse and client is None:
             from ..fem.reuse import StageReuse
 
             reuse = StageReuse()
@@ -311,7 +315,7 @@ def verified(
 
     def run_truth(x: np.ndarray, lev: int):
         design = plain.design(x)
-        kwargs = {"reuse": reuse} if reuse is not None and truth is fe3d_truth else {}
+        kwargs = {"reuse": reuse} if reuse is not None and takes_reuse else {}
         if client is not None:
             return client.submit(truth, design, lev, pure=False, **kwargs)
         return truth(design, lev, **kwargs)
@@ -351,7 +355,7 @@ def verified(
             found = identify(plain, x, fe, margin=design_margin, level=level)
             previous = [c for c in checks if c.role == "candidate"]
             if update == "broyden" and previous:
-                found = found.secant(FECorrection(**previous[-1].correction_found))
+                found = found.secant(FECorrection(**previous[-1].correction_found), scale=hi - lo)
             check = FECheck(len(checks), tuple(float(xi) for xi in x), level, getattr(fe, "source", "fe3d"), g_fe,
                             {n: predicted[f"g_{n}"] - design_margin for n in FE_JUDGED},
                             correction.model_dump(mode="json"), found.model_dump(mode="json"),
@@ -360,12 +364,15 @@ def verified(
             if len(jobs) > 1:
                 checks.append(_finer_check(plain, x, gather(jobs[1]), level + 1, margin, len(checks), found))
             correction = found
-            x_next = np.asarray(solve(problem.replace(fe_correction=correction), x), dtype=float)
-            if on_check is not None:
+            if on_check is not None:  # saved before the next solve, which may fail or be interrupted
                 on_check(check, partial("budget"))
             corrected = problem.replace(fe_correction=correction)
+            x_next = np.asarray(solve(corrected, x), dtype=float)
             f_here, f_next = (float(corrected.evaluate(xi)[0]) for xi in (x, x_next))
-            fixed = np.max(np.abs(x_next - x)) <= x_tol or f_here - f_next <= f_tol * abs(f_here)
+            # a fixed point: the next design is feasible by the corrected model (a failed solve is not)
+            # and within x_tol, or no cheaper than x_k by more than f_tol
+            fixed = bool(corrected.is_feasible(x_next, FEASIBILITY_TOL)) and (
+                np.max(np.abs(x_next - x)) <= x_tol or f_here - f_next <= f_tol * abs(f_here))
             if check.meets and fixed:
                 stop, accepted, final_correction = "converged", x.copy(), found
                 break
@@ -415,7 +422,7 @@ def _finer_check(plain, x, fe, level, margin, index, correction) -> FECheck:
     g_fe = fe_constraints(plain, fe)
     c = correction.model_dump(mode="json")
     return FECheck(index, tuple(float(xi) for xi in x), level, getattr(fe, "source", "fe3d"), g_fe,
-                   {n: float("nan") for n in FE_JUDGED}, c, identify(plain, x, fe, margin=margin, level=level)
+                   {}, c, identify(plain, x, fe, margin=margin, level=level)
                    .model_dump(mode="json"), _judge(plain, x, g_fe, margin),
                    float(getattr(fe, "wall_seconds", 0.0)), "finer", _fe_dict(fe))
 
