@@ -44,7 +44,7 @@ def test_robust_run_is_saved_and_meets_the_target(robust_run):
     st = T.study(file.run(1).design, {k: T.plus_minus(0.01e-3) for k in "trw"}, samples=20_000, seed=3,
                  problem=file.problem)
     assert st.p_any_violation <= 0.05
-    assert rob["check"]["p_any"] == pytest.approx(st.p_any_violation, abs=0.01)  # 6 standard errors of 2e4
+    assert rob["check"]["p_any"] == pytest.approx(st.p_any_violation, abs=0.01)  # ~6 standard errors of the difference of two 2e4-sample estimates at p ~ 0.03
 
 
 def test_text_output_prints_the_check(capsys, tmp_path):

@@ -43,7 +43,7 @@ def test_robust_design_meets_the_target_in_the_monte_carlo(problem, robust_edm):
     again = T.study(res.design, EDM, samples=100_000, seed=1, problem=problem)
     assert again.n_invalid == 0
     assert again.p_any_violation <= 0.05
-    assert again.p_any_violation == pytest.approx(res.check.p_any, abs=0.005)  # 5 standard errors of 1e5 samples
+    assert again.p_any_violation == pytest.approx(res.check.p_any, abs=0.005)  # ~6.5 standard errors of the difference of two 1e5-sample estimates at p ~ 0.03
 
 
 def test_deterministic_optimum_fails_the_target(problem, optimum):
@@ -171,7 +171,7 @@ def test_start_from_a_design_or_an_equal_problem(problem, optimum):
 
 def test_docs_table_row_matches_the_computed_design(robust_edm):
     """docs/robust.md's geometric row (t, r, w, R = 0.95) against this run: dimensions and cost to a
-    relative 1e-4 (SLSQP's end point), P(any) to 0.5 % absolute (5 standard errors of 1e5 samples)."""
+    relative 1e-4 (SLSQP's end point), P(any) to 0.5 % absolute (~9 standard errors of one 1e5-sample estimate at p ~ 0.03)."""
     from pathlib import Path
 
     text = (Path(__file__).parents[1] / "docs" / "robust.md").read_text()
