@@ -121,7 +121,10 @@ def run(args: argparse.Namespace) -> int:
         part = "" if not res.interrupted else f" (INTERRUPTED: {res.n_samples} samples done)"
         origin = "the design file's problem" if problem is not None else "the paper's problem (a preset design)"
         print(f"cpm3prc tolerance: {label} under manufacturing tolerances (display units; --json gives SI){part}")
-        print(f"judged by model {res.problem.model!r}, {origin}\n")
+        c = res.problem.fe_correction
+        model = repr(res.problem.model) + (f" corrected by the 3D FE (level {c.level}), its FE-judged constraints "
+                                           f"held to the margin {c.margin:g} (g + margin <= 0)" if c is not None else "")
+        print(f"judged by model {model}, {origin}\n")
         print(res.format_table())
     if res.interrupted:
         import sys
