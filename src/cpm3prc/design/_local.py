@@ -24,13 +24,13 @@ FD_STEP = 1e-5
 
 
 def _expand(U: np.ndarray, lo: np.ndarray, span: np.ndarray) -> np.ndarray:
-    """Unit-cube rows of (a, t, r, w) -> designs (n, 5) [a, l1, t, r, w] [mm] with l1 = a."""
+    """Unit-cube rows of (a, t, r, w) -> designs (n, 5) [a, l1, t, r, w] in mm with l1 = a."""
     X4 = lo[[0, 2, 3, 4]] + U * span[[0, 2, 3, 4]]
     return np.column_stack([X4[:, 0], X4[:, 0], X4[:, 1], X4[:, 2], X4[:, 3]])
 
 
 def local_solve(problem: Problem, x_start, *, maxiter: int = 200, ftol: float = 1e-12) -> np.ndarray:
-    """The design [mm] SLSQP reaches from ``x_start`` = [a, l1, t, r, w] [mm] (l1 set to a) on
+    """The design [mm] SLSQP reaches from ``x_start`` = [a, l1, t, r, w] in mm (l1 set to a) on
     ``problem``: min F subject to every column of G <= 0 and the bounds; returns the final design
     (5,) [mm] (the caller judges it; SLSQP's own success flag is not trusted)."""
     from scipy.optimize import minimize

@@ -70,7 +70,7 @@ class FECorrection(FrozenModel):
         None, description="the design [a, l1, t, r, w] where the correction was identified [mm]")
     level: Optional[int] = Field(None, ge=0, le=8, description="the FE mesh level it was identified at [-]")
     gradient: Optional[tuple[tuple[float, float, float, float, float], ...]] = Field(
-        None, description="d(ln c_K, ln c_f, ln c_d, elastic)/dx about the anchor, 4 rows x [a, l1, t, r, w] [1/mm]")
+        None, description="d(ln c_K, ln c_f, ln c_d, elastic)/dx about the anchor, 4 rows x (a, l1, t, r, w), in 1/mm")
 
     def terms(self, a, l1, t, r, w):
         """(c_K, c_f, c_d, Delta_el) at designs a, l1, t, r, w [m] (arrays broadcast): the constants,
@@ -132,7 +132,7 @@ def fe_constraints(problem, fe) -> dict[str, float]:
 
 def identify(problem, x_mm, fe, margin: float = 0.0, level: int | None = None) -> FECorrection:
     """The correction that maps ``problem``'s own model (its ``fe_correction`` ignored) onto the 3D FE
-    result ``fe`` at design ``x_mm`` = [a, l1, t, r, w] [mm]: the ratios of stiffness, frequency and
+    result ``fe`` at design ``x_mm`` = [a, l1, t, r, w] in mm: the ratios of stiffness, frequency and
     stroke (``fe.workspace_edge`` [m]) and the elastic constraint's difference, with ``margin`` [-]."""
     plain = problem.replace(fe_correction=None)
     y = plain.model_outputs(np.asarray(x_mm, dtype=float))

@@ -16,7 +16,7 @@ class FECheck:
     """One check of a candidate by the truth (the 3D FE): the evidence of :func:`cpm3prc.design.verified.verified`."""
 
     index: int  #: 0, 1, ... in the order run
-    x: tuple[float, ...]  #: the candidate [a, l1, t, r, w] [mm]
+    x: tuple[float, ...]  #: the candidate [a, l1, t, r, w] in mm
     level: int  #: the FE mesh level
     source: str  #: "fe3d" or the stand-in's name
     g_fe: dict[str, float]  #: the FE-judged constraints by the FE (:data:`cpm3prc.design.correction.FE_JUDGED`), no margin [-]

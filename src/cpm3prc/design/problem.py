@@ -348,7 +348,7 @@ class Problem(FrozenModel):
         return out, d
 
     def model_outputs(self, x_mm) -> dict[str, float]:
-        """The outputs of one design x = [a, l1, t, r, w] [mm] that the 3D FE also gives, by this
+        """The outputs of one design x = [a, l1, t, r, w] in mm that the 3D FE also gives, by this
         problem's model (and its ``fe_correction``): ``K_q`` [N/m], the stiffness of constraint (1)
         (Eq. 33, or the network's largest actuation stiffness), ``K_act`` [N/m] (Eq. 39, or the
         network's), ``f_mech`` [Hz], ``stroke`` [m] (the output stroke of Eq. 45) and the normalised

@@ -165,7 +165,7 @@ class RobustResult:
 
     @property
     def x(self) -> tuple[float, ...]:
-        """The robust design [a, l1, t, r, w] [mm]."""
+        """The robust design [a, l1, t, r, w] in mm."""
         return self.result.x
 
     @property
