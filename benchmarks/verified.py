@@ -8,7 +8,8 @@
 Starts from the model's PSO optimum recorded in docs/optimisation.md (the network's: a = l1 =
 106.79, t = 0.9378, r = 2.3446, w = 10 mm; the geometric: 133.6, 0.917, 2.293, 10), runs
 cpm3prc.design.verified.verified with its defaults (margin 0.01, Broyden update), and writes the
-design file with every FE check to benchmarks/fe3d_results/verified_<model>_level<N>.json.
+design file with every FE check to benchmarks/fe3d_results/benchmark_verified_<model>_level<N>.json
+(the table of docs/optimisation.md reads the runs of the CLI, verified_network_level1.json).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ def main(argv=None) -> int:
     ap.add_argument("--margin", type=float, default=0.01)
     ap.add_argument("--budget", type=int, default=6)
     args = ap.parse_args(argv)
-    out = RESULTS / f"verified_{args.model}_level{args.level}.json"
+    out = RESULTS / f"benchmark_verified_{args.model}_level{args.level}.json"
     t0 = time.perf_counter()
 
     def progress(check, partial):
