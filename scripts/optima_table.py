@@ -114,19 +114,24 @@ def row(route: dict, record: dict, samples: int) -> dict:
     return out
 
 
-def markdown(rows: list[dict]) -> str:
-    def fe(r, level):
-        g = r.get(f"fe_level{level}")
-        return " / ".join(f"{-g[n]:+.4f}" for n in FE_JUDGED) if g else "not run"
+def fe_cell(g: dict | None) -> str:
+    """A route's FE margins in one cell: freq_low's (the binding one), then the least of the other
+    three FE-judged constraints' (stiffness, freq_high, elastic)."""
+    if not g:
+        return "not run"
+    others = min(-g[n] for n in FE_JUDGED if n != "freq_low")
+    return f"{-g['freq_low']:+.4f} (others ≥ {others:+.4f})"
 
-    lines = ["| route (designed with) | a = l1 [mm] | t [mm] | r [mm] | w [mm] | cost (Eq. 45) | 3D FE margins, level 1 "
-             "| 3D FE margins, level 2 | P(any violation), MC | FE checks |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| route | designed with | a = l1 / t / r / w [mm] | cost (Eq. 45) | 3D FE margin, level 1 "
+             "| 3D FE margin, level 2 | P(any violation) | FE checks |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         model = r["model"] + (" + FE correction" if r["corrected"] else "")
-        lines.append(f"| {r['route']} ({model}) | {r['a']:.3f} | {r['t']:.4f} | {r['r']:.4f} | {r['w']:.3f} | "
-                     f"{r['cost']:.6f} | {fe(r, 1)} | {fe(r, 2)} | {100 * r['p_any']:.2f} % ({r['p_worst']}) | "
-                     f"{r.get('checks', '–')} |")
+        lines.append(f"| {r['route']} | {model} | {r['a']:.3f} / {r['t']:.4f} / {r['r']:.4f} / {r['w']:.3f} | "
+                     f"{r['cost']:.6f} | {fe_cell(r.get('fe_level1'))} | {fe_cell(r.get('fe_level2'))} | "
+                     f"{100 * r['p_any']:.2f} % ({r['p_worst']}) | {r.get('checks', '–')} |")
     return "\n".join(lines)
 
 
@@ -139,7 +144,8 @@ def main(argv=None) -> int:
     record["rows"] = rows
     RECORD.write_text(json.dumps(record, indent=1))
     print(markdown(rows))
-    print("\nmargins: -g of " + ", ".join(FE_JUDGED) + " by the 3D FE (positive: met, with that fraction to spare)")
+    print("\nmargins: -g by the 3D FE of freq_low, and the least of " + ", ".join(n for n in FE_JUDGED if n != "freq_low")
+          + " (positive: met, with that fraction to spare)")
     return 0
 
 

@@ -27,7 +27,7 @@ RTOL, ATOL = 1e-3, 5e-5
 
 def _doc_row(route: str) -> list[str]:
     for line in DOC.splitlines():
-        if line.startswith(f"| {route} ("):
+        if line.startswith(f"| {route} |"):
             return [c.strip() for c in line.strip("|").split("|")]
     raise AssertionError(f"docs/optimisation.md has no row for {route!r}")
 
@@ -45,17 +45,19 @@ def test_the_docs_row_is_the_computed_optimum(route):
     x = np.array([getattr(d, n) * 1e3 for n in ("a", "l1", "t", "r", "w")])
     cost = float(p.evaluate(x)[0])
     assert cost == pytest.approx(rec["cost"], rel=1e-9)
-    for cell, value in zip(cells[1:6], (x[0], x[2], x[3], x[4], cost)):
-        assert float(cell) == pytest.approx(value, rel=RTOL)
+    assert cells[1] == p.model + (" + FE correction" if p.fe_correction is not None else "")
+    assert _numbers(cells[2]) == pytest.approx([x[0], x[2], x[3], x[4]], rel=RTOL)
+    assert float(cells[3]) == pytest.approx(cost, rel=RTOL)
     plain = p.replace(fe_correction=None)
-    for level, col in ((1, 6), (2, 7)):
+    for level, col in ((1, 4), (2, 5)):
         fe = OT._fe(spec["fe"][level])
         if fe is None:
             assert cells[col] == "not run"
             continue
-        margins = [-g for g in OT.fe_constraints(plain, fe).values()]
+        g = OT.fe_constraints(plain, fe)
+        margins = [-g["freq_low"], min(-g[n] for n in g if n != "freq_low")]
         assert _numbers(cells[col]) == pytest.approx(margins, rel=RTOL, abs=ATOL)
-    assert _numbers(cells[8])[0] == pytest.approx(100 * rec["p_any"], rel=RTOL, abs=5e-3)
+    assert _numbers(cells[6])[0] == pytest.approx(100 * rec["p_any"], rel=RTOL, abs=5e-3)
 
 
 @pytest.mark.parametrize("route", ["paper model (Table 2)", "geometric"])
