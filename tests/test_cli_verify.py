@@ -177,3 +177,9 @@ def test_start_under_other_problem_fields_is_refused(start, stand_in, capsys):
     code, _, err = run_cli(["optimize", "--model", "geometric", "--set", "f_ctrl=20", "--start", str(start),
                             "--verify", "fe3d"], capsys)
     assert code == 2 and "other problem fields (f_ctrl)" in err
+
+
+def test_start_refuses_the_pso_options_it_would_ignore(start, capsys):
+    code, _, err = run_cli(["optimize", "--model", "geometric", "--start", str(start), "--verify", "fe3d",
+                            "--runs", "3"], capsys)
+    assert code == 2 and "--runs and --polish do not apply" in err

@@ -45,6 +45,8 @@ def start_runs(args, problem):
 
     if not args.verify:
         raise C.UsageError("--start FILE needs --verify fe3d (without it there is nothing to do)", "start")
+    if args.runs != 1 or args.polish:  # no PSO runs: what would shape them is refused, not ignored
+        raise C.UsageError("--start FILE skips the PSO: --runs and --polish do not apply", "start")
     try:
         f = load_design_file(args.start)
     except CPMValueError as exc:
