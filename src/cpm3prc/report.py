@@ -336,6 +336,15 @@ def side_by_side(columns: Mapping[str, Mapping[str, float]], keys=SIDE_BY_SIDE, 
     return text_table(head, body)
 
 
+def beside_designed_with(columns: Mapping[str, Mapping[str, float]], own_model: str, own: Mapping[str, float],
+                         problem: Problem | None = None) -> list[str]:
+    """:func:`side_by_side` of ``columns`` with the column of the model the design was designed with
+    (``own``, its :func:`performance` under ``problem``) added and marked; keyed apart from the plain
+    model's column when ``problem`` carries an FE correction, and labelled by :func:`model_label`."""
+    key = own_model if problem is None or problem.fe_correction is None else own_model + "+fe"
+    return side_by_side({**columns, key: own}, own=key, labels={key: model_label(own_model, problem)})
+
+
 def constraint_margins(params: CPMParameters, problem: Problem | None = None) -> dict[str, float]:
     """Each Section 7 constraint's margin for one design under ``problem``'s model: -g [-].
 

@@ -126,11 +126,8 @@ def run(args, problem, start, out, summary: dict | None = None) -> int:
 
 
 def _print(args, res, summary=None, failure: str | None = None) -> None:
-    from ..design.correction import FE_JUDGED
-
     if args.json:
-        ev = res.evidence()
-        ev["checks"] = [{k: v for k, v in c.items() if k != "fe"} for c in ev["checks"]]
+        ev = {**res.evidence(), "checks": evidence_json(res.checks)}
         error = {"error": {"type": "InvalidAnswer", "message": failure, "field": "verify"}} if failure else {}
         C.emit_json({**(summary or {}), **error, "verified": {"x_mm": list(res.result.x), "cost": res.result.cost,
                                   "feasible": res.result.feasible, "n_checks": res.n_checks, **ev}})
@@ -139,12 +136,7 @@ def _print(args, res, summary=None, failure: str | None = None) -> None:
     print(f"\nFE-verified design ({res.stop_reason}, {res.n_checks} FE check(s) at level {res.fe_level}, "
           f"{res.wall_seconds / 60:.1f} min): a = l1 = {a:.3f}, t = {t:.4f}, r = {r:.4f}, w = {w:.3f} mm, cost "
           f"{res.result.cost:.6f} (the model corrected by the FE at it)")
-    print(f"  {'check':>5} {'level':>5} {'a':>9} {'t':>7} {'r':>7} " + " ".join(f"{n:>10}" for n in FE_JUDGED)
-          + "  meets")
-    for c in res.checks:
-        print(f"  {c.index:>5} {c.level:>5} {c.x[0]:9.3f} {c.x[2]:7.4f} {c.x[3]:7.4f} "
-              + " ".join(f"{c.g_fe[n]:+10.4f}" for n in FE_JUDGED) + f"  {'yes' if c.meets else 'NO'}"
-              + (" (finer level)" if c.role == "finer" else ""))
+    _print_checks(res.checks, "  ")
 
 
 def evidence(args) -> tuple:
@@ -163,16 +155,21 @@ def evidence_json(checks) -> list[dict]:
     return [{k: v for k, v in c.as_dict().items() if k != "fe"} for c in checks]
 
 
-def print_evidence(checks, command: str) -> None:
+def print_evidence(checks) -> None:
     """The design file's FE evidence as a table (nothing when there is none)."""
     if not checks:
         return
-    from ..design.correction import FE_JUDGED
-
     print(f"\n  FE evidence in the design file ({len(checks)} check(s) of the FE-verified loop; g by the 3D FE, "
           "normalised, feasible <= 0; `cpm3prc report` shows it too):")
-    print(f"    {'check':>5} {'role':<9} {'level':>5} {'a':>9} {'t':>7} {'r':>7} {'w':>7} "
+    _print_checks(checks, "    ")
+
+
+def _print_checks(checks, indent: str) -> None:
+    """One line per FE check: its role, level, design [mm], each FE-judged g and whether it meets the margin."""
+    from ..design.correction import FE_JUDGED
+
+    print(f"{indent}{'check':>5} {'role':<9} {'level':>5} {'a':>9} {'t':>7} {'r':>7} {'w':>7} "
           + " ".join(f"{n:>10}" for n in FE_JUDGED) + "  meets margin")
     for c in checks:
-        print(f"    {c.index:>5} {c.role:<9} {c.level:>5} {c.x[0]:9.3f} {c.x[2]:7.4f} {c.x[3]:7.4f} {c.x[4]:7.3f} "
+        print(f"{indent}{c.index:>5} {c.role:<9} {c.level:>5} {c.x[0]:9.3f} {c.x[2]:7.4f} {c.x[3]:7.4f} {c.x[4]:7.3f} "
               + " ".join(f"{c.g_fe[n]:+10.4f}" for n in FE_JUDGED) + f"  {'yes' if c.meets else 'NO'}")

@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     notes = sorted({str(w.message) for w in [*early, *caught]})
     for n in notes:
         print(f"cpm3prc fe: warning: {n}", file=sys.stderr)
-    from ..report import performance, side_by_side
+    from ..report import beside_designed_with, performance
 
     own_model = problem.model if problem is not None else "paper"
     with warnings.catch_warnings():
@@ -127,13 +127,9 @@ def run(args: argparse.Namespace) -> int:
               f"sigma_y/n_a = {res.sigma_allowed * mpa:.1f} MPa ({'ok' if res.stress_ok else 'EXCEEDED'})")
         print(f"  cost                  {res.wall_seconds:.1f} s wall, {res.peak_memory_bytes / 2**30:.2f} GiB peak")
         print(f"\n  beside the model the design was designed with ({own_model!r}; each model's own numbers):")
-        from ..report import model_label
-
-        own_key = own_model if problem is None or problem.fe_correction is None else own_model + "+fe"
-        labels = {own_key: model_label(own_model, problem)}
-        for line in side_by_side({"fe3d": fe_numbers, own_key: own}, own=own_key, labels=labels):
+        for line in beside_designed_with({"fe3d": fe_numbers}, own_model, own, problem):
             print("    " + line)
-        _verify.print_evidence(fe_checks, "fe")
+        _verify.print_evidence(fe_checks)
     code = C.EXIT_OK
     if vtu is not None:
         def write_vtu(path):

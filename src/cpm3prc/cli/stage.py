@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         mob = mobility.platform_mobility(geom)
     C.require_positive(label, frequencies_Hz=modes.frequencies, actuation_stiffness_N_per_m=res.actuation_stiffness)
     problem = C.load_problem(args)  # a design file's own model; None: the paper's (a preset)
-    from ..report import performance, side_by_side
+    from ..report import beside_designed_with, performance
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the PRB formulas' range warnings are the report's to show
@@ -134,11 +134,7 @@ def run(args: argparse.Namespace) -> int:
           f"effective {out['effective_mass_kg']:.4g} kg")
     print(f"  mobility              {mob.dof} DOF ({', '.join(mob.kinds)})")
     print(f"\n  beside the model the design was designed with ({own_model!r}; each model's own numbers):")
-    from ..report import model_label
-
-    own_key = own_model if problem is None or problem.fe_correction is None else own_model + "+fe"
-    labels = {own_key: model_label(own_model, problem)}
-    for line in side_by_side({"network": network, own_key: own}, own=own_key, labels=labels):
+    for line in beside_designed_with({"network": network}, own_model, own, problem):
         print("    " + line)
-    _verify.print_evidence(checks, "stage")
+    _verify.print_evidence(checks)
     return C.EXIT_OK

@@ -107,9 +107,7 @@ def fe3d_truth(design: CPMParameters, level: int, reuse: Any = None):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        if reuse is not None:
-            return solve_stage3d(design, level, reuse=reuse)
-        return solve_stage3d(design, level)
+        return solve_stage3d(design, level, reuse=reuse)
 
 
 @dataclass(frozen=True)
@@ -188,8 +186,9 @@ def _cell(x) -> str:
 
 
 def _judge(problem: Problem, x: np.ndarray, g_fe: dict[str, float], margin: float) -> bool:
-    """True when the FE's constraints hold with the margin and the geometry's (validity, fits) hold."""
-    _, C = problem.replace(fe_correction=None).ranking_columns(np.asarray(x)[None, :])
+    """True when the FE's constraints hold with the margin and the geometry's (validity, fits) hold
+    (``problem``: the model alone, without a correction)."""
+    _, C = problem.ranking_columns(np.asarray(x)[None, :])
     names = (*problem.inequalities, "l1_equals_a", "bounds")
     geometric = all(c <= FEASIBILITY_TOL for n, c in zip(names, C[0]) if n not in FE_JUDGED)
     return geometric and all(g <= -margin for g in g_fe.values())
@@ -326,7 +325,8 @@ def verified(
     correction = FECorrection(margin=design_margin)
     start = _result(plain, np.asarray(x_start, dtype=float), "converged", 0, None, (), "start")
     solve = solve or local_solve
-    x = np.asarray(solve(problem.replace(fe_correction=correction), x_start), dtype=float)
+    corrected = problem.replace(fe_correction=correction)  # the model each candidate is designed with
+    x = np.asarray(solve(corrected, x_start), dtype=float)
     checks: list[FECheck] = []
     stop: StopReason = "budget"
     accepted: np.ndarray | None = None
@@ -346,7 +346,7 @@ def verified(
 
     try:
         for k in range(max_checks):
-            predicted = problem.replace(fe_correction=correction).model_outputs(x)
+            predicted = corrected.model_outputs(x)
             t0 = time.perf_counter()
             jobs = [run_truth(x, level)] + ([run_truth(x, level + 1)] if finer and client is not None else [])
             fe = gather(jobs[0])
@@ -356,10 +356,8 @@ def verified(
             previous = [c for c in checks if c.role == "candidate"]
             if update == "broyden" and previous:
                 found = found.secant(FECorrection(**previous[-1].correction_found), scale=hi - lo)
-            check = FECheck(len(checks), tuple(float(xi) for xi in x), level, getattr(fe, "source", "fe3d"), g_fe,
-                            {n: predicted[f"g_{n}"] - design_margin for n in FE_JUDGED},
-                            correction.model_dump(mode="json"), found.model_dump(mode="json"),
-                            _judge(plain, x, g_fe, margin), wall, "candidate", _fe_dict(fe))
+            check = _fe_check(plain, x, fe, g_fe, level, margin, len(checks), "candidate", correction, found,
+                              {n: predicted[f"g_{n}"] - design_margin for n in FE_JUDGED}, wall)
             checks.append(check)
             if len(jobs) > 1:
                 checks.append(_finer_check(plain, x, gather(jobs[1]), level + 1, margin, len(checks), found))
@@ -417,14 +415,20 @@ def _fe_dict(fe) -> dict[str, Any]:
     return {k: x for k, x in d.items() if k != "fields"}
 
 
+def _fe_check(plain, x, fe, g_fe, level, margin, index, role, used, found, predicted, wall) -> FECheck:
+    """The evidence of one check of design ``x`` [mm] by the truth's result ``fe``: its FE-judged
+    constraints ``g_fe``, judged against the margin (:func:`_judge`), the corrections ``used`` (designed
+    with) and ``found`` (identified there), the model's ``predicted`` g and the wall time [s]."""
+    return FECheck(index, tuple(float(xi) for xi in x), level, getattr(fe, "source", "fe3d"), g_fe, predicted,
+                   used.model_dump(mode="json"), found.model_dump(mode="json"), _judge(plain, x, g_fe, margin), wall,
+                   role, _fe_dict(fe))
+
+
 def _finer_check(plain, x, fe, level, margin, index, correction) -> FECheck:
-    """The evidence of a design's check at the next finer level (its g against the margin's rule)."""
-    g_fe = fe_constraints(plain, fe)
-    c = correction.model_dump(mode="json")
-    return FECheck(index, tuple(float(xi) for xi in x), level, getattr(fe, "source", "fe3d"), g_fe,
-                   {}, c, identify(plain, x, fe, margin=margin, level=level)
-                   .model_dump(mode="json"), _judge(plain, x, g_fe, margin),
-                   float(getattr(fe, "wall_seconds", 0.0)), "finer", _fe_dict(fe))
+    """The evidence of a design's check at the next finer level (its g against the margin's rule; no
+    prediction)."""
+    return _fe_check(plain, x, fe, fe_constraints(plain, fe), level, margin, index, "finer", correction,
+                     identify(plain, x, fe, margin=margin, level=level), {}, float(getattr(fe, "wall_seconds", 0.0)))
 
 
 def _best(checks, plain) -> FECheck | None:
