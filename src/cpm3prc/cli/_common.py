@@ -40,7 +40,7 @@ from .._text import printable as text
 __all__ = [
     "EXIT_OK", "EXIT_WRITE", "EXIT_USAGE", "EXIT_INVALID", "EXIT_INTERRUPTED", "EXIT_CODES", "exit_codes_text",
     "CLIParser", "UsageError", "InvalidAnswer", "add_command", "whole", "real", "seed_type",
-    "add_design_arguments", "load_design", "load_problem", "require_positive", "add_output_argument", "check_output_path",
+    "add_design_arguments", "load_design", "load_problem", "design_file", "require_positive", "add_output_argument", "check_output_path",
     "write_output", "interrupt_once", "parse_assignments", "progress", "announce", "emit_json",
 ]
 
@@ -404,10 +404,8 @@ def load_design(args: argparse.Namespace, *, needs_solid: bool = False):
     else:
         if not Path(path).is_file():
             raise UsageError(f"--design-file {text(path)!r}: no such file", "design_file")
-        from ..design.designfile import load_design_file
-
+        file = design_file(args)
         try:
-            file = load_design_file(path)
             chosen = file.run(args.run)
         except (OSError, ValueError, KeyError) as exc:
             raise UsageError(f"--design-file {text(path)!r}: {text(str(exc))}", "design_file") from None
@@ -444,15 +442,27 @@ def require_positive(label: str, **values) -> None:
 def load_problem(args: argparse.Namespace):
     """The design problem (model, targets, factors) a ``--design-file`` was optimised under,
     or None for a preset ``--design`` (then the paper's problem applies)."""
-    path = getattr(args, "design_file", None)
-    if path is None:
+    if getattr(args, "design_file", None) is None:
         return None
+    return design_file(args).problem
+
+
+def design_file(args: argparse.Namespace):
+    """The :class:`cpm3prc.design.designfile.DesignFile` of ``--design-file``, read once per command
+    (its runs are re-evaluated by its problem on reading: under the network model, a network solve
+    each) and kept on ``args``; UsageError for a file that cannot be read."""
+    path = args.design_file
+    cached = getattr(args, "_design_file_read", None)
+    if cached is not None and cached[0] == path:
+        return cached[1]
     from ..design.designfile import load_design_file
 
     try:
-        return load_design_file(path).problem
+        file = load_design_file(path)
     except (OSError, ValueError, KeyError) as exc:
         raise UsageError(f"--design-file {text(path)!r}: {text(str(exc))}", "design_file") from None
+    args._design_file_read = (path, file)
+    return file
 
 
 # --- output paths ---------------------------------------------------------------------

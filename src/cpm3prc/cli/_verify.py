@@ -142,12 +142,9 @@ def _print(args, res, summary=None, failure: str | None = None) -> None:
 def evidence(args) -> tuple:
     """The FE checks recorded in ``--design-file`` (:attr:`cpm3prc.design.designfile.DesignFile.fe_checks`);
     () for a preset or a file without evidence."""
-    path = getattr(args, "design_file", None)
-    if path is None:
+    if getattr(args, "design_file", None) is None:
         return ()
-    from ..design.designfile import load_design_file
-
-    return load_design_file(path).fe_checks
+    return C.design_file(args).fe_checks
 
 
 def evidence_json(checks) -> list[dict]:
